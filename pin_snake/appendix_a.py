@@ -1,0 +1,242 @@
+"""Appendix A: the closed-form dynamics of the 2-link arm (A.1)-(A.7), from DH parameters.
+
+An implementation independent of Pinocchio: the URDF is read with yourdfpy, the links are
+composed with numpy (joints not in the 2-DOF system locked at given angles), and the
+closed forms are evaluated.  The tests hold Pinocchio's terms against these.
+
+DH frames (fixed tilt axis along world +x through the pivot):
+
+* Z0 is the tilt axis (+x).  Frame 1 has Z1 on the joint-2 axis, X1 = +y (horizontal, normal
+  to Z0 and Z1, towards the folded links), Y1 = Z1 x X1 = -x; its origin is the foot of the
+  common normal on Z1, at distance a1 from Z0.
+* Frame 2 is frame 1 turned by theta2 about Z1 and moved by d2 along Z1 and a2 along X2; we
+  put its origin on the pin of joint 3 at the arm mid-plane, so d2 = arm height and a2 = the
+  length of link 2 (joint 3's distance from joint 2).
+* "Link 1" is everything the tilt moves before joint 2; "link 2" everything after it.  Centres
+  of mass (x_ci, y_ci, z_ci) are in frame i, moments of inertia are centroidal in axes
+  parallel to frame i, and products of inertia are I_xy = +integral of x y dm (the tensor
+  entry is -I_xy).
+
+Corrections to the closed forms as printed:
+
+* (A.6) misplaces a parenthesis: the link-2 term is
+  ``-M2 g ((y_c2 sin th2 - (x_c2 + a2) cos th2 - a1) cos phi + (z_c2 + d2) sin phi)``.
+* (A.4): the coefficient of ``phidot th2dot`` is ``dH11/dth2``
+  (F1 = dH11/dth2 phidot th2dot + dH12/dth2 th2dot^2).  As printed, its mass term and its
+  ``(I_yy2 - I_xx2) sin 2 th2`` term have the wrong sign; only ``-2 I_xy2 cos 2 th2`` is right.
+  The sign-corrected form is used here; :func:`terms` with ``as_printed=True`` gives the
+  printed one, for the record.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yourdfpy
+
+from .approximate import G0
+from .errors import ModelError
+
+__all__ = ["DHArm", "dh_parameters", "terms", "pendulum_parameters"]
+
+
+@dataclass(frozen=True)
+class DHArm:
+    """DH parameters and link inertias of the 2-link arm of Appendix A.
+
+    Lengths [m], masses [kg], inertias [kg m^2].
+    """
+
+    a1: float
+    a2: float
+    d2: float
+    M1: float
+    xc1: float
+    yc1: float
+    zc1: float
+    Iyy1: float
+    M2: float
+    xc2: float
+    yc2: float
+    zc2: float
+    Ixx2: float
+    Iyy2: float
+    Izz2: float
+    Ixy2: float
+    Ixz2: float
+    Iyz2: float
+
+
+def _rot(axis, angle) -> np.ndarray:
+    axis = np.asarray(axis, float)
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    r = np.eye(4)
+    r[:3, :3] = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+    return r
+
+
+def _world_links(robot: yourdfpy.URDF, q: dict[str, float]) -> dict[str, np.ndarray]:
+    """4x4 world placement of every link, by walking the tree from the root."""
+    children: dict[str, list] = {}
+    for j in robot.robot.joints:
+        children.setdefault(j.parent, []).append(j)
+    root = _root(robot)
+    out = {root: np.eye(4)}
+    stack = [root]
+    while stack:
+        parent = stack.pop()
+        for j in children.get(parent, []):
+            t = out[parent] @ (j.origin if j.origin is not None else np.eye(4))
+            if j.type in ("revolute", "continuous"):
+                t = t @ _rot(j.axis, q.get(j.name, 0.0))
+            out[j.child] = t
+            stack.append(j.child)
+    return out
+
+
+def _root(robot: yourdfpy.URDF) -> str:
+    """The link that is no joint's child (yourdfpy's base_link needs the scene graph)."""
+    kids = {j.child for j in robot.robot.joints}
+    roots = [lk.name for lk in robot.robot.links if lk.name not in kids]
+    if len(roots) != 1:
+        raise ModelError(f"URDF must have one root link, found {roots}")
+    return roots[0]
+
+
+def _subtree(robot: yourdfpy.URDF, joint: str) -> set[str]:
+    children: dict[str, list] = {}
+    for j in robot.robot.joints:
+        children.setdefault(j.parent, []).append(j)
+    start = robot.joint_map[joint].child
+    out, stack = {start}, [start]
+    while stack:
+        for j in children.get(stack.pop(), []):
+            out.add(j.child)
+            stack.append(j.child)
+    return out
+
+
+def _composite(robot, links, placements):
+    m, mc, items = 0.0, np.zeros(3), []
+    for name in links:
+        inertial = robot.link_map[name].inertial
+        if inertial is None or inertial.mass <= 0:
+            continue
+        t = placements[name] @ (inertial.origin if inertial.origin is not None else np.eye(4))
+        c = t[:3, 3]
+        i_w = t[:3, :3] @ inertial.inertia @ t[:3, :3].T
+        m += inertial.mass
+        mc += inertial.mass * c
+        items.append((inertial.mass, c, i_w))
+    com = mc / m
+    inertia = np.zeros((3, 3))
+    for mi, c, i_w in items:
+        d = c - com
+        inertia += i_w + mi * (d @ d * np.eye(3) - np.outer(d, d))
+    return m, com, inertia
+
+
+def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> DHArm:
+    """DH parameters of the (tilt, joint2) system of a fixed-axis arm, other joints locked.
+
+    Args:
+        urdf: path of a URDF with joints ``tilt`` (about +x through the origin), ``joint2``
+            (vertical) and others, which are locked at ``locked`` (default 0).
+    """
+    robot = yourdfpy.URDF.load(
+        str(urdf), build_scene_graph=False, load_meshes=False,
+        build_collision_scene_graph=False, load_collision_meshes=False,
+    )
+    for name in ("tilt", "joint2"):
+        if name not in robot.joint_map:
+            raise ModelError(f"Appendix A needs joints 'tilt' and 'joint2'; {urdf} lacks {name!r}")
+    tilt = robot.joint_map["tilt"]
+    if not np.allclose(tilt.axis, [1, 0, 0]) or not np.allclose(tilt.origin, np.eye(4)):
+        raise ModelError("Appendix A needs the tilt axis along +x through the origin")
+    q = {k: float(v) for k, v in (locked or {}).items()}
+    q["tilt"] = 0.0
+    q["joint2"] = 0.0
+    place = _world_links(robot, q)
+    j2 = robot.joint_map["joint2"]
+    t_j2 = place[j2.parent] @ j2.origin
+    z1 = t_j2[:3, :3] @ np.asarray(j2.axis, float)
+    if not np.allclose(z1, [0, 0, 1], atol=1e-12):
+        raise ModelError(f"Appendix A needs joint2's axis along +z at rest, got {z1}")
+    p_j2 = t_j2[:3, 3]
+    x1, y1 = np.array([0.0, 1.0, 0.0]), np.array([-1.0, 0.0, 0.0])
+    a1 = float(p_j2[1])
+    o1 = np.array([p_j2[0], p_j2[1], 0.0])
+    after = _subtree(robot, "joint2")
+    moving = {lk.name for lk in robot.robot.links} - {_root(robot)}
+    before = moving - after
+    m1, c1, i1 = _composite(robot, before, place)
+    m2, c2, i2 = _composite(robot, after, place)
+    r1 = np.stack([x1, y1, np.array([0.0, 0.0, 1.0])], axis=1)  # frame-1 axes in world
+    d1 = r1.T @ (c1 - o1)
+    # frame 2 at theta2 = 0: axes of frame 1, origin on joint 3's pin (a2 along X1, d2 along Z1)
+    children = [j for j in robot.robot.joints if j.parent == j2.child and j.type == "revolute"]
+    a2 = float(children[0].origin[1, 3]) if children else 0.0
+    d2 = float(p_j2[2])
+    o2 = o1 + a2 * x1 + d2 * np.array([0.0, 0.0, 1.0])
+    d2v = r1.T @ (c2 - o2)
+    i1f = r1.T @ i1 @ r1
+    i2f = r1.T @ i2 @ r1
+    return DHArm(
+        a1=a1, a2=a2, d2=d2,
+        M1=m1, xc1=float(d1[0] - 0.0), yc1=float(d1[1]), zc1=float(d1[2]), Iyy1=float(i1f[1, 1]),
+        M2=m2, xc2=float(d2v[0]), yc2=float(d2v[1]), zc2=float(d2v[2]),
+        Ixx2=float(i2f[0, 0]), Iyy2=float(i2f[1, 1]), Izz2=float(i2f[2, 2]),
+        Ixy2=float(-i2f[0, 1]), Ixz2=float(-i2f[0, 2]), Iyz2=float(-i2f[1, 2]),
+    )
+
+
+def terms(p: DHArm, phi: float, th2: float, dphi: float, dth2: float, g: float = G0,
+          as_printed: bool = False):
+    """H (2x2), F (2,), G (2,) of (A.1)-(A.7) at (phi, theta2, phidot, theta2dot).
+
+    Note that ``xc1`` here is measured from frame 1's origin, so ``xc1 + a1`` of (A.1) is the
+    horizontal distance from the tilt axis only when frame 1's origin is a1 from Z0 along X1;
+    with X1 = +y that is the case by construction (``xc1 + a1`` = world y of the centre of
+    mass, since frame 1's origin is at y = a1).
+    """
+    s, c = math.sin(th2), math.cos(th2)
+    s2, c2 = math.sin(2 * th2), math.cos(2 * th2)
+    xa = p.xc2 + p.a2
+    zd = p.zc2 + p.d2
+    x1 = p.xc1 + p.a1
+    lever = p.yc2 * s - xa * c - p.a1
+    h11 = (
+        p.Iyy1 + p.M1 * (x1**2 + p.zc1**2)
+        + p.Ixx2 * s * s + p.Iyy2 * c * c - p.Ixy2 * s2
+        + p.M2 * (lever**2 + zd**2)
+    )  # (A.1)
+    h12 = p.M2 * zd * (p.yc2 * c + xa * s) + p.Iyz2 * c + p.Ixz2 * s  # (A.2)
+    h22 = p.Izz2 + p.M2 * (xa**2 + p.yc2**2)  # (A.3)
+    radial = p.a1 + xa * c - p.yc2 * s
+    tang = xa * s + p.yc2 * c
+    coeff_pt = (
+        2 * p.M2 * radial * tang - 2 * p.Ixy2 * c2 + (p.Iyy2 - p.Ixx2) * s2
+        if as_printed
+        else -2 * p.M2 * radial * tang - 2 * p.Ixy2 * c2 + (p.Ixx2 - p.Iyy2) * s2
+    )
+    f1 = (
+        p.M2 * zd * (xa * c - p.yc2 * s) - p.Iyz2 * s + p.Ixz2 * c
+    ) * dth2**2 + coeff_pt * dphi * dth2  # (A.4)
+    f2 = (p.M2 * radial * tang + p.Ixy2 * c2 + 0.5 * (p.Iyy2 - p.Ixx2) * s2) * dphi**2  # (A.5)
+    sp, cp = math.sin(phi), math.cos(phi)
+    g1 = -p.M1 * g * (p.zc1 * sp - x1 * cp) - p.M2 * g * (lever * cp + zd * sp)  # (A.6)
+    g2 = -p.M2 * g * (xa * s + p.yc2 * c) * sp  # (A.7)
+    h = np.array([[h11, h12], [h12, h22]])
+    return h, np.array([f1, f2]), np.array([g1, g2])
+
+
+def pendulum_parameters(p: DHArm, g: float = G0) -> tuple[float, float]:
+    """(A [s^-2], alpha [rad]) of (3.11) from the DH parameters."""
+    xa = p.xc2 + p.a2
+    r2 = p.yc2**2 + xa**2
+    a = p.M2 * g * math.sqrt(r2) / (p.Izz2 + p.M2 * r2)
+    return a, math.atan2(p.yc2, xa)

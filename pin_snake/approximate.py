@@ -1,0 +1,283 @@
+"""Approximate models of Ch. 3: the modulated pendulum (3.9)-(3.11), (3.18) and the modulated
+double pendulum (3.20)-(3.22).
+
+Pure numpy, below :mod:`pin_snake.model`, so that an exact subsystem can hand out its
+approximate models (``sub.pendulum()``) without a layer importing a higher one.
+
+Angle conventions (DESIGN.md section 2, used across pin_snake):
+
+* ``theta_i`` is the joint reading; the pendulum angle is ``theta = theta_i + alpha``.
+* The tilt axis lies in the plane of the passive links at angle ``gamma`` (``gamma = 0`` is the
+  fixed axis / ``tilt_x``; ``gamma = atan2(phi_y, phi_x)`` for the hexapod (4.17)).  The
+  uphill direction of the tilted plane is the direction at angle ``gamma`` from the links'
+  reference direction, so a point at planar angle ``psi`` and radius ``r`` is raised by
+  ``r sin(phi) cos(psi - gamma)``.  This is the reference of (3.18); (3.21) as printed measures
+  ``gamma`` from a reference a quarter turn away (its ``gamma`` is ours minus pi/2), which is why
+  its potential has ``sin`` where ours has ``cos``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import RangeError
+
+__all__ = ["G0", "ModulatedPendulum", "ModulatedDoublePendulum"]
+
+#: Standard gravity [m/s^2] (DESIGN.md section 2).
+G0 = 9.81
+
+
+def _finite(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise RangeError(f"{name} = {value!r} must be finite")
+    return v
+
+
+@dataclass(frozen=True)
+class ModulatedPendulum:
+    """Pendulum in a modulated gravity field, (3.9) and (3.18).
+
+    ``theta_ddot = A sin(theta_i + alpha - gamma) sin(phi) - (b / inertia) theta_i_dot``
+
+    Attributes:
+        A: square of the natural frequency at unit tilt [s^-2] (3.11), > 0.
+        alpha: offset of the pendulum angle from the joint reading [rad] (3.10)-(3.11).
+        inertia: moment of inertia of the moving body about its joint axis [kg m^2]; needed
+            only to turn a viscous friction coefficient into an acceleration.
+        mass: moving mass [kg] (informative).
+        radius: distance of the moving centre of mass from the joint axis [m] (informative).
+        axis_sign: +1 if the free joint's axis points along link 1's +z, -1 if it points
+            down (joint3 of the zigzag arms); ``gamma`` is measured about link 1's +z, so the
+            joint sees the tilt axis at ``axis_sign * gamma``.
+    """
+
+    A: float
+    alpha: float = 0.0
+    inertia: float | None = None
+    mass: float | None = None
+    radius: float | None = None
+    axis_sign: int = 1
+
+    def __post_init__(self) -> None:
+        a = _finite("A", self.A)
+        if a <= 0:
+            raise RangeError(f"A = {self.A!r} s^-2 must be > 0")
+        _finite("alpha", self.alpha)
+        if self.inertia is not None and not (self.inertia > 0):
+            raise RangeError(f"inertia = {self.inertia!r} kg m^2 must be > 0")
+        if self.axis_sign not in (-1, 1):
+            raise RangeError(f"axis_sign = {self.axis_sign!r} must be +1 or -1")
+
+    # (3.10)
+    def theta(self, theta_i):
+        """Pendulum angle theta = theta_i + alpha [rad] (3.10)."""
+        return np.asarray(theta_i) + self.alpha
+
+    def joint(self, theta):
+        """Joint reading theta_i = theta - alpha [rad]."""
+        return np.asarray(theta) - self.alpha
+
+    def g(self, theta_i, gamma=0.0):
+        """Gravity modulating coefficient g_i = -A sin(theta_i - gamma + alpha) [s^-2] (3.18)."""
+        return -self.A * np.sin(np.asarray(theta_i) - self.axis_sign * gamma + self.alpha)
+
+    def acceleration(self, theta_i, dtheta_i, phi, gamma=0.0, friction: float = 0.0):
+        """Free-link acceleration [rad/s^2], (3.9) with the tilt axis at ``gamma`` (3.18).
+
+        Args:
+            theta_i: joint reading [rad].
+            dtheta_i: joint velocity [rad/s].
+            phi: tilt [rad].
+            gamma: orientation of the tilt axis [rad].
+            friction: viscous friction coefficient b_v [N m s]; needs ``inertia``.
+        """
+        acc = -self.g(theta_i, gamma) * np.sin(phi)
+        if friction:
+            if self.inertia is None:
+                raise RangeError(
+                    f"friction = {friction} N m s needs the pendulum's inertia, which is None"
+                )
+            acc = acc - friction / self.inertia * np.asarray(dtheta_i)
+        return acc
+
+    def singular_theta(self, gamma: float = 0.0) -> np.ndarray:
+        """Joint readings in [0, pi] where g_i = 0, the tilt axis at ``gamma`` [rad] (3.29)."""
+        base = self.axis_sign * gamma - self.alpha
+        cands = np.sort(np.mod(base + math.pi * np.arange(2), 2 * math.pi))
+        cands = np.where(cands > 2 * math.pi - 1e-12, 0.0, cands)
+        return cands[cands <= math.pi + 1e-12]
+
+
+@dataclass(frozen=True)
+class ModulatedDoublePendulum:
+    """Two free links in a tilted plane, (3.20)-(3.22), with coupling to link 1 neglected.
+
+    Geometry in the plane of motion (angles measured from the links' reference direction,
+    positive about the axis of joint 2):
+
+    * link 2 turns by ``theta2``; its centre of mass is at ``r2`` along ``theta2 + alpha2``;
+      joint 3 at ``l2`` along ``theta2 + beta`` (``beta = 0`` in the thesis);
+    * link 3 (with everything locked to it) turns by ``theta2 + s theta3``; its centre of mass
+      is at ``O3 - r3 e(theta2 + s theta3 + alpha3)``.  ``s = -1`` is the thesis's convention
+      (the absolute angle of link 3 is theta2 - theta3), which pin_snake's arms follow;
+      ``s = +1`` when both joints turn the same way (example-robot-data's double pendulum).
+
+    Attributes:
+        m2, m3: masses [kg]; r2, r3, l2: lengths [m]; alpha2, alpha3, beta: angles [rad];
+        I2, I3: centroidal moments of inertia about the joint-axis direction [kg m^2];
+        s: +1 or -1; g: gravity [m/s^2].
+
+    The mass matrix derived from (3.20) is::
+
+        H22 = m2 r2^2 + I2 + m3 (l2^2 + r3^2 - 2 l2 r3 c) + I3,      c = cos(s theta3 + alpha3 - beta)
+        H23 = s (m3 r3^2 + I3 - m3 l2 r3 c)
+        H33 = m3 r3^2 + I3
+
+    For s = -1 this is (3.22) except that (3.22) prints H23 = m3 r3 (l2 c - r3), without the
+    term -I3: the kinetic energy (3.20) has I3 (theta2_dot - theta3_dot)^2 / 2, whose cross term
+    gives -I3.  The tests check this form against Pinocchio.
+    """
+
+    m2: float
+    m3: float
+    r2: float
+    r3: float
+    l2: float
+    alpha2: float
+    alpha3: float
+    I2: float
+    I3: float
+    s: int = -1
+    beta: float = 0.0
+    g: float = G0
+
+    def __post_init__(self) -> None:
+        for name in ("m2", "m3", "I2", "I3"):
+            v = _finite(name, getattr(self, name))
+            if v <= 0:
+                raise RangeError(f"{name} = {v!r} must be > 0")
+        for name in ("r2", "r3", "l2"):
+            if _finite(name, getattr(self, name)) < 0:
+                raise RangeError(f"{name} = {getattr(self, name)!r} m must be >= 0")
+        if self.s not in (-1, 1):
+            raise RangeError(f"s = {self.s!r} must be +1 or -1")
+
+    def _c(self, theta3):
+        return np.cos(self.s * theta3 + self.alpha3 - self.beta)
+
+    def _sig(self, theta3):
+        return np.sin(self.s * theta3 + self.alpha3 - self.beta)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """H(q), 2x2 [kg m^2] (3.22, with H23 corrected)."""
+        _, th3 = q
+        K = self.m3 * self.l2 * self.r3
+        K3 = self.m3 * self.r3**2 + self.I3
+        K1 = self.m2 * self.r2**2 + self.I2 + self.m3 * (self.l2**2 + self.r3**2) + self.I3
+        c = self._c(th3)
+        h22 = K1 - 2 * K * c
+        h23 = self.s * (K3 - K * c)
+        return np.array([[h22, h23], [h23, K3]])
+
+    def coriolis(self, q, dq) -> np.ndarray:
+        """C(q, dq) = Hdot dq - dT/dq, shape (2,) [N m] (3.22)."""
+        _, th3 = q
+        d2, d3 = dq
+        K = self.m3 * self.l2 * self.r3
+        sig = self._sig(th3)
+        c2 = 2 * K * self.s * sig * d2 * d3 + K * sig * d3 * d3
+        c3 = -K * self.s * sig * d2 * d2
+        return np.array([c2, c3])
+
+    def gravity(self, q, phi, gamma=0.0) -> np.ndarray:
+        """G(phi, gamma, q), shape (2,) [N m]: the gradient of the potential (3.21)."""
+        th2, th3 = q
+        gs = self.g * np.sin(phi)
+        p3 = th2 + self.s * th3 + self.alpha3 - gamma
+        g2 = -gs * (
+            self.m2 * self.r2 * np.sin(th2 + self.alpha2 - gamma)
+            + self.m3 * self.l2 * np.sin(th2 + self.beta - gamma)
+            - self.m3 * self.r3 * np.sin(p3)
+        )
+        g3 = gs * self.m3 * self.r3 * self.s * np.sin(p3)
+        return np.array([g2, g3])
+
+    def potential(self, q, phi, gamma=0.0) -> float:
+        """V(phi, gamma, q) [J] (3.21), zero on the untilted plane."""
+        th2, th3 = q
+        gs = self.g * np.sin(phi)
+        return gs * (
+            self.m2 * self.r2 * np.cos(th2 + self.alpha2 - gamma)
+            + self.m3 * self.l2 * np.cos(th2 + self.beta - gamma)
+            - self.m3 * self.r3 * np.cos(th2 + self.s * th3 + self.alpha3 - gamma)
+        )
+
+    def kinetic_energy(self, q, dq) -> float:
+        """T(q, dq) [J] (3.20)."""
+        dq = np.asarray(dq, float)
+        return 0.5 * dq @ self.mass_matrix(q) @ dq
+
+    def acceleration(self, q, dq, phi, gamma=0.0) -> np.ndarray:
+        """Free-link accelerations [rad/s^2] from (3.22): H qdd + C + G = 0."""
+        return np.linalg.solve(
+            self.mass_matrix(q), -(self.coriolis(q, dq) + self.gravity(q, phi, gamma))
+        )
+
+    def acceleration_xy(self, q, dq, phi_x, phi_y) -> np.ndarray:
+        """Accelerations for table tilts (phi_x, phi_y) through (4.17)-(4.18)."""
+        phi = math.hypot(phi_x, phi_y)
+        gamma = math.atan2(phi_y, phi_x)
+        return self.acceleration(q, dq, phi, gamma)
+
+    def gravity_input_matrix(self, q) -> np.ndarray:
+        """dG/du at u = (phi_x, phi_y) = 0, shape (2, 2) [N m / rad] ((3.36)-(3.39))."""
+        th2, th3 = q
+        # G = g phi [.. sin(x - gamma) ..] -> sin(x - gamma) phi = phi_x sin x - phi_y cos x
+        g = self.g
+        x2, xl = th2 + self.alpha2, th2 + self.beta
+        x3 = th2 + self.s * th3 + self.alpha3
+        col = np.empty((2, 2))
+        for k, (fs, fc) in enumerate(((1.0, 0.0), (0.0, -1.0))):
+            # d/du_k of sin(x - gamma) * phi = fs sin x + fc cos x
+            def sx(x, fs=fs, fc=fc):
+                return fs * np.sin(x) + fc * np.cos(x)
+
+            col[0, k] = -g * (
+                self.m2 * self.r2 * sx(x2) + self.m3 * self.l2 * sx(xl) - self.m3 * self.r3 * sx(x3)
+            )
+            col[1, k] = g * self.m3 * self.r3 * self.s * sx(x3)
+        return col
+
+    def input_matrix(self, q) -> np.ndarray:
+        """B of the linearisation (3.34) about a rest state: d(qdd)/du = -H^-1 dG/du, (2, 2)."""
+        return -np.linalg.solve(self.mass_matrix(q), self.gravity_input_matrix(q))
+
+    def controllability_matrix(self, q) -> np.ndarray:
+        """P = [B, AB, A^2 B, A^3 B] of (3.40) for the state (dq, q), shape (4, 8)."""
+        b = self.input_matrix(q)
+        big_a = np.zeros((4, 4))
+        big_a[2:, :2] = np.eye(2)
+        big_b = np.zeros((4, 2))
+        big_b[:2] = b
+        cols = [big_b]
+        for _ in range(3):
+            cols.append(big_a @ cols[-1])
+        return np.hstack(cols)
+
+    def com_vectors(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Planar vectors O2C23 (combined centre of mass of links 2, 3) and O3C3 [m] (3.41)."""
+        th2, th3 = q
+
+        def e(a):
+            return np.array([math.cos(a), math.sin(a)])
+
+        o3 = self.l2 * e(th2 + self.beta)
+        c2 = self.r2 * e(th2 + self.alpha2)
+        o3c3 = -self.r3 * e(th2 + self.s * th3 + self.alpha3)
+        c23 = (self.m2 * c2 + self.m3 * (o3 + o3c3)) / (self.m2 + self.m3)
+        return c23, o3c3
