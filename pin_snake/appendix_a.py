@@ -148,8 +148,11 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
             (vertical) and others, which are locked at ``locked`` (default 0).
     """
     robot = yourdfpy.URDF.load(
-        str(urdf), build_scene_graph=False, load_meshes=False,
-        build_collision_scene_graph=False, load_collision_meshes=False,
+        str(urdf),
+        build_scene_graph=False,
+        load_meshes=False,
+        build_collision_scene_graph=False,
+        load_collision_meshes=False,
     )
     for name in ("tilt", "joint2"):
         if name not in robot.joint_map:
@@ -186,16 +189,36 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
     i1f = r1.T @ i1 @ r1
     i2f = r1.T @ i2 @ r1
     return DHArm(
-        a1=a1, a2=a2, d2=d2,
-        M1=m1, xc1=float(d1[0] - 0.0), yc1=float(d1[1]), zc1=float(d1[2]), Iyy1=float(i1f[1, 1]),
-        M2=m2, xc2=float(d2v[0]), yc2=float(d2v[1]), zc2=float(d2v[2]),
-        Ixx2=float(i2f[0, 0]), Iyy2=float(i2f[1, 1]), Izz2=float(i2f[2, 2]),
-        Ixy2=float(-i2f[0, 1]), Ixz2=float(-i2f[0, 2]), Iyz2=float(-i2f[1, 2]),
+        a1=a1,
+        a2=a2,
+        d2=d2,
+        M1=m1,
+        xc1=float(d1[0] - 0.0),
+        yc1=float(d1[1]),
+        zc1=float(d1[2]),
+        Iyy1=float(i1f[1, 1]),
+        M2=m2,
+        xc2=float(d2v[0]),
+        yc2=float(d2v[1]),
+        zc2=float(d2v[2]),
+        Ixx2=float(i2f[0, 0]),
+        Iyy2=float(i2f[1, 1]),
+        Izz2=float(i2f[2, 2]),
+        Ixy2=float(-i2f[0, 1]),
+        Ixz2=float(-i2f[0, 2]),
+        Iyz2=float(-i2f[1, 2]),
     )
 
 
-def terms(p: DHArm, phi: float, th2: float, dphi: float, dth2: float, g: float = G0,
-          as_printed: bool = False):
+def terms(
+    p: DHArm,
+    phi: float,
+    th2: float,
+    dphi: float,
+    dth2: float,
+    g: float = G0,
+    as_printed: bool = False,
+):
     """H (2x2), F (2,), G (2,) of (A.1)-(A.7) at (phi, theta2, phidot, theta2dot).
 
     Note that ``xc1`` here is measured from frame 1's origin, so ``xc1 + a1`` of (A.1) is the
@@ -210,8 +233,11 @@ def terms(p: DHArm, phi: float, th2: float, dphi: float, dth2: float, g: float =
     x1 = p.xc1 + p.a1
     lever = p.yc2 * s - xa * c - p.a1
     h11 = (
-        p.Iyy1 + p.M1 * (x1**2 + p.zc1**2)
-        + p.Ixx2 * s * s + p.Iyy2 * c * c - p.Ixy2 * s2
+        p.Iyy1
+        + p.M1 * (x1**2 + p.zc1**2)
+        + p.Ixx2 * s * s
+        + p.Iyy2 * c * c
+        - p.Ixy2 * s2
         + p.M2 * (lever**2 + zd**2)
     )  # (A.1)
     h12 = p.M2 * zd * (p.yc2 * c + xa * s) + p.Iyz2 * c + p.Ixz2 * s  # (A.2)

@@ -134,7 +134,8 @@ class ModulatedDoublePendulum:
 
     The mass matrix derived from (3.20) is::
 
-        H22 = m2 r2^2 + I2 + m3 (l2^2 + r3^2 - 2 l2 r3 c) + I3,      c = cos(s theta3 + alpha3 - beta)
+        c   = cos(s theta3 + alpha3 - beta)
+        H22 = m2 r2^2 + I2 + m3 (l2^2 + r3^2 - 2 l2 r3 c) + I3
         H23 = s (m3 r3^2 + I3 - m3 l2 r3 c)
         H33 = m3 r3^2 + I3
 

@@ -56,9 +56,7 @@ def calibrate_fixed3(nominal: ArmSpec, target=FIXED3_TARGET) -> CalibrationResul
 
     def spec_of(x):
         length2, length3 = x
-        return nominal.with_channel(2, length=float(length2)).with_channel(
-            3, length=float(length3)
-        )
+        return nominal.with_channel(2, length=float(length2)).with_channel(3, length=float(length3))
 
     def residual(x):
         try:

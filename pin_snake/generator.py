@@ -399,9 +399,7 @@ def link_primitives(spec: ArmSpec) -> dict[str, list[Primitive]]:
     """
     out: dict[str, list[Primitive]] = {}
     b = spec.base
-    out["table"] = [
-        Primitive("table_body", "box", tuple(b.size), tuple(b.center), b.mass, "base")
-    ]
+    out["table"] = [Primitive("table_body", "box", tuple(b.size), tuple(b.center), b.mass, "base")]
     mast_len = spec.arm_height - spec.channels[0].web / 2 - spec.mast_bottom
     if mast_len <= 0:
         raise GeometryError(
@@ -563,30 +561,37 @@ def build_urdf(spec: ArmSpec) -> str:
     parts.append('  <link name="base"/>')
     if spec.tilt == "fixed":
         parts.append(
-            _joint_xml("tilt", "revolute", "base", "table", (0, 0, 0), (1, 0, 0),
-                       (-tl, tl, *drive))
+            _joint_xml("tilt", "revolute", "base", "table", (0, 0, 0), (1, 0, 0), (-tl, tl, *drive))
         )
     else:
         parts.append(
-            _joint_xml("tilt_x", "revolute", "base", "gimbal", (0, 0, 0), (1, 0, 0),
-                       (-tl, tl, *drive))
+            _joint_xml(
+                "tilt_x", "revolute", "base", "gimbal", (0, 0, 0), (1, 0, 0), (-tl, tl, *drive)
+            )
         )
         parts.append('  <link name="gimbal"/>')
         parts.append(
-            _joint_xml("tilt_y", "revolute", "gimbal", "table", (0, 0, 0), (0, 1, 0),
-                       (-tl, tl, *drive))
+            _joint_xml(
+                "tilt_y", "revolute", "gimbal", "table", (0, 0, 0), (0, 1, 0), (-tl, tl, *drive)
+            )
         )
     parts.append(_link_xml("table", prims["table"], mps["table"]))
     parts.append(
         _joint_xml(
-            "azimuth", "revolute", "table", "neck", (0, spec.mast_offset, spec.mast_bottom),
-            (0, 0, 1), (-math.pi, math.pi, *drive)
+            "azimuth",
+            "revolute",
+            "table",
+            "neck",
+            (0, spec.mast_offset, spec.mast_bottom),
+            (0, 0, 1),
+            (-math.pi, math.pi, *drive),
         )
     )
     parts.append(_link_xml("neck", prims["neck"], mps["neck"]))
     parts.append(
-        _joint_xml("neck_to_link1", "fixed", "neck", "link1",
-                   (0, 0, spec.arm_height - spec.mast_bottom))
+        _joint_xml(
+            "neck_to_link1", "fixed", "neck", "link1", (0, 0, spec.arm_height - spec.mast_bottom)
+        )
     )
     for i in range(1, spec.n_links + 1):
         parts.append(_link_xml(f"link{i}", prims[f"link{i}"], mps[f"link{i}"]))
@@ -596,8 +601,12 @@ def build_urdf(spec: ArmSpec) -> str:
             axis_sign = 1.0 if j % 2 == 0 else -1.0
             parts.append(
                 _joint_xml(
-                    f"joint{j}", "revolute", f"link{i}", f"link{j}",
-                    (0, _distal_pin_y(spec, i), 0), (0, 0, axis_sign),
+                    f"joint{j}",
+                    "revolute",
+                    f"link{i}",
+                    f"link{j}",
+                    (0, _distal_pin_y(spec, i), 0),
+                    (0, 0, axis_sign),
                     (0.0, math.pi, hw.brake_rating, spec.passive_velocity),
                 )
             )

@@ -208,9 +208,7 @@ class Arm:
         if len(set(free)) != len(free):
             raise RangeError(f"free joints repeated: {free}")
         q_ref = self.configuration(locked)
-        lock_names = [
-            n for n in self.joint_names if n not in self.tilt_joints and n not in free
-        ]
+        lock_names = [n for n in self.joint_names if n not in self.tilt_joints and n not in free]
         lock_ids = [self.joint_id(n) for n in lock_names]
         reduced, (rvis, rcol) = pin.buildReducedModel(
             self.model, [self.visual_model, self.collision_model], lock_ids, q_ref
@@ -352,7 +350,9 @@ def double_pendulum_from_pinocchio(
     za, zb = _joint_axis(model, data, q, joint_a), _joint_axis(model, data, q, joint_b)
     dot = float(za @ zb)
     if abs(abs(dot) - 1) > 1e-9:
-        raise ModelError(f"axes of {model.names[joint_a]!r} and {model.names[joint_b]!r} are not parallel")
+        raise ModelError(
+            f"axes of {model.names[joint_a]!r} and {model.names[joint_b]!r} are not parallel"
+        )
     s = 1 if dot > 0 else -1
     o2, o3 = ma.translation, mb.translation
     ref = (o3 - o2) if reference is None else np.asarray(reference, float)
@@ -369,8 +369,18 @@ def double_pendulum_from_pinocchio(
     rho3, _ = _planar_angle(c3 - o2, za, ref)
     i2 = float(h[ia, ia]) - m2 * r2 * r2 - i3 - m3 * rho3 * rho3
     return ModulatedDoublePendulum(
-        m2=m2, m3=m3, r2=r2, r3=r3, l2=l2, alpha2=alpha2, alpha3=alpha3,
-        I2=i2, I3=i3, s=s, beta=beta, g=g,
+        m2=m2,
+        m3=m3,
+        r2=r2,
+        r3=r3,
+        l2=l2,
+        alpha2=alpha2,
+        alpha3=alpha3,
+        I2=i2,
+        I3=i3,
+        s=s,
+        beta=beta,
+        g=g,
     )
 
 
@@ -401,6 +411,7 @@ class Subsystem:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "data", self.model.createData())
+        object.__setattr__(self, "_lower", np.tril_indices(self.model.nv, -1))
         names = tuple(self.model.names[1:])
         if names != (*self.tilt_joints, *self.free_joints):
             raise ModelError(f"reduced model joints {names} are not tilt then free joints")
@@ -442,7 +453,8 @@ class Subsystem:
         for n, v in angles.items():
             if n not in names:
                 raise JointNameError(
-                    f"joint {n!r} does not move in this subsystem; its joints are {', '.join(names)}"
+                    f"joint {n!r} does not move in this subsystem; "
+                    f"its joints are {', '.join(names)}"
                 )
             q[names.index(n)] = self.arm.check_angle(n, v)
         return q
@@ -458,10 +470,16 @@ class Subsystem:
         return full
 
     # --- exact dynamics (3.1) -------------------------------------------------------
+    def _crba(self, q: np.ndarray) -> np.ndarray:
+        """crba with its lower triangle filled (Pinocchio fills the upper one), a copy."""
+        h = pin.crba(self.model, self.data, q).copy()
+        lo = self._lower
+        h[lo] = h.T[lo]
+        return h
+
     def mass_matrix(self, q) -> np.ndarray:
         """H(q), shape (nq, nq) [kg m^2], symmetric (3.1)."""
-        h = pin.crba(self.model, self.data, self._vec(q, "q")).copy()
-        return np.triu(h) + np.triu(h, 1).T
+        return self._crba(self._vec(q, "q"))
 
     def gravity(self, q) -> np.ndarray:
         """G(q), shape (nq,) [N m] (3.1), (3.4)."""
@@ -471,8 +489,8 @@ class Subsystem:
         """Exact (H, F, G) of ``H qdd + F + G = tau`` (3.1) [kg m^2, N m, N m]."""
         q = self._vec(q, "q")
         dq = self._vec(dq, "dq")
-        h = self.mass_matrix(q)
-        g = self.gravity(q)
+        h = self._crba(q)
+        g = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
         f = pin.nonLinearEffects(self.model, self.data, q, dq) - g
         return h, f, g
 
@@ -492,13 +510,27 @@ class Subsystem:
             ddphi: tilt acceleration(s), shape (n_tilt,) [rad/s^2].
             tau_free: torques on the free joints (friction, cables), default 0.
         """
-        h, f, g = self.terms(q, dq)
-        t, fr = self.tilt_index, self.free_index
-        ddphi = np.atleast_1d(np.asarray(ddphi, float))
-        rhs = h[fr, t] @ ddphi + f[fr] + g[fr]
+        q = self._vec(q, "q")
+        dq = self._vec(dq, "dq")
+        nt = self.n_tilt
+        acc = np.zeros(self.nq)
+        acc[:nt] = ddphi
+        # rnea with the free accelerations at 0 gives H_ft ddphi + F_f + G_f in its free rows
+        rhs = pin.rnea(self.model, self.data, q, dq, acc)[nt:]
         if tau_free is not None:
             rhs = rhs - np.asarray(tau_free, float)
-        return -np.linalg.solve(h[fr, fr], rhs)
+        m = pin.crba(self.model, self.data, q)  # upper triangle
+        nf = self.nq - nt
+        if nf == 1:
+            return -rhs / m[nt, nt]
+        if nf == 2:
+            a, b, d = m[nt, nt], m[nt, nt + 1], m[nt + 1, nt + 1]
+            det = a * d - b * b
+            return -np.array([d * rhs[0] - b * rhs[1], a * rhs[1] - b * rhs[0]]) / det
+        hff = m[nt:, nt:].copy()
+        lo = np.tril_indices(nf, -1)
+        hff[lo] = hff.T[lo]
+        return -np.linalg.solve(hff, rhs)
 
     def tilt_torque(self, q, dq, ddphi, tau_free=None) -> np.ndarray:
         """Tilt torque(s) [N m] that realise the tilt acceleration ``ddphi``, (3.7)."""
@@ -533,7 +565,8 @@ class Subsystem:
             c = math.cos(g_table)
             if abs(abs(c) - 1) > 1e-9:
                 raise RangeError(
-                    f"the fixed tilt axis cannot be turned to gamma = {math.degrees(gamma):.4g} deg "
+                    f"the fixed tilt axis cannot be turned to gamma = "
+                    f"{math.degrees(gamma):.4g} deg "
                     f"(azimuth locked at {math.degrees(az):.4g} deg): only the table x axis tilts"
                 )
             return np.array([math.copysign(1.0, c)])

@@ -110,7 +110,9 @@ def nominal_hexapod4() -> ArmSpec:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", type=Path, default=REPO / "urdf", help="output folder")
     parser.add_argument("--check", action="store_true", help="compare with the files in --out")
     args = parser.parse_args(argv)

@@ -255,8 +255,14 @@ def lie_bracket_report(sub: Subsystem, theta_star: float, tol: float = 1e-6) -> 
     )
     return BracketReport(
         x_star=x,
-        brackets={"g": g0, "[f,g]": b1, "[g,[f,g]]": b2, "[f,[g,[f,g]]]": b3,
-                  "[f,[f,g]]": ffg, "f": f0},
+        brackets={
+            "g": g0,
+            "[f,g]": b1,
+            "[g,[f,g]]": b2,
+            "[f,[g,[f,g]]]": b3,
+            "[f,[f,g]]": ffg,
+            "f": f0,
+        },
         larc_singular_values=sv,
         larc=larc,
         sussmann_residual=sus,
@@ -348,4 +354,3 @@ def concurrent_singular_set(sub: Subsystem, theta2s, n: int = 361) -> np.ndarray
             elif fa * fb < 0:
                 pts.append((t2, brentq(cross, a, b, xtol=1e-14)))
     return np.array(pts, float).reshape(-1, 2)
-

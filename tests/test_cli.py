@@ -1,0 +1,84 @@
+"""The pin-snake console script, as a user runs it."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from pin_snake.cli import main
+
+EXE = shutil.which("pin-snake")
+
+
+def _run(args: list[str]) -> subprocess.CompletedProcess:
+    cmd = [EXE, *args] if EXE else [sys.executable, "-m", "pin_snake.cli", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+
+
+def test_inspect_example_from_the_issue():
+    r = _run(["inspect", "fixed3", "--free", "joint2", "--lock", "joint3=30", "--json"])
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)  # one JSON object and nothing else on stdout
+    assert abs(out["A"] / 32.8 - 1) < 0.005
+    assert abs(out["alpha_deg"] - (-3.22)) < 0.05
+    assert out["H22"] > 0
+    assert out["moving_mass_kg"] > 0
+    assert out["singular_theta_deg"] == pytest.approx([3.22], abs=1e-6)
+    assert set(out["modulating_max"]) >= {
+        "inertial_H12_over_H22",
+        "centrifugal_f2_over_H22",
+        "gravity_g2_over_H22_per_m",
+    }
+
+
+def test_models_lists_both(capsys):
+    assert main(["models", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [m["name"] for m in out["models"]] == ["fixed3", "hexapod4"]
+    assert main(["models"]) == 0
+    assert "hexapod4" in capsys.readouterr().out
+
+
+def test_inspect_two_free_links(capsys):
+    assert main(["inspect", "hexapod4", "--free", "joint2", "joint3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["A"]) == 2
+    assert out["double_pendulum"]["s"] == -1
+    assert out["concurrent_singular_theta3_deg"] == pytest.approx([7.9936], abs=1e-3)
+
+
+def test_inspect_text(capsys):
+    assert main(["inspect", "fixed3", "--lock", "joint3=30"]) == 0
+    text = capsys.readouterr().out
+    assert "A = 32.8000 s^-2" in text and "alpha = -3.2200 deg" in text
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["inspect", "fixed3", "--free", "joint9"], "has no joint 'joint9'"),
+        (["inspect", "fixed3", "--lock", "joint3=200"], r"200\.0 deg\) is outside its range"),
+        (["inspect", "fixed3", "--lock", "joint3"], "expected JOINT=DEG"),
+        (["inspect", "fixed3", "--lock", "joint3=abc"], "is not a number of degrees"),
+        (["inspect", "nosuch"], "unknown model 'nosuch'"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_value(args, message, capsys):
+    import re
+
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err), err
+
+
+def test_lock_angle_reaches_the_model(capsys):
+    main(["inspect", "fixed3", "--lock", "joint3=0", "--json"])
+    a0 = json.loads(capsys.readouterr().out)["alpha_deg"]
+    main(["inspect", "fixed3", "--lock", "joint3=30", "--json"])
+    a30 = json.loads(capsys.readouterr().out)["alpha_deg"]
+    assert not math.isclose(a0, a30)

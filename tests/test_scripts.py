@@ -1,0 +1,82 @@
+"""Every script in analysis/ and scripts/ runs (short mode), so none rots (STYLE 8)."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import REPO
+
+
+def _load(path):
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_fig3_2(tmp_path):
+    res = _load(REPO / "analysis" / "fig3_2_modulating_coefficients.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
+    assert (tmp_path / "fig3-2.png").stat().st_size > 10_000
+    r = res["joint3_30deg"]
+    assert r["ordering_holds"]
+    assert r["accel_gravity_max"] > 5 * r["accel_inertial_max"] > 5 * r["accel_centrifugal_max"]
+
+
+def test_controllability_script(tmp_path):
+    res = _load(REPO / "analysis" / "controllability_3_3.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
+    assert (tmp_path / "controllability-3-3.png").exists()
+    assert res["fixed3_rank_at_theta2_star"] == 2 and res["larc"]
+    assert res["hexapod4_max_abs_det_on_set"] < 1e-9 * res["hexapod4_median_abs_det"]
+
+
+def test_approximations_script():
+    res = _load(REPO / "analysis" / "approximations_ch3.py").main(["--quick"])
+    assert res["pendulum"]["gravity_term_rel_error"] < 1e-12
+    assert 0 < res["pendulum"]["accel_max_rel_error"] < 0.2
+    assert res["double_pendulum"]["mass_matrix_rel_error"] < 1e-12
+    assert all(math.isfinite(v) for v in res["double_pendulum"]["params"].values())
+
+
+def test_generate_models_check():
+    """The committed models are what the generator (with the calibration) produces."""
+    r = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "generate_models.py"), "--check"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "alpha = -3.220000 deg" in r.stdout
+
+
+@pytest.mark.parametrize("name", ["bench_dynamics.py"])
+def test_benchmarks_run_quick(name):
+    r = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / name), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "ratio" in r.stdout
+
+
+def test_readme_model_table_is_generated():
+    """The README's parameter table is the output of scripts/model_table.py."""
+    r = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "model_table.py")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() in (REPO / "README.md").read_text()

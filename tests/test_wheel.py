@@ -1,0 +1,76 @@
+"""The models travel as package data: a built wheel, installed into a fresh venv, loads both.
+
+Marked ``wheel`` (deselect locally with ``-m 'not wheel'``); CI runs it.  The venv sees the
+machine's site-packages for the heavy dependencies (pin and friends) but installs pin-snake
+itself only from the wheel, and the test checks that the import comes from the venv.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+import venv
+
+import pytest
+
+from .conftest import REPO
+
+pytestmark = pytest.mark.wheel
+
+
+def test_wheel_installs_and_loads_both_models(tmp_path):
+    dist = tmp_path / "dist"
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-w",
+            str(dist),
+            str(REPO),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    wheels = list(dist.glob("pin_snake-*.whl"))
+    assert len(wheels) == 1
+    env_dir = tmp_path / "venv"
+    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
+    py = env_dir / "bin" / "python"
+    r = subprocess.run(
+        [str(py), "-m", "pip", "install", "--no-deps", "--no-index", str(wheels[0])],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    code = textwrap.dedent(
+        """
+        import json, math, sys
+        import pin_snake as ps
+        out = {"file": ps.__file__}
+        for name in ("fixed3", "hexapod4"):
+            arm = ps.load(name)
+            out[name] = [arm.source, len(arm.passive_joints)]
+        sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
+        out["A"] = sub.pendulum().A
+        print(json.dumps(out))
+        """
+    )
+    r = subprocess.run(
+        [str(py), "-I", "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    import json
+
+    out = json.loads(r.stdout)
+    assert out["file"].startswith(str(env_dir)), out["file"]
+    assert out["fixed3"][0].startswith(str(env_dir)) and out["fixed3"][1] == 2
+    assert out["hexapod4"][0].startswith(str(env_dir)) and out["hexapod4"][1] == 3
+    assert abs(out["A"] - 32.8) < 1e-6
