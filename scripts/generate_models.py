@@ -10,6 +10,8 @@ calibration solves the lengths of links 2 and 3 for that.
     python scripts/generate_models.py            # calibrate fixed3, write both models
     python scripts/generate_models.py --check    # exit 1 if the committed files differ
     python scripts/generate_models.py --out DIR  # write elsewhere
+    python scripts/generate_models.py --spec my_arm.json --out DIR   # any arm, from its
+                                                  # parameter file (see urdf/hexapod4.json)
 """
 
 from __future__ import annotations
@@ -115,7 +117,17 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", type=Path, default=REPO / "urdf", help="output folder")
     parser.add_argument("--check", action="store_true", help="compare with the files in --out")
+    parser.add_argument("--spec", type=Path, help="generate this parameter file's arm only")
     args = parser.parse_args(argv)
+    if args.spec is not None:
+        spec = ArmSpec.from_json(args.spec.read_text())
+        print(
+            f"{spec.name}: porthole fit {porthole_margin(spec):.3f} (<= 1 passes), "
+            f"reach {deployed_reach(spec):.3f} m"
+        )
+        for path in write_model(spec, args.out):
+            print(f"wrote {path}")
+        return 0
 
     cal = calibrate_fixed3(nominal_fixed3())
     if not cal.success:

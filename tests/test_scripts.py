@@ -80,3 +80,31 @@ def test_readme_model_table_is_generated():
     )
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() in (REPO / "README.md").read_text()
+
+
+def test_generate_any_arm_from_a_parameter_file(tmp_path):
+    import json
+
+    import pin_snake as ps
+
+    d = json.loads((REPO / "urdf" / "hexapod4.json").read_text())
+    d["name"] = "mine"
+    d["payload"] = None
+    (tmp_path / "mine.json").write_text(json.dumps(d))
+    out = tmp_path / "models"
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "scripts" / "generate_models.py"),
+            "--spec",
+            str(tmp_path / "mine.json"),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    arm = ps.load(out / "mine.urdf")
+    assert arm.name == "mine" and len(arm.passive_joints) == 3

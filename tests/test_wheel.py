@@ -1,16 +1,21 @@
 """The models travel as package data: a built wheel, installed into a fresh venv, loads both.
 
-Marked ``wheel`` (deselect locally with ``-m 'not wheel'``); CI runs it.  The venv sees the
-machine's site-packages for the heavy dependencies (pin and friends) but installs pin-snake
-itself only from the wheel, and the test checks that the import comes from the venv.
+Marked ``wheel`` (deselect locally with ``-m 'not wheel'``); CI runs it.  The venv reaches the
+running environment's site-packages for the heavy dependencies (pin and friends, through a
+``.pth`` that calls ``site.addsitedir``, so nested ``.pth`` files such as cmeel's are honoured)
+but installs pin-snake itself only from the wheel, and the test checks that the import comes
+from the venv.
 """
 
 from __future__ import annotations
 
+import site
 import subprocess
 import sys
+import sysconfig
 import textwrap
 import venv
+from pathlib import Path
 
 import pytest
 
@@ -41,8 +46,17 @@ def test_wheel_installs_and_loads_both_models(tmp_path):
     wheels = list(dist.glob("pin_snake-*.whl"))
     assert len(wheels) == 1
     env_dir = tmp_path / "venv"
-    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
+    venv.EnvBuilder(system_site_packages=False, with_pip=True).create(env_dir)
     py = env_dir / "bin" / "python"
+    purelib = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    here = [sysconfig.get_paths()["purelib"], *site.getsitepackages()]
+    lines = [f"import site; site.addsitedir({d!r})" for d in dict.fromkeys(here)]
+    (Path(purelib) / "zz_pin_snake_test_deps.pth").write_text("\n".join(lines) + "\n")
     r = subprocess.run(
         [str(py), "-m", "pip", "install", "--no-deps", "--no-index", str(wheels[0])],
         capture_output=True,
