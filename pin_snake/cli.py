@@ -2,6 +2,8 @@
 
     pin-snake models [--json]
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
+    pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]
+    pin-snake simulate --A 32.8 --alpha -3.22 --tilt DEG [...]      (the approximate model)
 
 Angles on the command line and in reports are in degrees (fields end in ``_deg``); ``--json``
 prints one JSON object on stdout and nothing else there.
@@ -21,6 +23,8 @@ from .analysis.controllability import concurrent_singular_set, singular_free_ang
 from .dynamics import modulating_report
 from .errors import PinSnakeError, RangeError
 from .model import DEFAULT_MODEL, EMBEDDED_MODELS, load
+from .simulate import Effects, simulate
+from .trajectory import RampHoldTilt
 
 __all__ = ["main", "build_parser"]
 
@@ -184,6 +188,113 @@ def cmd_inspect(args) -> int:
     return 0
 
 
+def cmd_simulate(args) -> int:
+    from .approximate import ModulatedPendulum
+
+    if args.ideal and args.seed is not None:
+        raise RangeError("--seed draws the plant error and noise, which --ideal switches off")
+    effects = Effects.ideal() if args.ideal else Effects(seed=args.seed or 0)
+    if args.viscous is not None:
+        from dataclasses import replace
+
+        effects = replace(effects, viscous=args.viscous)
+    theta0 = [math.radians(x) for x in (args.theta0 or [])]
+    phi0 = math.radians(args.tilt)
+    gamma = math.radians(args.gamma)
+    if args.A is not None or args.alpha is not None:
+        if args.model is not None:
+            raise RangeError(
+                "give either MODEL or --A/--alpha (the approximate pendulum), not both"
+            )
+        if args.A is None or args.alpha is None:
+            raise RangeError("the approximate pendulum needs both --A (s^-2) and --alpha (deg)")
+        model = ModulatedPendulum(A=args.A, alpha=math.radians(args.alpha), inertia=args.inertia)
+        n_tilt = 1
+        if not args.ideal and args.viscous is None:
+            effects = Effects.ideal()
+        free = ["theta"]
+    else:
+        if args.model is None:
+            raise RangeError(
+                "give an embedded model (fixed3, hexapod4), a URDF path, or --A/--alpha"
+            )
+        arm = load(args.model)
+        locked = _parse_locks(args.lock)
+        free = list(args.free) if args.free else [arm.passive_joints[0]]
+        model = arm.subsystem(free=free, locked=locked)
+        n_tilt = model.n_tilt
+    traj = RampHoldTilt(phi0, args.ramp, args.hold, gamma=gamma, n_tilt=n_tilt)
+    t_final = args.t_final if args.t_final is not None else traj.duration + 1.0
+    target = [math.radians(x) for x in args.target] if args.target else None
+    res = simulate(
+        model,
+        traj,
+        t_final,
+        theta0=theta0 or None,
+        effects=effects,
+        dt=args.dt,
+        lam=args.lam,
+        servo=args.servo,
+        lock_at_rest=args.lock_at_rest,
+        lock_after=args.lock_after if args.lock_after is not None else args.ramp,
+        target=target,
+    )
+    summ = res.summary()
+    tol = math.radians(0.1)
+    settle = {}
+    for k, j in enumerate(free):
+        x = res.joint(j)
+        settle[j] = res.settle_time(j, target[k] if target else float(x[-1]), tol)
+    out = {
+        "model": res.meta["model"],
+        "free": free,
+        "final_theta_deg": {j: summ["final_theta_deg"][j] for j in free}
+        if set(free) <= set(summ["final_theta_deg"])
+        else summ["final_theta_deg"],
+        "max_tilt_deg": summ["max_tilt_deg"],
+        "settle_time_s": settle,
+        "saturated": summ["saturated"],
+        "max_tilt_torque_Nm": summ["max_tilt_torque_Nm"],
+        "kinetic_energy_lost_J": summ["kinetic_energy_lost_J"],
+        "events": summ["events"],
+        "final_error_deg": summ["phases"][0].get("error_deg") if summ["phases"] else None,
+        "t_final_s": t_final,
+        "wall_time_s": res.meta["wall_time_s"],
+    }
+    if args.out:
+        out["out"] = str(res.save(args.out))
+    if args.csv:
+        out["csv"] = str(res.to_csv(args.csv))
+    counts: dict[str, int] = {}
+    for e in res.events:
+        counts[e["kind"]] = counts.get(e["kind"], 0) + 1
+    lines = [
+        f"{out['model']}: {t_final:g} s simulated in {out['wall_time_s']:.2f} s, "
+        f"free {', '.join(free)}\n"
+    ]
+    for k, j in enumerate(free):
+        err = f", error {out['final_error_deg'][k]:+.3f} deg" if out["final_error_deg"] else ""
+        ref = "the target" if target else "its final angle"
+        when = (
+            f"settled within 0.1 deg of {ref} after {settle[j]:.3f} s"
+            if math.isfinite(settle[j])
+            else f"not within 0.1 deg of {ref} at the end"
+        )
+        lines.append(f"  {j}: final {out['final_theta_deg'][j]:.3f} deg{err}, {when}\n")
+    lines.append(
+        f"  max tilt {out['max_tilt_deg']:.3f} deg, max tilt torque "
+        f"{out['max_tilt_torque_Nm']:.3f} N m, saturated: {out['saturated']}\n"
+    )
+    lines.append(
+        "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
+    )
+    for key in ("out", "csv"):
+        if key in out:
+            lines.append(f"  wrote {out[key]}\n")
+    _emit(out, args.json, "".join(lines))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pin-snake",
@@ -202,6 +313,55 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of braked joints")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_inspect)
+    p = sp.add_parser(
+        "simulate",
+        help="one move on the actual system: tilt to --tilt along --gamma, hold, return",
+        description="Simulate one move on the actual system (exact model, brakes, friction, "
+        "hose, sensors, drive limits). The tilt follows a quintic ramp to --tilt about the axis "
+        "at --gamma, holds for --hold seconds and returns; with --lock-at-rest the free link's "
+        "brake engages where its velocity crosses zero (4.1.4).",
+    )
+    p.add_argument("model", nargs="?", help="embedded model or URDF path (or use --A/--alpha)")
+    p.add_argument("--free", nargs="+", metavar="J", help="joints to release (default joint2)")
+    p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of braked joints")
+    p.add_argument("--theta0", nargs="+", type=float, metavar="DEG", help="initial free angles")
+    p.add_argument("--tilt", type=float, required=True, metavar="DEG", help="tilt amplitude")
+    p.add_argument(
+        "--gamma",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="tilt axis in link 1's plane (hexapod; fixed axis: 0 or 180)",
+    )
+    p.add_argument("--ramp", type=float, default=0.5, metavar="S", help="ramp duration")
+    p.add_argument("--hold", type=float, default=4.0, metavar="S", help="hold duration")
+    p.add_argument(
+        "--t-final", type=float, metavar="S", help="simulated time (default: profile + 1 s)"
+    )
+    p.add_argument(
+        "--target",
+        nargs="+",
+        type=float,
+        metavar="DEG",
+        help="target angle(s): final error, settle time against it",
+    )
+    p.add_argument("--lock-at-rest", action="store_true", help="brake at the first zero velocity")
+    p.add_argument(
+        "--lock-after", type=float, metavar="S", help="arm the lock after (default --ramp)"
+    )
+    p.add_argument("--ideal", action="store_true", help="no unmodelled effects")
+    p.add_argument("--viscous", type=float, metavar="NMS", help="viscous friction b_v [N m s]")
+    p.add_argument("--seed", type=int, help="seed of the plant error and sensor noise")
+    p.add_argument("--servo", choices=("digital", "ideal"), default="digital")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period")
+    p.add_argument("--lam", type=float, default=100.0, help="servo gain lambda [1/s]")
+    p.add_argument("--A", type=float, help="approximate pendulum: A [s^-2]")
+    p.add_argument("--alpha", type=float, help="approximate pendulum: alpha [deg]")
+    p.add_argument("--inertia", type=float, help="approximate pendulum: inertia [kg m^2]")
+    p.add_argument("--out", metavar="FILE.npz", help="save the result")
+    p.add_argument("--csv", metavar="FILE.csv", help="export the result as CSV")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_simulate)
     return parser
 
 

@@ -82,3 +82,83 @@ def test_lock_angle_reaches_the_model(capsys):
     main(["inspect", "fixed3", "--lock", "joint3=30", "--json"])
     a30 = json.loads(capsys.readouterr().out)["alpha_deg"]
     assert not math.isclose(a0, a30)
+
+
+def test_simulate_both_models_and_the_pendulum(tmp_path):
+    out = tmp_path / "r.npz"
+    r = _run(
+        [
+            "simulate",
+            "fixed3",
+            "--free",
+            "joint2",
+            "--lock",
+            "joint3=30",
+            "--theta0",
+            "60",
+            "--tilt",
+            "-1.5",
+            "--lock-at-rest",
+            "--json",
+            "--out",
+            str(out),
+        ]
+    )
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert set(d) >= {"final_theta_deg", "max_tilt_deg", "settle_time_s", "events"}
+    assert d["max_tilt_deg"] == pytest.approx(1.5, abs=0.01)
+    assert any(e["kind"] == "brake_engage" for e in d["events"])
+    assert 0 <= d["final_theta_deg"]["joint2"] < 60
+    from pin_snake.simulate import SimulationResult
+
+    assert SimulationResult.load(out).passive_joints == ("joint2", "joint3")
+    r = _run(
+        [
+            "simulate",
+            "hexapod4",
+            "--free",
+            "joint2",
+            "--theta0",
+            "0",
+            "--tilt",
+            "-1",
+            "--gamma",
+            "24.72",
+            "--lock-at-rest",
+            "--hold",
+            "6",
+            "--json",
+            "--ideal",
+        ]
+    )
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["final_theta_deg"]["joint2"] == pytest.approx(60, abs=5)
+    r = _run(
+        [
+            "simulate",
+            "--A",
+            "32.8",
+            "--alpha",
+            "-3.22",
+            "--theta0",
+            "20",
+            "--tilt",
+            "-1",
+            "--lock-at-rest",
+            "--json",
+        ]
+    )
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert 0 <= d["final_theta_deg"]["theta"] <= 180
+
+
+def test_simulate_bad_input(capsys):
+    assert main(["simulate", "fixed3", "--tilt", "1", "--gamma", "30"]) == 2
+    assert "fixed tilt axis needs gamma = 0 or pi" in capsys.readouterr().err
+    assert main(["simulate", "--A", "32.8", "--tilt", "1"]) == 2
+    assert "needs both --A" in capsys.readouterr().err
+    assert main(["simulate", "fixed3", "--tilt", "1", "--ramp", "0"]) == 2
+    assert "ramp = 0.0 s must be > 0" in capsys.readouterr().err
