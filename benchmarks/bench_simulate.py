@@ -27,7 +27,6 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 import pin_snake as ps
-import pin_snake.simulate
 from pin_snake.simulate import simulate
 from pin_snake.trajectory import RampHoldTilt
 
@@ -84,7 +83,7 @@ def main(argv=None) -> dict:
     sol = baseline(sub, law, t_final, th0)
     w_base = time.perf_counter() - t0
     t0 = time.perf_counter()
-    simulate(sub, controller, t_final, theta0=th0, effects=ps.simulate.Effects.ideal())
+    simulate(sub, controller, t_final, theta0=th0, effects=ps.Effects.ideal())
     w_ideal = time.perf_counter() - t0
     hexa = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
     traj = RampHoldTilt(math.radians(1.0), 0.5, t_final, gamma=0.5, n_tilt=2)

@@ -8,7 +8,8 @@ Layers (a module imports only from those above it in this list):
    Pinocchio, parameters of the approximate models extracted from the model)
 3. ``dynamics`` (modulating coefficients, approximation errors), ``appendix_a`` (the closed
    forms of Appendix A, independent of Pinocchio), ``calibration``
-4. ``analysis`` (controllability)
+4. ``analysis`` (controllability), ``trajectory`` (tilt profiles; pure numpy, usable anywhere
+   above ``errors``), ``simulate`` (the actual system)
 5. ``cli``
 
 Quick tour::
@@ -23,6 +24,7 @@ Quick tour::
 from .approximate import G0, ModulatedDoublePendulum, ModulatedPendulum
 from .errors import GeometryError, JointNameError, ModelError, PinSnakeError, RangeError
 from .model import DEFAULT_MODEL, EMBEDDED_MODELS, Arm, Subsystem, embedded_models, load
+from .simulate import Effects, SimulationResult, simulate
 
 __version__ = "0.1.0"
 
@@ -41,5 +43,8 @@ __all__ = [
     "GeometryError",
     "embedded_models",
     "load",
+    "Effects",
+    "SimulationResult",
+    "simulate",
     "__version__",
 ]

@@ -58,7 +58,7 @@ def test_generate_models_check():
     assert "alpha = -3.220000 deg" in r.stdout
 
 
-@pytest.mark.parametrize("name", ["bench_dynamics.py"])
+@pytest.mark.parametrize("name", ["bench_dynamics.py", "bench_simulate.py"])
 def test_benchmarks_run_quick(name):
     r = subprocess.run(
         [sys.executable, str(REPO / "benchmarks" / name), "--quick"],
@@ -108,3 +108,17 @@ def test_generate_any_arm_from_a_parameter_file(tmp_path):
     assert r.returncode == 0, r.stderr
     arm = ps.load(out / "mine.urdf")
     assert arm.name == "mine" and len(arm.passive_joints) == 3
+
+
+def test_readme_python_blocks_run(tmp_path, monkeypatch):
+    """Every ```python block of the README runs, in order, in one namespace."""
+    import re
+
+    text = (REPO / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 3
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    for b in blocks:
+        exec(compile(b, "README.md", "exec"), ns)  # noqa: S102
+    assert (tmp_path / "out" / "run.npz").exists()
