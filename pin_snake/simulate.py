@@ -21,7 +21,7 @@ What it simulates
   end stops (plastic impacts).
 * The plant may differ from the model the controller uses (masses and centres of mass off by
   a given fraction, seeded).  The controller sees only quantized encoder angles (1000 counts
-  per revolution on the passive joints, 1000 x 4 x 100 on the tilt motors), a noisy tilt sensor,
+  per revolution on the passive joints, 2500 x 4 x 100 on the tilt motors), a noisy tilt sensor,
   and velocities estimated by a low-pass filtered difference of those.
 
 With ``servo="ideal"`` the tilt instead follows the error dynamics of (D.1) exactly and
@@ -94,8 +94,9 @@ class Effects:
             (seeded, uniform in +-mass_error per body).
         com_error: the plant's centres of mass are scaled by up to 1 +- com_error (seeded).
         encoder_counts: counts per revolution of the passive joints' encoders (None: exact).
-        tilt_encoder_counts: counts per revolution of the tilt joints: 1000 lines read in
-            quadrature (x4) on the motor, through the 100:1 harmonic drive.
+        tilt_encoder_counts: counts per revolution of the tilt joints: the 2500-line encoder
+            usual on an AC servo of the prototypes' kind, read in quadrature (x4), through the
+            100:1 harmonic drive (the thesis gives 1000 pulses/rev only for the joints).
         tilt_noise: standard deviation of the tilt sensor's noise [rad].
         velocity_cutoff: cutoff of the velocity estimator's low-pass filter [Hz] (None: the
             controller is given the exact velocities).
@@ -111,7 +112,7 @@ class Effects:
     mass_error: float = 0.05
     com_error: float = 0.05
     encoder_counts: int | None = 1000
-    tilt_encoder_counts: int | None = 400_000
+    tilt_encoder_counts: int | None = 1_000_000
     tilt_noise: float = math.radians(0.01)
     velocity_cutoff: float | None = 20.0
     seed: int = 0
