@@ -4,6 +4,8 @@
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]
     pin-snake simulate --A 32.8 --alpha -3.22 --tilt DEG [...]      (the approximate model)
+    pin-snake plan {sigmoid,sinusoid} (MODEL --free J | --A S-2 --alpha DEG) --theta0 DEG
+                   --thetaf DEG --tf S [--eta E1 E2] [--json]
 
 Angles on the command line and in reports are in degrees (fields end in ``_deg``); ``--json``
 prints one JSON object on stdout and nothing else there.
@@ -295,6 +297,74 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _planning_model(args):
+    from .approximate import ModulatedPendulum
+
+    if args.A is not None or args.alpha is not None:
+        if args.model is not None:
+            raise RangeError(
+                "give either MODEL or --A/--alpha (the approximate pendulum), not both"
+            )
+        if args.A is None or args.alpha is None:
+            raise RangeError("the approximate pendulum needs both --A (s^-2) and --alpha (deg)")
+        return ModulatedPendulum(A=args.A, alpha=math.radians(args.alpha), inertia=args.inertia)
+    if args.model is None:
+        raise RangeError("give an embedded model (fixed3, hexapod4), a URDF path, or --A/--alpha")
+    arm = load(args.model)
+    free = list(args.free) if args.free else [arm.passive_joints[0]]
+    return arm.subsystem(free=free, locked=_parse_locks(args.lock))
+
+
+def cmd_plan(args) -> int:
+    from .planning import plan_sigmoid, plan_sinusoid
+
+    model = _planning_model(args)
+    th0, thf = math.radians(args.theta0), math.radians(args.thetaf)
+    common = dict(
+        friction=args.friction,
+        gamma=math.radians(args.gamma),
+        max_tilt=None if args.max_tilt is None else math.radians(args.max_tilt),
+    )
+    if args.kind == "sigmoid":
+        if args.tf is None:
+            raise RangeError("plan sigmoid needs --tf (seconds)")
+        plan = plan_sigmoid(model, th0, thf, args.tf, tuple(args.eta), **common)
+    else:
+        tf1 = args.tf1 if args.tf1 is not None else (args.tf / 2 if args.tf else None)
+        tf2 = args.tf2 if args.tf2 is not None else args.tf
+        if tf1 is None or tf2 is None:
+            raise RangeError("plan sinusoid needs --tf1 and --tf2 (or --tf, split in half)")
+        plan = plan_sinusoid(model, th0, thf, tf1, tf2, **common)
+    out = plan.summary()
+    if args.replay and plan.success:
+        from .model import Subsystem
+        from .simulate import Effects
+
+        if isinstance(model, Subsystem):
+            res = simulate(model, plan, plan.duration, theta0=th0, effects=Effects.ideal())
+            j = model.free_joints[0]
+            out["replay_final_deg"] = math.degrees(float(res.joint(j)[-1]))
+            out["replay_error_deg"] = out["replay_final_deg"] - args.thetaf
+    lines = [
+        f"{args.kind} plan on {plan.model}: {args.theta0:g} -> {args.thetaf:g} deg\n",
+        f"  success: {plan.success} ({plan.message})\n",
+        "  "
+        + ", ".join(
+            f"{k} = {v:.4f}" for k, v in out.items() if k.endswith("_deg") and k.startswith("phi")
+        )
+        + "\n",
+        f"  max tilt {out['max_tilt_deg']:.4f} deg, solved in {out['solve_ms']:.2f} ms "
+        f"({plan.iterations} shooting integrations)\n",
+    ]
+    if "replay_error_deg" in out:
+        lines.append(
+            f"  replayed on the nominal arm: lands at {out['replay_final_deg']:.4f} deg "
+            f"(error {out['replay_error_deg']:+.4f} deg)\n"
+        )
+    _emit(out, args.json, "".join(lines))
+    return 0 if plan.success else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pin-snake",
@@ -362,6 +432,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", metavar="FILE.csv", help="export the result as CSV")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_simulate)
+    p = sp.add_parser("plan", help="feed-forward tilt plans of Ch. 4 (sigmoid, sinusoid)")
+    p.add_argument("kind", choices=("sigmoid", "sinusoid"))
+    p.add_argument("model", nargs="?", help="embedded model or URDF path (or use --A/--alpha)")
+    p.add_argument("--free", nargs="+", metavar="J", help="the free joint (default joint2)")
+    p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of braked joints")
+    p.add_argument("--A", type=float, help="approximate pendulum: A [s^-2]")
+    p.add_argument("--alpha", type=float, help="approximate pendulum: alpha [deg]")
+    p.add_argument("--inertia", type=float, help="approximate pendulum: inertia [kg m^2]")
+    p.add_argument("--theta0", type=float, required=True, metavar="DEG")
+    p.add_argument("--thetaf", type=float, required=True, metavar="DEG")
+    p.add_argument("--tf", type=float, metavar="S", help="duration")
+    p.add_argument("--eta", type=float, nargs=2, default=(0.33, 0.67), metavar=("E1", "E2"))
+    p.add_argument("--tf1", type=float, metavar="S", help="sinusoid: end of the first lobe")
+    p.add_argument("--tf2", type=float, metavar="S", help="sinusoid: end of the second lobe")
+    p.add_argument("--friction", type=float, default=0.0, metavar="NMS", help="b_v [N m s]")
+    p.add_argument("--gamma", type=float, default=0.0, metavar="DEG", help="tilt axis")
+    p.add_argument("--max-tilt", type=float, metavar="DEG", help="bound on max |phi|")
+    p.add_argument("--replay", action="store_true", help="replay on the nominal arm")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_plan)
     return parser
 
 

@@ -1,4 +1,5 @@
-"""Tilt trajectories: the quintic sigmoid (4.8) and a ramp-hold-return profile.
+"""Tilt trajectories: the quintic sigmoid (4.8), the three-segment sigmoid (4.9), the sin^3
+tilt (4.10)-(4.11), the quintic patch (5.17)-(5.23) and a ramp-hold-return profile.
 
 Pure numpy, below the planners and the simulator.  A trajectory has ``phi(t)``, ``dphi(t)``,
 ``ddphi(t)`` (arrays of shape (n_tilt,) for the hexapod, floats for the fixed axis) and a
@@ -14,7 +15,14 @@ import numpy as np
 
 from .errors import RangeError
 
-__all__ = ["smoothstep", "RampHoldTilt"]
+__all__ = [
+    "smoothstep",
+    "RampHoldTilt",
+    "SigmoidTilt",
+    "SinusoidTilt",
+    "quintic_patch",
+    "QuinticPatch",
+]
 
 
 def _smooth(s: float) -> tuple[float, float, float]:
@@ -104,3 +112,228 @@ class RampHoldTilt:
 
     def ddphi(self, t):
         return self._dir(self._scalar(t)[2])
+
+
+def _check_time(name: str, value: float) -> float:
+    v = float(value)
+    if not (v > 0 and math.isfinite(v)):
+        raise RangeError(f"{name} = {value!r} s must be > 0")
+    return v
+
+
+class _LinearTilt:
+    """phi(t) = phi_a a(t) + phi_b b(t) for subclasses that define ``basis(t)``."""
+
+    phi_a: float
+    phi_b: float
+    direction: np.ndarray | None
+
+    def basis(self, t: float):
+        raise NotImplementedError
+
+    def _scalar(self, t):
+        (a, da, dda), (b, db, ddb) = self.basis(float(t))
+        pa, pb = self.phi_a, self.phi_b
+        return pa * a + pb * b, pa * da + pb * db, pa * dda + pb * ddb
+
+    def _out(self, x):
+        if self.direction is None:
+            return np.array([x])
+        return x * self.direction
+
+    def evaluate(self, t):
+        """(phi, dphi, ddphi) at t, each of shape (1,) or (2,) with a direction."""
+        p, dp, ddp = self._scalar(t)
+        return self._out(p), self._out(dp), self._out(ddp)
+
+    def phi(self, t):
+        return self._out(self._scalar(t)[0])
+
+    def dphi(self, t):
+        return self._out(self._scalar(t)[1])
+
+    def ddphi(self, t):
+        return self._out(self._scalar(t)[2])
+
+    def max_abs(self) -> float:
+        """max |phi| [rad]: the larger of |phi_a| and |phi_b| (each segment is monotone)."""
+        return max(abs(self.phi_a), abs(self.phi_b))
+
+
+class SigmoidTilt(_LinearTilt):
+    """The three-segment sigmoid tilt of (4.9): phi goes 0 -> phi_a on [0, eta1 tf], phi_a ->
+    phi_b on [eta1 tf, eta2 tf], phi_b -> 0 on [eta2 tf, tf], each by the quintic (4.8), so
+    phi is C2 with zero rate and acceleration at 0, eta1 tf, eta2 tf and tf.
+
+    phi(t) = phi_a a(t) + phi_b b(t) is linear in the parameters; :meth:`basis` gives a, b and
+    their derivatives.  For the hexapod the tilt is along ``direction`` (a unit 2-vector:
+    phi_x, phi_y = phi(t) * direction).
+
+    Attributes:
+        phi_a, phi_b: peak and trough [rad]; tf: duration [s]; eta1, eta2: switching fractions,
+        0 < eta1 < eta2 < 1.
+    """
+
+    def __init__(
+        self,
+        phi_a: float,
+        phi_b: float,
+        tf: float,
+        eta1: float = 0.33,
+        eta2: float = 0.67,
+        direction=None,
+    ):
+        self.tf = _check_time("tf", tf)
+        e1, e2 = float(eta1), float(eta2)
+        if not 0.0 < e1 < e2 < 1.0:
+            raise RangeError(f"eta = ({eta1!r}, {eta2!r}) must satisfy 0 < eta1 < eta2 < 1")
+        self.eta1, self.eta2 = e1, e2
+        self.phi_a, self.phi_b = float(phi_a), float(phi_b)
+        self.direction = None if direction is None else np.asarray(direction, float)
+
+    @property
+    def duration(self) -> float:
+        return self.tf
+
+    @property
+    def breakpoints(self) -> tuple[float, float]:
+        return self.eta1 * self.tf, self.eta2 * self.tf
+
+    def basis(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """((a, a', a''), (b, b', b'')) at t, with phi = phi_a a + phi_b b."""
+        t1, t2 = self.breakpoints
+        tf = self.tf
+        if t <= 0.0 or t >= tf:
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        if t <= t1:
+            p, dp, ddp = _smooth(t / t1)
+            return (p, dp / t1, ddp / t1**2), (0.0, 0.0, 0.0)
+        if t <= t2:
+            d = t2 - t1
+            p, dp, ddp = _smooth((t2 - t) / d)
+            return (p, -dp / d, ddp / d**2), (1.0 - p, dp / d, -ddp / d**2)
+        d = tf - t2
+        p, dp, ddp = _smooth((tf - t) / d)
+        return (0.0, 0.0, 0.0), (p, -dp / d, ddp / d**2)
+
+    def basis_array(self, t: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`basis`: shape (6, len(t)) rows a, a', a'', b, b', b''."""
+        t = np.asarray(t, float)
+        t1, t2 = self.breakpoints
+        tf = self.tf
+        out = np.zeros((6, t.size))
+        s1 = (t > 0) & (t <= t1)
+        s2 = (t > t1) & (t <= t2)
+        s3 = (t > t2) & (t < tf)
+        p, dp, ddp = smoothstep(t[s1] / t1)
+        out[0, s1], out[1, s1], out[2, s1] = p, dp / t1, ddp / t1**2
+        d = t2 - t1
+        p, dp, ddp = smoothstep((t2 - t[s2]) / d)
+        out[0, s2], out[1, s2], out[2, s2] = p, -dp / d, ddp / d**2
+        out[3, s2], out[4, s2], out[5, s2] = 1.0 - p, dp / d, -ddp / d**2
+        d = tf - t2
+        p, dp, ddp = smoothstep((tf - t[s3]) / d)
+        out[3, s3], out[4, s3], out[5, s3] = p, -dp / d, ddp / d**2
+        return out
+
+    def reversed(self) -> SigmoidTilt:
+        """phi'(t) = phi(tf - t) (4.1.2): for eta1 = 1 - eta2 its parameters are (phi_b, phi_a)
+        with the same etas; otherwise the etas become (1 - eta2, 1 - eta1)."""
+        return SigmoidTilt(
+            self.phi_b, self.phi_a, self.tf, 1.0 - self.eta2, 1.0 - self.eta1, self.direction
+        )
+
+
+class SinusoidTilt(_LinearTilt):
+    """The sin^3 tilt of Remark 4.1.1, (4.10)-(4.11): phi = phi_a sin^3(w1 t) on [0, tf1],
+    phi_b sin^3(w2 (t - tf1)) on [tf1, tf2], w1 tf1 = pi, w2 (tf2 - tf1) = pi.
+
+    phi, phi' and phi'' vanish at 0, tf1 and tf2, so phi is C2.
+    """
+
+    def __init__(self, phi_a: float, phi_b: float, tf1: float, tf2: float, direction=None):
+        self.tf1 = _check_time("tf1", tf1)
+        self.tf2 = _check_time("tf2", tf2)
+        if not self.tf2 > self.tf1:
+            raise RangeError(f"tf2 = {tf2!r} s must exceed tf1 = {tf1!r} s")
+        self.phi_a, self.phi_b = float(phi_a), float(phi_b)
+        self.direction = None if direction is None else np.asarray(direction, float)
+
+    @property
+    def duration(self) -> float:
+        return self.tf2
+
+    @staticmethod
+    def _s3(x, w):
+        s, c = math.sin(x), math.cos(x)
+        return s**3, 3 * s * s * c * w, w * w * (6 * s * c * c - 3 * s**3)
+
+    def basis(self, t: float):
+        if t <= 0.0 or t >= self.tf2:
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        if t <= self.tf1:
+            w = math.pi / self.tf1
+            return self._s3(w * t, w), (0.0, 0.0, 0.0)
+        w = math.pi / (self.tf2 - self.tf1)
+        return (0.0, 0.0, 0.0), self._s3(w * (t - self.tf1), w)
+
+    def basis_array(self, t: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`basis`: shape (6, len(t))."""
+        t = np.asarray(t, float)
+        out = np.zeros((6, t.size))
+        for row, sel, w, t0 in (
+            (0, (t > 0) & (t <= self.tf1), math.pi / self.tf1, 0.0),
+            (3, (t > self.tf1) & (t < self.tf2), math.pi / (self.tf2 - self.tf1), self.tf1),
+        ):
+            x = w * (t[sel] - t0)
+            sn, cs = np.sin(x), np.cos(x)
+            out[row, sel] = sn**3
+            out[row + 1, sel] = 3 * sn * sn * cs * w
+            out[row + 2, sel] = w * w * (6 * sn * cs * cs - 3 * sn**3)
+        return out
+
+
+def quintic_patch(phi_c, w_c, a_c, phi_f, w_f, a_f, dt: float) -> np.ndarray:
+    """Coefficients a_0..a_5 of the patch (5.17)-(5.23): phi(t) = sum a_i (t / dt)^i matches
+    (phi_c, w_c, a_c) at t = 0 and (phi_f, w_f, a_f) at t = dt (positions [rad], rates [rad/s],
+    accelerations [rad/s^2])."""
+    dt = _check_time("dt", dt)
+    d = phi_f - phi_c
+    a5 = 6 * d - 3 * (w_f + w_c) * dt + 0.5 * (a_f - a_c) * dt**2
+    a4 = -15 * d + (7 * w_f + 8 * w_c) * dt - 0.5 * (2 * a_f - 3 * a_c) * dt**2
+    a3 = 10 * d - (4 * w_f + 6 * w_c) * dt + 0.5 * (a_f - 3 * a_c) * dt**2
+    return np.array([phi_c, w_c * dt, 0.5 * a_c * dt**2, a3, a4, a5])
+
+
+class QuinticPatch:
+    """A tilt segment given by :func:`quintic_patch`, starting at ``t0``."""
+
+    def __init__(self, start, end, dt: float, t0: float = 0.0):
+        self.coef = quintic_patch(*start, *end, dt)
+        self.dt = float(dt)
+        self.t0 = float(t0)
+
+    @property
+    def duration(self) -> float:
+        return self.dt
+
+    def _scalar(self, t):
+        s = min(max((float(t) - self.t0) / self.dt, 0.0), 1.0)
+        c = self.coef
+        p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
+        dp = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))
+        ddp = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))
+        return p, dp / self.dt, ddp / self.dt**2
+
+    def evaluate(self, t):
+        p, dp, ddp = self._scalar(t)
+        return np.array([p]), np.array([dp]), np.array([ddp])
+
+    def phi(self, t):
+        return np.array([self._scalar(t)[0]])
+
+    def dphi(self, t):
+        return np.array([self._scalar(t)[1]])
+
+    def ddphi(self, t):
+        return np.array([self._scalar(t)[2]])

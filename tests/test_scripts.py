@@ -58,7 +58,7 @@ def test_generate_models_check():
     assert "alpha = -3.220000 deg" in r.stdout
 
 
-@pytest.mark.parametrize("name", ["bench_dynamics.py", "bench_simulate.py"])
+@pytest.mark.parametrize("name", ["bench_dynamics.py", "bench_simulate.py", "bench_planning.py"])
 def test_benchmarks_run_quick(name):
     r = subprocess.run(
         [sys.executable, str(REPO / "benchmarks" / name), "--quick"],

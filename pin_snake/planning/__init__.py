@@ -1,0 +1,17 @@
+"""Feed-forward planners of Ch. 4 (sequential deployment so far: the parameterized sigmoid and
+sinusoid of 4.1.2).  Every planner takes an approximate model (``ModulatedPendulum``) or an
+exact ``Subsystem`` through one interface (:mod:`pin_snake.planning.plants`)."""
+
+from .plan import Plan, PlanningError
+from .plants import ExactPlant, PendulumPlant, planning_plant
+from .sigmoid import plan_sigmoid, plan_sinusoid
+
+__all__ = [
+    "Plan",
+    "PlanningError",
+    "ExactPlant",
+    "PendulumPlant",
+    "planning_plant",
+    "plan_sigmoid",
+    "plan_sinusoid",
+]

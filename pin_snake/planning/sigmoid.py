@@ -1,0 +1,329 @@
+"""The parameterized sigmoid and sinusoid planners of 4.1.2.
+
+Fix eta1, eta2 and tf (or tf1, tf2); solve the boundary value problem theta(0) = theta0,
+theta_dot(0) = 0, theta(tf) = theta_f, theta_dot(tf) = 0 for (phi_a, phi_b) by shooting: the
+free link's ODE (3.6) (exact) or (3.9) (pendulum) is integrated by fixed-step RK4 on a grid
+aligned with the segments, and scipy's ``root`` (hybr) solves the two residuals.  The initial
+guess comes from the linear model theta_ddot = A s(t) phi(t), with s(t) = sin(theta(t) + alpha)
+along the quintic guess path (4.8), so it keeps the right signs when g2 changes sign during
+the motion (the case of Fig. 4-5).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.optimize import root
+
+from ..errors import RangeError
+from ..trajectory import SigmoidTilt, SinusoidTilt
+from .plan import Plan, PlanningError
+from .plants import planning_plant
+
+__all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
+
+
+def _check_angle(name, x):
+    v = float(x)
+    if not (0.0 <= v <= math.pi) or not math.isfinite(v):
+        raise RangeError(f"{name} = {x!r} rad ({math.degrees(v):.4g} deg) is outside [0, pi]")
+    return v
+
+
+def _grid(knots, n):
+    """Time grid with ~n steps over [knots[0], knots[-1]], every knot a grid point."""
+    total = knots[-1] - knots[0]
+    pts = [knots[0]]
+    for a, b in zip(knots[:-1], knots[1:], strict=True):
+        k = max(4, int(round(n * (b - a) / total)))
+        pts.extend(np.linspace(a, b, k + 1)[1:].tolist())
+    return np.array(pts)
+
+
+def _tabulate(traj_of, grid):
+    """Basis values (a, a', a'', b, b', b'') at the grid points and step midpoints, as lists."""
+    unit = traj_of((1.0, 1.0))
+    times = np.empty(2 * len(grid) - 1)
+    times[0::2] = grid
+    times[1::2] = 0.5 * (grid[:-1] + grid[1:])
+    return unit.basis_array(times).T.tolist()
+
+
+def shoot(plant, params, grid, table, theta0, keep=False):
+    """Integrate the free link from rest at theta0 under phi = phi_a a(t) + phi_b b(t).
+
+    ``table`` holds the basis at the grid points and midpoints (:func:`_tabulate`).  Fixed-step
+    RK4.  Returns (theta(tf), theta_dot(tf)) and, with ``keep``, the arrays over ``grid``.
+    """
+    pa, pb = float(params[0]), float(params[1])
+    if hasattr(plant, "shoot"):  # the pendulum: phi alone matters, the loop is inlined
+        ths, dths = plant.shoot([pa * r[0] + pb * r[3] for r in table], grid, theta0)
+        if keep:
+            return (ths[-1], dths[-1]), np.array(ths), np.array(dths)
+        return ths[-1], dths[-1]
+    acc = plant.accel
+    tilt = [
+        (pa * a + pb * b, pa * da + pb * db, pa * dda + pb * ddb)
+        for a, da, dda, b, db, ddb in table
+    ]
+    th, dth = theta0, 0.0
+    ths, dths = ([th], [dth]) if keep else (None, None)
+    t0 = grid[0]
+    for i in range(1, len(grid)):
+        t1 = grid[i]
+        h = t1 - t0
+        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
+        hh = 0.5 * h
+        k1 = acc(th, dth, f0[0], f0[1], f0[2])
+        v2 = dth + hh * k1
+        k2 = acc(th + hh * dth, v2, fm[0], fm[1], fm[2])
+        v3 = dth + hh * k2
+        k3 = acc(th + hh * v2, v3, fm[0], fm[1], fm[2])
+        v4 = dth + h * k3
+        k4 = acc(th + h * v3, v4, f1[0], f1[1], f1[2])
+        th = th + h / 6.0 * (dth + 2 * v2 + 2 * v3 + v4)
+        dth = dth + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t0 = t1
+        if keep:
+            ths.append(th)
+            dths.append(dth)
+    if keep:
+        return (th, dth), np.array(ths), np.array(dths)
+    return th, dth
+
+
+def _linear_guess(plant, traj_of, grid, theta0, thetaf):
+    """(phi_a, phi_b) of the linear model theta_ddot = A s(t) phi(t) along the guess (4.8)."""
+    tf = grid[-1]
+    t = np.linspace(0.0, tf, 81)
+    mu = t / tf
+    guess = theta0 + (10 * mu**3 - 15 * mu**4 + 6 * mu**5) * (thetaf - theta0)
+    s = np.sin(guess + plant.offset)
+    basis = traj_of((1.0, 1.0)).basis_array(t)
+    a, b = basis[0], basis[3]
+    w = plant.A * s
+    m = np.array(
+        [
+            [np.trapezoid(w * a, t), np.trapezoid(w * b, t)],
+            [np.trapezoid((tf - t) * w * a, t), np.trapezoid((tf - t) * w * b, t)],
+        ]
+    )
+    rhs = np.array([0.0, thetaf - theta0])
+    jac = np.array([m[1], m[0]])  # d(theta(tf), theta_dot(tf)) / d(phi_a, phi_b), linear model
+    try:
+        x = np.linalg.solve(m, rhs)
+        if np.all(np.isfinite(x)) and np.max(np.abs(x)) < math.radians(30):
+            return x, jac
+    except np.linalg.LinAlgError:
+        pass
+    d = math.copysign(math.radians(1.0), (thetaf - theta0) * (s.mean() or 1.0))
+    return np.array([d, -d]), None
+
+
+def _broyden(fun, x, jac, tol, max_iter=12):
+    """Broyden's method from the linear model's Jacobian; (x, message) or (None, message)."""
+    if jac is None or not np.all(np.isfinite(jac)) or abs(np.linalg.det(jac)) < 1e-300:
+        return None, "no Jacobian"
+    r = fun(x)
+    for _ in range(max_iter):
+        if np.max(np.abs(r)) < tol:
+            return x, "Broyden converged"
+        det = jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]
+        if not det or not math.isfinite(det):
+            return None, "singular Jacobian"
+        dx = (
+            -np.array([jac[1, 1] * r[0] - jac[0, 1] * r[1], jac[0, 0] * r[1] - jac[1, 0] * r[0]])
+            / det
+        )
+        x_new = x + dx
+        r_new = fun(x_new)
+        if not np.all(np.isfinite(r_new)):
+            return None, "non-finite residual"
+        jac = jac + np.outer(r_new - r - jac @ dx, dx) / (dx @ dx)
+        x, r = x_new, r_new
+    if np.max(np.abs(r)) < tol:
+        return x, "Broyden converged"
+    return None, "Broyden did not converge"
+
+
+def _solve(
+    plant, traj_of, knots, theta0, thetaf, n_steps, tol, max_tilt, strict, params_of, x0=None
+):
+    t_start = time.perf_counter()
+    if n_steps is None:
+        n_steps = plant.default_steps
+    if int(n_steps) != n_steps or n_steps < 8:
+        raise RangeError(f"n_steps = {n_steps!r} must be an integer >= 8")
+    grid = _grid(knots, int(n_steps))
+    table = _tabulate(traj_of, grid)
+    scale = np.array([1.0, 1.0 / max(1.0, knots[-1])])
+    count = [0]
+    last = {}
+
+    def residual(x):
+        count[0] += 1
+        (th, dth), ths, dths = shoot(plant, x, grid, table, theta0, keep=True)
+        last.update(x=np.array(x, float), ths=ths, dths=dths)
+        return np.array([th - thetaf, dth]) / scale
+
+    jac = None
+    if x0 is None:
+        x0, jac = _linear_guess(plant, traj_of, grid, theta0, thetaf)
+    x, solver_msg = _broyden(
+        residual,
+        np.asarray(x0, float),
+        None if jac is None else jac / scale[:, None],
+        tol / scale.max(),
+    )
+    if x is None:  # fall back on MINPACK's hybrid method
+        sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
+        x, solver_msg = sol.x, sol.message.strip()
+    if "x" in last and np.array_equal(last["x"], x):
+        ths, dths = last["ths"], last["dths"]
+    else:
+        count[0] += 1
+        _, ths, dths = shoot(plant, x, grid, table, theta0, keep=True)
+    res = np.array([ths[-1] - thetaf, dths[-1]])
+    traj = traj_of(x)
+    converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
+    status, message = (
+        0,
+        f"converged: |theta(tf) - theta_f| = {abs(res[0]):.2e} rad, "
+        f"|theta_dot(tf)| = {abs(res[1]):.2e} rad/s",
+    )
+    if not converged:
+        status, message = (
+            1,
+            (
+                f"did not converge ({solver_msg}): residual "
+                f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g})"
+            ),
+        )
+    elif max_tilt is not None and traj.max_abs() > max_tilt:
+        status, message = (
+            2,
+            (
+                f"max |phi| = {math.degrees(traj.max_abs()):.4g} deg exceeds the "
+                f"bound {math.degrees(max_tilt):.4g} deg"
+            ),
+        )
+    plan = Plan(
+        trajectory=traj,
+        params=params_of(x),
+        success=status == 0,
+        status=status,
+        message=message,
+        residual=res,
+        solve_time=time.perf_counter() - t_start,
+        iterations=count[0],
+        t=grid,
+        theta=ths,
+        dtheta=dths,
+        model=plant.describe,
+    )
+    if strict and not plan.success:
+        raise PlanningError(message)
+    return plan
+
+
+def plan_sigmoid(
+    model,
+    theta0: float,
+    thetaf: float,
+    tf: float,
+    eta=(0.33, 0.67),
+    *,
+    friction: float = 0.0,
+    gamma: float = 0.0,
+    max_tilt: float | None = None,
+    n_steps: int | None = None,
+    tol: float = 1e-9,
+    strict: bool = False,
+    x0=None,
+) -> Plan:
+    """The parameterized sigmoid plan (4.9) of 4.1.2 from theta0 to thetaf in tf seconds.
+
+    Args:
+        model: a ModulatedPendulum or a Subsystem with one free joint.
+        theta0, thetaf: joint readings [rad] in [0, pi].
+        tf: duration [s]; eta: (eta1, eta2), 0 < eta1 < eta2 < 1.
+        friction: viscous b_v in the planning model [N m s] (6.1.1 uses 0.2).
+        gamma: tilt axis (hexapod) [rad].
+        max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
+        n_steps: RK4 steps of the shooting integration (default 40 on the pendulum, 60 on the
+            exact model: the parameters then agree with 2000 steps to about 1e-5 deg).
+        tol: tolerance on both boundary residuals.
+        strict: raise PlanningError instead of returning a failed plan.
+        x0: initial (phi_a, phi_b) [rad] (default: the linear guess).
+    """
+    plant = planning_plant(model, friction, gamma)
+    th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
+    probe = SigmoidTilt(0.0, 0.0, tf, *eta)  # validates tf and eta
+    if max_tilt is not None and not max_tilt > 0:
+        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
+    e1, e2 = probe.eta1, probe.eta2
+    direction = plant.direction
+
+    def traj_of(x):
+        return SigmoidTilt(x[0], x[1], probe.tf, e1, e2, direction)
+
+    def params_of(x):
+        return {
+            "phi_a": float(x[0]),
+            "phi_b": float(x[1]),
+            "eta1": e1,
+            "eta2": e2,
+            "tf": probe.tf,
+            "theta0": th0,
+            "thetaf": thf,
+            "gamma": float(gamma),
+            "friction": float(friction),
+        }
+
+    knots = [0.0, e1 * probe.tf, e2 * probe.tf, probe.tf]
+    return _solve(plant, traj_of, knots, th0, thf, n_steps, tol, max_tilt, strict, params_of, x0)
+
+
+def plan_sinusoid(
+    model,
+    theta0: float,
+    thetaf: float,
+    tf1: float,
+    tf2: float,
+    *,
+    friction: float = 0.0,
+    gamma: float = 0.0,
+    max_tilt: float | None = None,
+    n_steps: int | None = None,
+    tol: float = 1e-9,
+    strict: bool = False,
+    x0=None,
+) -> Plan:
+    """The sin^3 plan of Remark 4.1.1, (4.10)-(4.11): phi_a sin^3 on [0, tf1], phi_b sin^3 on
+    [tf1, tf2]; arguments as :func:`plan_sigmoid`."""
+    plant = planning_plant(model, friction, gamma)
+    th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
+    probe = SinusoidTilt(0.0, 0.0, tf1, tf2)
+    if max_tilt is not None and not max_tilt > 0:
+        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
+    direction = plant.direction
+
+    def traj_of(x):
+        return SinusoidTilt(x[0], x[1], probe.tf1, probe.tf2, direction)
+
+    def params_of(x):
+        return {
+            "phi_a": float(x[0]),
+            "phi_b": float(x[1]),
+            "tf1": probe.tf1,
+            "tf2": probe.tf2,
+            "theta0": th0,
+            "thetaf": thf,
+            "gamma": float(gamma),
+            "friction": float(friction),
+        }
+
+    knots = [0.0, probe.tf1, probe.tf2]
+    return _solve(plant, traj_of, knots, th0, thf, n_steps, tol, max_tilt, strict, params_of, x0)

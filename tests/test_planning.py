@@ -1,0 +1,183 @@
+"""Trajectory primitives and the parameterized planners of 4.1.2 (issue: planners, part 1)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pin_snake as ps
+from pin_snake.planning import PlanningError, plan_sigmoid, plan_sinusoid
+from pin_snake.simulate import Effects
+from pin_snake.trajectory import QuinticPatch, SigmoidTilt, SinusoidTilt, quintic_patch
+
+PEND = ps.ModulatedPendulum(A=32.8, alpha=math.radians(-3.22))
+
+
+def _jumps(traj, t):
+    """Largest one-sided differences of phi, phi', phi'' across t (C2 continuity)."""
+    eps = 1e-9
+    a, b = traj.evaluate(t - eps), traj.evaluate(t + eps)
+    return [float(np.abs(x - y).max()) for x, y in zip(a, b, strict=True)]
+
+
+def test_sigmoid_is_c2_with_the_stated_boundary_values():
+    tr = SigmoidTilt(math.radians(1.1), math.radians(-1.51), 4.0, 0.33, 0.67)
+    t1, t2 = tr.breakpoints
+    for t in (t1, t2):
+        assert max(_jumps(tr, t)) < 1e-6
+    np.testing.assert_allclose(tr.evaluate(0.0), [[0.0]] * 3, atol=1e-15)
+    np.testing.assert_allclose(tr.evaluate(4.0), [[0.0]] * 3, atol=1e-15)
+    np.testing.assert_allclose(tr.evaluate(t1), [[math.radians(1.1)], [0.0], [0.0]], atol=1e-12)
+    np.testing.assert_allclose(tr.evaluate(t2), [[math.radians(-1.51)], [0.0], [0.0]], atol=1e-12)
+    # derivatives are the derivatives of phi
+    t = np.linspace(0.01, 3.99, 397)
+    p = np.array([tr.phi(x)[0] for x in t])
+    dp = np.array([tr.dphi(x)[0] for x in t])
+    np.testing.assert_allclose(np.gradient(p, t), dp, atol=2e-4)
+    rev = tr.reversed()
+    for x in t:
+        np.testing.assert_allclose(rev.phi(x), tr.phi(4.0 - x), atol=1e-14)
+
+
+def test_sinusoid_is_c2_and_vanishes_at_its_knots():
+    tr = SinusoidTilt(0.02, -0.03, 1.5, 4.0)
+    assert max(_jumps(tr, 1.5)) < 1e-6
+    for t in (0.0, 1.5, 4.0):
+        np.testing.assert_allclose(tr.evaluate(t), [[0.0]] * 3, atol=1e-12)
+    np.testing.assert_allclose(tr.phi(0.75), [0.02], rtol=1e-12)
+
+
+def test_quintic_patch_matches_both_ends():
+    start, end = (0.01, -0.02, 0.3), (-0.015, 0.01, -0.1)
+    p = QuinticPatch(start, end, 2.5)
+    np.testing.assert_allclose([x[0] for x in p.evaluate(0.0)], start, atol=1e-14)
+    np.testing.assert_allclose([x[0] for x in p.evaluate(2.5)], end, atol=1e-14)
+    # (5.18)-(5.23) against a direct solve of the six conditions
+    dt = 2.5
+    m = np.array(
+        [
+            [1, 0, 0, 0, 0, 0],
+            [0, 1, 0, 0, 0, 0],
+            [0, 0, 2, 0, 0, 0],
+            [1, 1, 1, 1, 1, 1],
+            [0, 1, 2, 3, 4, 5],
+            [0, 0, 2, 6, 12, 20],
+        ],
+        float,
+    )
+    rhs = np.array([start[0], start[1] * dt, start[2] * dt**2, end[0], end[1] * dt, end[2] * dt**2])
+    np.testing.assert_allclose(quintic_patch(*start, *end, dt), np.linalg.solve(m, rhs), atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (dict(tf=0.0), "tf = 0.0 s must be > 0"),
+        (dict(eta=(0.6, 0.4)), "must satisfy 0 < eta1 < eta2 < 1"),
+        (dict(thetaf=4.0), r"thetaf = 4.0 rad .* outside \[0, pi\]"),
+        (dict(max_tilt=-1.0), "max_tilt"),
+    ],
+)
+def test_planner_bad_input(bad, match):
+    args = dict(theta0=0.3, thetaf=0.9, tf=4.0, eta=(0.33, 0.67))
+    args.update(bad)
+    with pytest.raises(ps.RangeError, match=match):
+        plan_sigmoid(
+            PEND,
+            args["theta0"],
+            args["thetaf"],
+            args["tf"],
+            args["eta"],
+            max_tilt=args.get("max_tilt"),
+        )
+
+
+def test_failed_plan_says_so_and_strict_raises():
+    # from the folded position of this model (3.22 deg below the singular angle), two
+    # sigmoid parameters cannot reach 60 deg with small tilts
+    p = plan_sigmoid(PEND, 0.0, math.radians(60), 4.0)
+    assert not p.success and p.status == 1
+    assert "did not converge" in p.message
+    with pytest.raises(PlanningError, match="did not converge"):
+        plan_sigmoid(PEND, 0.0, math.radians(60), 4.0, strict=True)
+    ok = plan_sigmoid(PEND, math.radians(20), math.radians(50), 4.0, max_tilt=math.radians(0.5))
+    assert not ok.success and ok.status == 2 and "exceeds the bound 0.5 deg" in ok.message
+
+
+@pytest.mark.parametrize("th0,thf", [(20, 50), (35, 50), (60, 120), (100, 40)])
+def test_pendulum_plan_meets_its_boundary_conditions(th0, thf):
+    p = plan_sigmoid(PEND, math.radians(th0), math.radians(thf), 4.0)
+    assert p.success, p.message
+    assert abs(p.theta[-1] - math.radians(thf)) < 1e-9 and abs(p.dtheta[-1]) < 1e-9
+    assert p.max_tilt < math.radians(5)
+    # and an independent integration of (3.9) under the plan agrees
+    from scipy.integrate import solve_ivp
+
+    sol = solve_ivp(
+        lambda t, y: [y[1], PEND.acceleration(y[0], y[1], float(p.phi(t)[0]))],
+        (0, 4.0),
+        [math.radians(th0), 0.0],
+        rtol=1e-11,
+        atol=1e-12,
+        max_step=0.01,
+    )
+    assert abs(sol.y[0, -1] - math.radians(thf)) < math.radians(0.01)
+
+
+def test_retraction_uses_swapped_parameters():
+    """eta1 = 1 - eta2: the plan back is (phi_b, phi_a), no recomputation (4.1.2)."""
+    fwd = plan_sigmoid(PEND, math.radians(30), math.radians(70), 4.0, (0.3, 0.7))
+    back = plan_sigmoid(PEND, math.radians(70), math.radians(30), 4.0, (0.3, 0.7))
+    assert fwd.success and back.success
+    assert back.params["phi_a"] == pytest.approx(fwd.params["phi_b"], abs=1e-8)
+    assert back.params["phi_b"] == pytest.approx(fwd.params["phi_a"], abs=1e-8)
+    rev = fwd.trajectory.reversed()
+    assert (rev.phi_a, rev.phi_b, rev.eta1, rev.eta2) == pytest.approx(
+        (fwd.params["phi_b"], fwd.params["phi_a"], 0.3, 0.7)
+    )
+
+
+def test_sinusoid_plan():
+    p = plan_sinusoid(PEND, math.radians(30), math.radians(60), 2.0, 4.0)
+    assert p.success, p.message
+    assert abs(p.theta[-1] - math.radians(60)) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def sub30():
+    return ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
+
+
+@pytest.mark.parametrize("th0,thf", [(20, 50), (60, 120)])
+def test_exact_plan_replayed_on_the_simulator_lands(sub30, th0, thf):
+    """A plan made on the exact model, replayed open loop on the same nominal model without
+    friction, lands within 0.1 deg with |theta_dot| under 0.1 deg/s."""
+    p = plan_sigmoid(sub30, math.radians(th0), math.radians(thf), 4.0)
+    assert p.success, p.message
+    res = ps.simulate(sub30, p, 4.0, theta0=math.radians(th0), effects=Effects.ideal())
+    assert abs(res.joint("joint2")[-1] - math.radians(thf)) < math.radians(0.1)
+    assert abs(res.dq[-1, res.names.index("joint2")]) < math.radians(0.1)
+
+
+def test_pendulum_plan_on_the_exact_model_misses_by_the_approximation(sub30):
+    pend = sub30.pendulum()
+    p = plan_sigmoid(pend, math.radians(20), math.radians(50), 4.0)
+    res = ps.simulate(sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal())
+    miss = abs(res.joint("joint2")[-1] - math.radians(50))
+    assert math.radians(0.01) < miss < math.radians(5)
+
+
+def test_friction_in_the_planning_model(sub30):
+    """6.1.1's setup: b_v = 0.2 N m s in the planning model."""
+    p = plan_sigmoid(sub30, math.radians(20), math.radians(50), 4.0, friction=0.2)
+    assert p.success, p.message
+    res = ps.simulate(
+        sub30,
+        p,
+        4.0,
+        theta0=math.radians(20),
+        effects=Effects(**{**Effects.ideal().__dict__, "viscous": 0.2}),
+    )
+    assert abs(res.joint("joint2")[-1] - math.radians(50)) < math.radians(0.1)
