@@ -181,3 +181,60 @@ def test_friction_in_the_planning_model(sub30):
         effects=Effects(**{**Effects.ideal().__dict__, "viscous": 0.2}),
     )
     assert abs(res.joint("joint2")[-1] - math.radians(50)) < math.radians(0.1)
+
+
+# --- arbitrary tilt axis (4.1.4) --------------------------------------------------------------
+def test_axis_plan_puts_the_equilibrium_at_the_midpoint(hexapod4):
+    from pin_snake.planning import plan_axis
+
+    sub = hexapod4.subsystem(free=["joint3"], locked={"joint2": math.radians(70)})
+    p = plan_axis(sub, math.radians(20), math.radians(100))
+    pend = sub.pendulum()
+    mid = math.radians(60)
+    # the pendulum torque vanishes at the midpoint and is restoring there
+    phi, gamma = sub.tilt_state(np.r_[p.phi_xy, mid])
+    assert abs(pend.acceleration(mid, 0.0, -phi, gamma)) < 1e-9 * pend.A
+    q = np.r_[p.phi_xy, mid + 0.01]
+    acc = sub.free_acceleration(q, np.zeros(3), [0.0, 0.0])[0]
+    assert acc * 0.01 < 0
+    # the exact inversion realises |phi0| and the axis exactly; (4.17)-(4.18) to second order
+    assert phi == pytest.approx(abs(p.phi0), abs=1e-12)
+    assert math.cos(gamma - (p.gamma + math.pi)) == pytest.approx(1.0, abs=1e-12)
+    small = plan_axis(sub, math.radians(20), math.radians(100), exact=False)
+    assert np.abs(small.phi_xy - p.phi_xy).max() < abs(p.phi0) ** 2
+
+
+def test_axis_move_lands_on_the_nominal_arm_6_2_1(hexapod4):
+    """The setup of 6.2.1 (0 -> 90 deg), nominal arm: the move lands within 0.1 deg; the
+    error left is what (4.14) neglects (and the digital servo)."""
+    from pin_snake.deploy import deploy_axis
+
+    d = deploy_axis(hexapod4, "joint2", math.radians(90), effects=Effects.ideal(), max_moves=1)
+    assert d.success, d.message
+    assert abs(d.final_error) < math.radians(0.1)
+    res = d.results[0]
+    assert [e["kind"] for e in res.events if e["kind"].startswith("brake")] == [
+        "brake_release",
+        "brake_engage",
+    ]
+    assert res.max_tilt == pytest.approx(math.radians(1.0), abs=1e-6)
+    # the tilt went back to zero after the lock
+    assert np.abs(res.phi[-1]).max() < 1e-6
+
+
+def test_axis_corrections_approach_from_one_side_on_the_actual_system(hexapod4):
+    from pin_snake.deploy import deploy_axis
+
+    d = deploy_axis(hexapod4, "joint2", math.radians(90), effects=Effects(), max_moves=3)
+    errs = [abs(e) for e in d.errors]
+    assert errs[-1] < errs[0]  # the corrections make progress
+    assert all(e <= 0 for e in d.errors)  # friction only ever leaves it short
+
+
+def test_axis_plan_bad_input(fixed3, hexapod4):
+    from pin_snake.planning import plan_axis
+
+    with pytest.raises(ps.RangeError, match="two tilt joints"):
+        plan_axis(fixed3.subsystem(free=["joint2"]), 0.1, 1.0)
+    with pytest.raises(ps.RangeError, match=r"thetaf = 4.0 rad .* outside \[0, pi\]"):
+        plan_axis(hexapod4.subsystem(free=["joint2"]), 0.1, 4.0)
