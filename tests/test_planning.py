@@ -238,3 +238,50 @@ def test_axis_plan_bad_input(fixed3, hexapod4):
         plan_axis(fixed3.subsystem(free=["joint2"]), 0.1, 1.0)
     with pytest.raises(ps.RangeError, match=r"thetaf = 4.0 rad .* outside \[0, pi\]"):
         plan_axis(hexapod4.subsystem(free=["joint2"]), 0.1, 4.0)
+
+
+# --- concurrent deployment (4.2) ----------------------------------------------------------
+@pytest.fixture(scope="module")
+def hexa23():
+    return ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
+
+
+def test_concurrent_plan_in_phase_setup_of_fig_4_8(hexa23):
+    """Fig. 4-8's setup (0 -> 60, 80 -> 25 deg, 8 s): the plan dips 0.0035 deg below the
+    folded stop of joint 2, so it is reported as leaving the joint range."""
+    from pin_snake.planning import plan_concurrent
+
+    p = plan_concurrent(hexa23, np.radians([0.0, 80.0]), np.radians([60.0, 25.0]), 8.0)
+    assert not p.success and p.status == 2 and "leaves the joint range" in p.message
+    np.testing.assert_allclose(p.theta[-1], np.radians([60.0, 25.0]), atol=1e-8)
+
+
+def test_concurrent_plan_lands_on_the_nominal_arm(hexa23):
+    from pin_snake.planning import plan_concurrent
+
+    q0, qf = np.radians([30.0, 60.0]), np.radians([90.0, 100.0])
+    exact = plan_concurrent(hexa23, q0, qf, 8.0)
+    approx = plan_concurrent(hexa23.double_pendulum(), q0, qf, 8.0)
+    assert exact.success and approx.success, (exact.message, approx.message)
+    np.testing.assert_allclose(exact.theta[-1], qf, atol=1e-8)
+    # small tilts: the small-angle assumption holds a posteriori
+    assert exact.max_tilt < math.radians(1.0)
+    assert exact.params["small_angle_error"] < math.radians(1e-3)
+    # replayed open loop on the nominal arm, the exact plan lands within 0.1 deg
+    res = ps.simulate(hexa23, exact, 8.0, theta0=q0, effects=Effects.ideal())
+    for j, target in zip(("joint2", "joint3"), qf, strict=True):
+        assert abs(res.joint(j)[-1] - target) < math.radians(0.1)
+        assert abs(res.dq[-1, res.names.index(j)]) < math.radians(0.1)
+    # the double pendulum's plan, replayed on the exact arm, misses by its approximation
+    res2 = ps.simulate(hexa23, approx, 8.0, theta0=q0, effects=Effects.ideal())
+    miss = max(abs(res2.joint(j)[-1] - t) for j, t in zip(("joint2", "joint3"), qf, strict=True))
+    assert 0 < miss < math.radians(10)
+
+
+def test_concurrent_plan_reports_failure(hexa23):
+    from pin_snake.planning import plan_concurrent
+
+    with pytest.raises(ps.RangeError, match="two angles"):
+        plan_concurrent(hexa23, [0.0], [1.0, 1.0], 8.0)
+    with pytest.raises(ps.RangeError, match="two free joints"):
+        plan_concurrent(ps.load("hexapod4").subsystem(free=["joint2"]), [0, 0], [1, 1], 8.0)

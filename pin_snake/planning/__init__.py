@@ -1,11 +1,13 @@
 """Feed-forward planners of Ch. 4.
 
-So far: the parameterized sigmoid and sinusoid of 4.1.2 and the arbitrary tilt axis of 4.1.4.
+So far: the parameterized sigmoid and sinusoid of 4.1.2, the arbitrary tilt axis of 4.1.4 and
+the concurrent plan of 4.2.
 Every planner takes an approximate model (``ModulatedPendulum``) or an exact ``Subsystem``
 through one interface (:mod:`pin_snake.planning.plants`).
 """
 
 from .axis import AxisPlan, plan_axis
+from .concurrent import XYSigmoidTilt, plan_concurrent
 from .plan import Plan, PlanningError
 from .plants import ExactPlant, PendulumPlant, planning_plant
 from .sigmoid import plan_sigmoid, plan_sinusoid
@@ -13,6 +15,8 @@ from .sigmoid import plan_sigmoid, plan_sinusoid
 __all__ = [
     "AxisPlan",
     "plan_axis",
+    "XYSigmoidTilt",
+    "plan_concurrent",
     "Plan",
     "PlanningError",
     "ExactPlant",

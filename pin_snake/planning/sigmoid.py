@@ -130,13 +130,21 @@ def _broyden(fun, x, jac, tol, max_iter=12):
     for _ in range(max_iter):
         if np.max(np.abs(r)) < tol:
             return x, "Broyden converged"
-        det = jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]
-        if not det or not math.isfinite(det):
-            return None, "singular Jacobian"
-        dx = (
-            -np.array([jac[1, 1] * r[0] - jac[0, 1] * r[1], jac[0, 0] * r[1] - jac[1, 0] * r[0]])
-            / det
-        )
+        if len(x) == 2:  # closed form: np.linalg.solve costs more than the rest here
+            det = jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]
+            if not det or not math.isfinite(det):
+                return None, "singular Jacobian"
+            dx = (
+                -np.array(
+                    [jac[1, 1] * r[0] - jac[0, 1] * r[1], jac[0, 0] * r[1] - jac[1, 0] * r[0]]
+                )
+                / det
+            )
+        else:
+            try:
+                dx = -np.linalg.solve(jac, r)
+            except np.linalg.LinAlgError:
+                return None, "singular Jacobian"
         x_new = x + dx
         r_new = fun(x_new)
         if not np.all(np.isfinite(r_new)):
@@ -200,6 +208,14 @@ def _solve(
                 f"did not converge ({solver_msg}): residual "
                 f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g})"
             ),
+        )
+    elif ths.min() < -1e-9 or ths.max() > math.pi + 1e-9:
+        ext = ths.min() if ths.min() < -1e-9 else ths.max()
+        status, message = (
+            2,
+            f"the planned path leaves the joint range [0, 180] deg: it reaches "
+            f"{math.degrees(ext):.4g} deg (the arm's end stop would change the "
+            "motion)",
         )
     elif max_tilt is not None and traj.max_abs() > max_tilt:
         status, message = (

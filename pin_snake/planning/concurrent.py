@@ -1,0 +1,302 @@
+"""Concurrent multi-link deployment (4.2): two free links steered together by the table tilts.
+
+phi_x and phi_y each follow three sigmoid segments of tf / 3 (4.9 with eta = 1/3, 2/3), with
+peaks and troughs (phi_xa, phi_xb, phi_ya, phi_yb): four parameters for the eight boundary
+conditions (4.15) on (theta2, theta3).  The boundary value problem is solved by shooting (RK4
+on a grid aligned with the segments) and Broyden's method started from the linear model
+theta_ddot = B(theta_bar(t)) (phi_x, phi_y) (3.34), B along the quintic guess path, which also
+gives the initial guess.  The planning model is the modulated double pendulum (3.22) (tilts
+combined by (4.17)-(4.18)) or the exact hexapod subsystem with two free joints.  The
+small-angle assumption of 4.2.1 is checked a posteriori: the plan reports its largest tilt and
+the largest difference between (4.17)-(4.18) and the exact tilt of the table.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from ..approximate import ModulatedDoublePendulum
+from ..errors import RangeError
+from ..model import Subsystem
+from ..trajectory import SigmoidTilt
+from .plan import Plan, PlanningError
+from .sigmoid import _broyden, _grid
+
+__all__ = ["XYSigmoidTilt", "plan_concurrent"]
+
+
+class XYSigmoidTilt:
+    """phi_x, phi_y as two three-segment sigmoids (4.9) of the same duration and etas."""
+
+    def __init__(self, p, tf: float, eta1: float = 1 / 3, eta2: float = 2 / 3):
+        p = [float(x) for x in p]
+        self.params = p
+        self.x = SigmoidTilt(p[0], p[1], tf, eta1, eta2)
+        self.y = SigmoidTilt(p[2], p[3], tf, eta1, eta2)
+        self.tf = self.x.tf
+
+    @property
+    def duration(self) -> float:
+        return self.tf
+
+    def evaluate(self, t):
+        px, dpx, ddpx = self.x._scalar(t)
+        py, dpy, ddpy = self.y._scalar(t)
+        return np.array([px, py]), np.array([dpx, dpy]), np.array([ddpx, ddpy])
+
+    def phi(self, t):
+        return self.evaluate(t)[0]
+
+    def dphi(self, t):
+        return self.evaluate(t)[1]
+
+    def ddphi(self, t):
+        return self.evaluate(t)[2]
+
+    def max_abs(self) -> float:
+        """max over t of sqrt(phi_x^2 + phi_y^2) [rad], sampled finely."""
+        t = np.linspace(0.0, self.tf, 601)
+        bx, by = self.x.basis_array(t), self.y.basis_array(t)
+        px = self.x.phi_a * bx[0] + self.x.phi_b * bx[3]
+        py = self.y.phi_a * by[0] + self.y.phi_b * by[3]
+        return float(np.max(np.hypot(px, py)))
+
+
+class _DoublePendulumPlant:
+    def __init__(self, dp: ModulatedDoublePendulum):
+        self.dp = dp
+        self.describe = "ModulatedDoublePendulum (3.22)"
+        self.default_steps = 90
+
+    def accel(self, q, dq, phi, dphi, ddphi):
+        return self.dp.acceleration_xy(q, dq, phi[0], phi[1])
+
+
+class _ExactTwoLinkPlant:
+    def __init__(self, sub: Subsystem):
+        if sub.n_tilt != 2 or len(sub.free_joints) != 2:
+            raise RangeError(
+                "the concurrent planner needs the hexapod's two tilts and two free joints; got "
+                f"tilts {list(sub.tilt_joints)}, free {list(sub.free_joints)}"
+            )
+        self.sub = sub
+        self.model = sub.model
+        self.data = sub.model.createData()
+        self.q, self.v, self.a = np.zeros(4), np.zeros(4), np.zeros(4)
+        self.describe = f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)"
+        self.default_steps = 90
+
+    def accel(self, q, dq, phi, dphi, ddphi):
+        self.q[:2], self.q[2:] = phi, q
+        self.v[:2], self.v[2:] = dphi, dq
+        self.a[:2], self.a[2:] = ddphi, 0.0
+        r = pin.rnea(self.model, self.data, self.q, self.v, self.a)[2:]
+        m = pin.crba(self.model, self.data, self.q)
+        a, b, d = m[2, 2], m[2, 3], m[3, 3]
+        det = a * d - b * b
+        return np.array([-(d * r[0] - b * r[1]) / det, -(a * r[1] - b * r[0]) / det])
+
+
+def _shoot(plant, traj_of, p, grid, q0, keep=False):
+    traj = traj_of(p)
+    q = np.array(q0, float)
+    dq = np.zeros(2)
+    qs, dqs = [q.copy()], [dq.copy()]
+    acc = plant.accel
+    for i in range(1, len(grid)):
+        t0, t1 = grid[i - 1], grid[i]
+        h = t1 - t0
+        f0, fm, f1 = traj.evaluate(t0), traj.evaluate(t0 + 0.5 * h), traj.evaluate(t1)
+        k1 = acc(q, dq, *f0)
+        k2 = acc(q + 0.5 * h * dq, dq + 0.5 * h * k1, *fm)
+        v2 = dq + 0.5 * h * k1
+        k3 = acc(q + 0.5 * h * v2, dq + 0.5 * h * k2, *fm)
+        v3 = dq + 0.5 * h * k2
+        k4 = acc(q + h * v3, dq + h * k3, *f1)
+        v4 = dq + h * k3
+        q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
+        dq = dq + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if keep:
+            qs.append(q.copy())
+            dqs.append(dq.copy())
+    if keep:
+        return q, dq, np.array(qs), np.array(dqs)
+    return q, dq
+
+
+def _linear(dp, traj_of, q0, qf, tf):
+    """Initial guess and Jacobian from theta_ddot = B(theta_bar) (phi_x, phi_y) (3.34)."""
+    t = np.linspace(0.0, tf, 121)
+    mu = t / tf
+    s = 10 * mu**3 - 15 * mu**4 + 6 * mu**5
+    path = np.asarray(q0)[None, :] + s[:, None] * (np.asarray(qf) - np.asarray(q0))[None, :]
+    unit = traj_of([1.0, 1.0, 1.0, 1.0])
+    bx = unit.x.basis_array(t)
+    a, b = bx[0], bx[3]
+    cols = [(a, 0), (b, 0), (a, 1), (b, 1)]  # d phi / d p_k: (basis, which axis)
+    dt = t[1] - t[0]
+    wts = np.full(t.size, dt)
+    wts[0] = wts[-1] = dt / 2
+    jac = np.zeros((4, 4))  # rows: theta(tf) - theta0 (2), theta_dot(tf) (2); trapezoid rule
+    for i, ti in enumerate(t):
+        bm = dp.input_matrix(path[i])  # 2 x 2: d theta_ddot / d (phi_x, phi_y)
+        for k, (basis, ax) in enumerate(cols):
+            g = bm[:, ax] * basis[i] * wts[i]
+            jac[:2, k] += g * (tf - ti)
+            jac[2:, k] += g
+    rhs = np.r_[np.asarray(qf) - np.asarray(q0), 0.0, 0.0]
+    try:
+        x = np.linalg.solve(jac, rhs)
+    except np.linalg.LinAlgError:
+        x = np.full(4, math.radians(0.3))
+    return x, jac
+
+
+def plan_concurrent(
+    model,
+    q0,
+    qf,
+    tf: float,
+    *,
+    max_tilt: float | None = None,
+    n_steps: int | None = None,
+    tol: float = 1e-8,
+    strict: bool = False,
+    x0=None,
+) -> Plan:
+    """Concurrent plan (4.2.1) taking (theta2, theta3) from ``q0`` to ``qf`` at rest in tf.
+
+    Args:
+        model: a ``ModulatedDoublePendulum`` or a hexapod ``Subsystem`` with two free joints.
+        q0, qf: joint readings (theta2, theta3) [rad], each in [0, pi].
+        tf: duration [s]; the three segments last tf / 3 each.
+        max_tilt, n_steps, tol, strict, x0: as :func:`pin_snake.planning.plan_sigmoid`.
+    """
+    t_start = time.perf_counter()
+    q0 = np.asarray(q0, float)
+    qf = np.asarray(qf, float)
+    for name, v in (("q0", q0), ("qf", qf)):
+        if v.shape != (2,):
+            raise RangeError(f"{name} must have two angles (theta2, theta3), got shape {v.shape}")
+        for x in v:
+            if not 0.0 <= x <= math.pi:
+                raise RangeError(
+                    f"{name} angle {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]"
+                )
+    if isinstance(model, ModulatedDoublePendulum):
+        plant, dp, sub = _DoublePendulumPlant(model), model, None
+    elif isinstance(model, Subsystem):
+        plant = _ExactTwoLinkPlant(model)
+        dp, sub = model.double_pendulum(), model
+    else:
+        raise RangeError(
+            "plan_concurrent takes a ModulatedDoublePendulum or a Subsystem, got "
+            f"{type(model).__name__}"
+        )
+    probe = SigmoidTilt(0.0, 0.0, tf, 1 / 3, 2 / 3)
+    if max_tilt is not None and not max_tilt > 0:
+        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
+
+    def traj_of(p):
+        return XYSigmoidTilt(p, probe.tf)
+
+    n = int(n_steps or plant.default_steps)
+    grid = _grid([0.0, probe.tf / 3, 2 * probe.tf / 3, probe.tf], n)
+    scale = np.array([1.0, 1.0, 1.0 / max(1.0, probe.tf), 1.0 / max(1.0, probe.tf)])
+    count = [0]
+    last = {}
+
+    def residual(p):
+        count[0] += 1
+        q, dq, qs, dqs = _shoot(plant, traj_of, p, grid, q0, keep=True)
+        last.update(p=np.array(p, float), qs=qs, dqs=dqs)
+        return np.r_[q - qf, dq] / scale
+
+    jac = None
+    if x0 is None:
+        x0, jac = _linear(dp, traj_of, q0, qf, probe.tf)
+    x, msg = _broyden(
+        residual,
+        np.asarray(x0, float),
+        None if jac is None else jac / scale[:, None],
+        tol / scale.max(),
+        20,
+    )
+    if x is None:
+        from scipy.optimize import root
+
+        sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
+        x, msg = sol.x, sol.message.strip()
+    if "p" in last and np.array_equal(last["p"], x):
+        qs, dqs = last["qs"], last["dqs"]
+    else:
+        count[0] += 1
+        _, _, qs, dqs = _shoot(plant, traj_of, x, grid, q0, keep=True)
+    res = np.r_[qs[-1] - qf, dqs[-1]]
+    traj = traj_of(x)
+    ok = bool(np.all(np.isfinite(res))) and np.max(np.abs(res)) < tol
+    status, message = 0, f"converged: max residual {np.max(np.abs(res)):.2e}"
+    if not ok:
+        status, message = 1, f"did not converge ({msg}): max residual {np.max(np.abs(res)):.3e}"
+    elif qs.min() < -1e-9 or qs.max() > math.pi + 1e-9:
+        k = int(np.argmax(np.maximum(-qs.min(axis=0), qs.max(axis=0) - math.pi)))
+        ext = qs[:, k].min() if qs[:, k].min() < 0 else qs[:, k].max()
+        status, message = (
+            2,
+            (
+                f"the planned path leaves the joint range [0, 180] deg: joint "
+                f"{k + 2} reaches {math.degrees(ext):.4g} deg (the arm's end stop "
+                "would change the motion)"
+            ),
+        )
+    elif max_tilt is not None and traj.max_abs() > max_tilt:
+        status, message = (
+            2,
+            (
+                f"max tilt {math.degrees(traj.max_abs()):.4g} deg exceeds the bound "
+                f"{math.degrees(max_tilt):.4g} deg"
+            ),
+        )
+    small_err = 0.0
+    if sub is not None:
+        for t in np.linspace(0.0, probe.tf, 41):
+            phi_xy = traj.phi(t)
+            qq = np.r_[phi_xy, qf]
+            ph, ga = sub.tilt_state(qq)
+            ps_, gs_ = math.hypot(*phi_xy), math.atan2(phi_xy[1], phi_xy[0])
+            ux = np.array([ph * math.cos(ga), ph * math.sin(ga)])
+            us = np.array([ps_ * math.cos(gs_), ps_ * math.sin(gs_)])
+            small_err = max(small_err, float(np.abs(ux - us).max()))
+    params = {
+        "phi_xa": float(x[0]),
+        "phi_xb": float(x[1]),
+        "phi_ya": float(x[2]),
+        "phi_yb": float(x[3]),
+        "tf": probe.tf,
+        "theta2_0": float(q0[0]),
+        "theta3_0": float(q0[1]),
+        "theta2_f": float(qf[0]),
+        "theta3_f": float(qf[1]),
+        "small_angle_error": small_err,
+    }
+    plan = Plan(
+        trajectory=traj,
+        params=params,
+        success=status == 0,
+        status=status,
+        message=message,
+        residual=res,
+        solve_time=time.perf_counter() - t_start,
+        iterations=count[0],
+        t=grid,
+        theta=qs,
+        dtheta=dqs,
+        model=plant.describe,
+    )
+    if strict and not plan.success:
+        raise PlanningError(message)
+    return plan
