@@ -122,3 +122,11 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     for b in blocks:
         exec(compile(b, "README.md", "exec"), ns)  # noqa: S102
     assert (tmp_path / "out" / "run.npz").exists()
+
+
+def test_convergence_map_script(tmp_path):
+    res = _load(REPO / "analysis" / "convergence_map.py").main(["--quick", "--out", str(tmp_path)])
+    assert (tmp_path / "convergence-map.png").exists()
+    # interior moves converge, moves from the folded (singular) position do not
+    assert 0.3 < res["exact_solved_fraction"] < 1.0
+    assert 0.3 < res["pendulum_solved_fraction"] < 1.0
