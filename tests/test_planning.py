@@ -285,3 +285,43 @@ def test_concurrent_plan_reports_failure(hexa23):
         plan_concurrent(hexa23, [0.0], [1.0, 1.0], 8.0)
     with pytest.raises(ps.RangeError, match="two free joints"):
         plan_concurrent(ps.load("hexapod4").subsystem(free=["joint2"]), [0, 0], [1, 1], 8.0)
+
+
+# --- optimal control (4.1.1) ----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def oc_plans(sub30):
+    from pin_snake.planning import plan_optimal
+
+    th0, thf = math.radians(20), math.radians(50)
+    return {c: plan_optimal(sub30, th0, thf, 4.0, cost=c) for c in ("ddphi", "torque")}
+
+
+def test_optimal_control_converges_and_lands(sub30, oc_plans):
+    """Fig. 4-1's setup (20 -> 50 deg): both costs converge; the J0 plan, replayed on the
+    nominal arm, lands within 0.1 deg."""
+    p = oc_plans["ddphi"]
+    assert p.success, p.message
+    assert abs(p.residual[0]) < 1e-9 and abs(p.residual[1]) < 1e-9
+    res = ps.simulate(sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal(),
+                      servo="ideal")
+    assert abs(res.joint("joint2")[-1] - math.radians(50)) < math.radians(0.1)
+    assert oc_plans["torque"].success, oc_plans["torque"].message
+
+
+def test_optimal_control_cost_comparison_of_fig_4_1(oc_plans):
+    """The thesis's comparisons: J0' = int tau^2 gives a larger tilt, a larger overshoot of
+    the free link, a higher peak torque and a lower mean torque than J0 = int phiddot^2."""
+    j0, j1 = oc_plans["ddphi"].params, oc_plans["torque"].params
+    assert oc_plans["torque"].max_tilt > 3 * oc_plans["ddphi"].max_tilt
+    assert j1["theta_overshoot"] > 3 * j0["theta_overshoot"]
+    assert j1["peak_torque_Nm"] > j0["peak_torque_Nm"]
+    assert j1["mean_abs_torque_Nm"] < j0["mean_abs_torque_Nm"]
+
+
+def test_optimal_control_bad_input(hexapod4, sub30):
+    from pin_snake.planning import plan_optimal
+
+    with pytest.raises(ps.RangeError, match="fixed-axis subsystem"):
+        plan_optimal(hexapod4.subsystem(free=["joint2"]), 0.3, 0.9, 4.0)
+    with pytest.raises(ps.RangeError, match="cost = 'energy'"):
+        plan_optimal(sub30, 0.3, 0.9, 4.0, cost="energy")

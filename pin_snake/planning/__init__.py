@@ -8,6 +8,7 @@ through one interface (:mod:`pin_snake.planning.plants`).
 
 from .axis import AxisPlan, plan_axis
 from .concurrent import XYSigmoidTilt, plan_concurrent
+from .optimal import BVPTilt, plan_optimal
 from .plan import Plan, PlanningError
 from .plants import ExactPlant, PendulumPlant, planning_plant
 from .sigmoid import plan_sigmoid, plan_sinusoid
@@ -17,6 +18,8 @@ __all__ = [
     "plan_axis",
     "XYSigmoidTilt",
     "plan_concurrent",
+    "BVPTilt",
+    "plan_optimal",
     "Plan",
     "PlanningError",
     "ExactPlant",

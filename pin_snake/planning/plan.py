@@ -32,6 +32,7 @@ class Plan:
         iterations: shooting integrations used.
         t, theta, dtheta: the predicted motion of the free link on the planning model.
         model: a description of the planning model.
+        extra: planner-specific series (e.g. the optimal torque), keyed by name.
     """
 
     trajectory: object
@@ -46,6 +47,7 @@ class Plan:
     theta: np.ndarray = field(repr=False)
     dtheta: np.ndarray = field(repr=False)
     model: str = ""
+    extra: dict = field(default_factory=dict, repr=False)
 
     @property
     def duration(self) -> float:

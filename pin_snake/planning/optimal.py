@@ -1,0 +1,225 @@
+"""Optimal control of one free link (4.1.1): the 8th-order two-point boundary value problem
+(4.4)-(4.7) on the exact subsystem, solved with scipy's ``solve_bvp``.
+
+State x = (phi, theta, phi_dot, theta_dot) (the thesis orders it (phi_dot, theta_dot, phi,
+theta)), input u = tau_1.  The dynamics are affine in u, x_dot = f(x) + g(x) u, both from
+Pinocchio's ABA.  With the Hamiltonian H = L + lambda^T (f + g u):
+
+* J0 = int phi_ddot^2 (4.1): phi_ddot = f_1 + g_1 u, dH/du = 0 gives
+  phi_ddot = -lambda^T g / (2 g_1), with g_1 = N11 the tilt row of g;
+* J0' = int tau_1^2: u = -lambda^T g / 2.
+
+The costate equations lambda_dot = -(dL/dx + (dF/dx)^T lambda) (4.5) use Pinocchio's ABA
+derivatives at the current torque (which include dN/dq (tau - nle) and the viscous friction).
+The initial guess is the converged sigmoid plan of 4.1.2 (its tilt and the free link's motion,
+costates zero) or, failing that, the quintic (4.8) for the free link with no tilt.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_bvp
+
+from ..errors import RangeError
+from ..model import Subsystem
+from .plan import Plan, PlanningError
+from .sigmoid import plan_sigmoid
+
+__all__ = ["plan_optimal", "BVPTilt"]
+
+
+class BVPTilt:
+    """The tilt of an optimal-control solution: phi, phi_dot from the BVP's interpolant,
+    phi_ddot from the optimal input."""
+
+    def __init__(self, sol, ddphi_of, tf: float):
+        self.sol = sol
+        self.ddphi_of = ddphi_of
+        self.tf = float(tf)
+
+    @property
+    def duration(self) -> float:
+        return self.tf
+
+    def evaluate(self, t):
+        t = min(max(float(t), 0.0), self.tf)
+        y = self.sol.sol(t)
+        return np.array([y[0]]), np.array([y[2]]), np.array([self.ddphi_of(y)])
+
+    def phi(self, t):
+        return self.evaluate(t)[0]
+
+    def dphi(self, t):
+        return self.evaluate(t)[1]
+
+    def ddphi(self, t):
+        return self.evaluate(t)[2]
+
+    def max_abs(self) -> float:
+        t = np.linspace(0.0, self.tf, 801)
+        return float(np.max(np.abs(self.sol.sol(t)[0])))
+
+
+class _OCP:
+    def __init__(self, sub: Subsystem, cost: str, friction: float):
+        if sub.n_tilt != 1 or len(sub.free_joints) != 1:
+            raise RangeError(
+                "the optimal-control planner takes a fixed-axis subsystem with one free joint; "
+                f"got tilts {list(sub.tilt_joints)}, free {list(sub.free_joints)}"
+            )
+        if cost not in ("ddphi", "torque"):
+            raise RangeError(f"cost = {cost!r}: 'ddphi' (J0 of 4.1) or 'torque' (J0')")
+        self.m = sub.model
+        self.d = sub.model.createData()
+        self.cost = cost
+        self.b = float(friction)
+
+    def parts(self, x):
+        """Minv, the drift acceleration a0 (u = 0) at x."""
+        q, v = x[:2], x[2:]
+        tau = np.array([0.0, -self.b * v[1]])
+        a0 = pin.aba(self.m, self.d, q, v, tau).copy()
+        minv = pin.computeMinverse(self.m, self.d, q)
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        return minv, a0
+
+    def control(self, x, lam, minv, a0):
+        gvec = minv[:, 0]  # acceleration per unit tilt torque
+        lg = lam[2:] @ gvec
+        if self.cost == "ddphi":
+            g1 = gvec[0]
+            ddphi = -lg / (2.0 * g1)
+            return (ddphi - a0[0]) / g1
+        return -0.5 * lg
+
+    def rhs(self, x, lam):
+        minv, a0 = self.parts(x)
+        u = self.control(x, lam, minv, a0)
+        q, v = x[:2], x[2:]
+        tau = np.array([u, -self.b * v[1]])
+        da_dq, da_dv, _ = pin.computeABADerivatives(self.m, self.d, q, v, tau)
+        da_dv = da_dv.copy()
+        da_dv[:, 1] += minv[:, 1] * (-self.b)  # friction torque depends on theta_dot
+        acc = self.d.ddq.copy()
+        jf = np.zeros((4, 4))
+        jf[:2, 2:] = np.eye(2)
+        jf[2:, :2] = da_dq
+        jf[2:, 2:] = da_dv
+        dl = np.zeros(4)
+        if self.cost == "ddphi":
+            dl = 2.0 * acc[0] * jf[2]  # L = phi_ddot^2, phi_ddot = acc[0]
+        lam_dot = -(dl + jf.T @ lam)
+        return np.r_[x[2:], acc, lam_dot], u, acc[0]
+
+
+def plan_optimal(
+    sub: Subsystem,
+    theta0: float,
+    thetaf: float,
+    tf: float,
+    *,
+    cost: str = "ddphi",
+    friction: float = 0.0,
+    nodes: int = 41,
+    tol: float = 1e-6,
+    max_nodes: int = 2000,
+    max_tilt: float | None = None,
+    strict: bool = False,
+) -> Plan:
+    """Optimal tilt (4.1.1) taking the free link from theta0 to thetaf at rest in tf.
+
+    Args:
+        sub: fixed-axis subsystem with one free joint (exact model).
+        cost: ``"ddphi"`` for J0 = int phi_ddot^2 (4.1), ``"torque"`` for J0' = int tau^2.
+        friction: viscous b_v [N m s] at the free joint.
+        nodes: initial mesh of solve_bvp; tol: its tolerance; max_nodes: its mesh limit.
+    """
+    t_start = time.perf_counter()
+    for name, x in (("theta0", theta0), ("thetaf", thetaf)):
+        if not 0.0 <= float(x) <= math.pi:
+            raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
+    if not (tf > 0 and math.isfinite(tf)):
+        raise RangeError(f"tf = {tf!r} s must be > 0")
+    ocp = _OCP(sub, cost, friction)
+    t = np.linspace(0.0, tf, nodes)
+    guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction)
+    y = np.zeros((8, nodes))
+    if guess.success:
+        tr = guess.trajectory
+        y[0] = [tr.phi(x)[0] for x in t]
+        y[2] = [tr.dphi(x)[0] for x in t]
+        y[1] = np.interp(t, guess.t, guess.theta)
+        y[3] = np.interp(t, guess.t, guess.dtheta)
+    else:
+        mu = t / tf
+        y[1] = theta0 + (10 * mu**3 - 15 * mu**4 + 6 * mu**5) * (thetaf - theta0)
+        y[3] = (30 * mu**2 - 60 * mu**3 + 30 * mu**4) * (thetaf - theta0) / tf
+
+    def fun(ts, ys):
+        out = np.empty_like(ys)
+        for k in range(ys.shape[1]):
+            out[:, k] = ocp.rhs(ys[:4, k], ys[4:, k])[0]
+        return out
+
+    def bc(ya, yb):
+        return np.array([ya[0], ya[1] - theta0, ya[2], ya[3], yb[0], yb[1] - thetaf, yb[2], yb[3]])
+
+    sol = solve_bvp(fun, bc, t, y, tol=tol, max_nodes=max_nodes)
+
+    def ddphi_of(yy):
+        return ocp.rhs(yy[:4], yy[4:])[2]
+
+    traj = BVPTilt(sol, ddphi_of, tf)
+    tt = np.linspace(0.0, tf, 201)
+    ys = sol.sol(tt)
+    res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
+    status = 0 if sol.status == 0 else 1
+    message = (
+        f"solve_bvp: {sol.message} ({sol.x.size} nodes, max rms residual "
+        f"{float(np.max(sol.rms_residuals)):.2e})"
+    )
+    if status == 0 and max_tilt is not None and traj.max_abs() > max_tilt:
+        status, message = (
+            2,
+            (
+                f"max |phi| = {math.degrees(traj.max_abs()):.4g} deg exceeds the "
+                f"bound {math.degrees(max_tilt):.4g} deg"
+            ),
+        )
+    torques = np.array([ocp.rhs(ys[:4, k], ys[4:, k])[1] for k in range(tt.size)])
+    params = {
+        "cost": cost,
+        "tf": float(tf),
+        "theta0": float(theta0),
+        "thetaf": float(thetaf),
+        "friction": float(friction),
+        "nodes": int(sol.x.size),
+        "peak_torque_Nm": float(np.abs(torques).max()),
+        "mean_abs_torque_Nm": float(np.trapezoid(np.abs(torques), tt) / tf),
+        "theta_overshoot": max(
+            0.0, float(np.max((ys[1] - thetaf) * math.copysign(1.0, thetaf - theta0)))
+        ),
+        "sigmoid_guess": bool(guess.success),
+    }
+    plan = Plan(
+        trajectory=traj,
+        params=params,
+        success=status == 0,
+        status=status,
+        message=message,
+        residual=res,
+        solve_time=time.perf_counter() - t_start,
+        iterations=int(sol.niter),
+        t=tt,
+        theta=ys[1],
+        dtheta=ys[3],
+        model=f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)",
+        extra={"torque": torques},
+    )
+    if strict and not plan.success:
+        raise PlanningError(message)
+    return plan
