@@ -302,8 +302,9 @@ def test_optimal_control_converges_and_lands(sub30, oc_plans):
     p = oc_plans["ddphi"]
     assert p.success, p.message
     assert abs(p.residual[0]) < 1e-9 and abs(p.residual[1]) < 1e-9
-    res = ps.simulate(sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal(),
-                      servo="ideal")
+    res = ps.simulate(
+        sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal(), servo="ideal"
+    )
     assert abs(res.joint("joint2")[-1] - math.radians(50)) < math.radians(0.1)
     assert oc_plans["torque"].success, oc_plans["torque"].message
 
