@@ -426,14 +426,14 @@ def cmd_plan(args) -> int:
     lines = [
         f"{args.kind} plan on {plan.model}: {args.theta0:g} -> {args.thetaf:g} deg\n",
         f"  success: {plan.success} ({plan.message})\n",
-        "  "
-        + ", ".join(
-            f"{k} = {v:.4f}" for k, v in out.items() if k.endswith("_deg") and k.startswith("phi")
-        )
-        + "\n",
         f"  max tilt {out['max_tilt_deg']:.4f} deg, solved in {out['solve_ms']:.2f} ms "
-        f"({plan.iterations} shooting integrations)\n",
+        f"({plan.iterations} solver iterations)\n",
     ]
+    params = ", ".join(
+        f"{k} = {v:.4f}" for k, v in out.items() if k.endswith("_deg") and k.startswith("phi")
+    )
+    if params:
+        lines.insert(2, f"  {params}\n")
     if "replay_error_deg" in out:
         lines.append(
             f"  replayed on the nominal arm: lands at {out['replay_final_deg']:.4f} deg "

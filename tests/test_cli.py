@@ -165,8 +165,26 @@ def test_simulate_bad_input(capsys):
 
 
 def test_plan_example_from_the_issue():
-    r = _run(["plan", "sigmoid", "--A", "32.8", "--alpha", "-3.22", "--theta0", "20",
-              "--thetaf", "50", "--tf", "4", "--eta", "0.33", "0.67", "--json"])
+    r = _run(
+        [
+            "plan",
+            "sigmoid",
+            "--A",
+            "32.8",
+            "--alpha",
+            "-3.22",
+            "--theta0",
+            "20",
+            "--thetaf",
+            "50",
+            "--tf",
+            "4",
+            "--eta",
+            "0.33",
+            "0.67",
+            "--json",
+        ]
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["success"] is True
@@ -174,14 +192,64 @@ def test_plan_example_from_the_issue():
     assert 0 < d["phi_a_deg"] < 3 and -3 < d["phi_b_deg"] < 0
 
 
-@pytest.mark.parametrize("args,key", [
-    (["plan", "axis", "hexapod4", "--free", "joint2", "--theta0", "0", "--thetaf", "90",
-      "--replay"], "replay_error_deg"),
-    (["plan", "concurrent", "hexapod4", "--free", "joint2", "joint3", "--theta0", "30", "60",
-      "--thetaf", "90", "100", "--tf", "8"], "phi_xa_deg"),
-    (["plan", "optimal", "fixed3", "--free", "joint2", "--lock", "joint3=30", "--theta0", "20",
-      "--thetaf", "50", "--tf", "4", "--replay"], "replay_error_deg"),
-])
+@pytest.mark.parametrize(
+    "args,key",
+    [
+        (
+            [
+                "plan",
+                "axis",
+                "hexapod4",
+                "--free",
+                "joint2",
+                "--theta0",
+                "0",
+                "--thetaf",
+                "90",
+                "--replay",
+            ],
+            "replay_error_deg",
+        ),
+        (
+            [
+                "plan",
+                "concurrent",
+                "hexapod4",
+                "--free",
+                "joint2",
+                "joint3",
+                "--theta0",
+                "30",
+                "60",
+                "--thetaf",
+                "90",
+                "100",
+                "--tf",
+                "8",
+            ],
+            "phi_xa_deg",
+        ),
+        (
+            [
+                "plan",
+                "optimal",
+                "fixed3",
+                "--free",
+                "joint2",
+                "--lock",
+                "joint3=30",
+                "--theta0",
+                "20",
+                "--thetaf",
+                "50",
+                "--tf",
+                "4",
+                "--replay",
+            ],
+            "replay_error_deg",
+        ),
+    ],
+)
 def test_plan_kinds(args, key, capsys):
     assert main([*args, "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -191,7 +259,25 @@ def test_plan_kinds(args, key, capsys):
 
 
 def test_plan_failure_exits_1(capsys):
-    assert main(["plan", "sigmoid", "--A", "32.8", "--alpha", "-3.22", "--theta0", "0",
-                 "--thetaf", "60", "--tf", "4", "--json"]) == 1
+    assert (
+        main(
+            [
+                "plan",
+                "sigmoid",
+                "--A",
+                "32.8",
+                "--alpha",
+                "-3.22",
+                "--theta0",
+                "0",
+                "--thetaf",
+                "60",
+                "--tf",
+                "4",
+                "--json",
+            ]
+        )
+        == 1
+    )
     d = json.loads(capsys.readouterr().out)
     assert d["success"] is False and "did not converge" in d["message"]
