@@ -7,7 +7,10 @@ tilt primitive; measured in one run, best of 5:
 * baseline 1: shooting with ``solve_ivp`` (RK45, rtol 1e-9) and ``fsolve``;
 * baseline 2: ``solve_bvp`` with (phi_a, phi_b) as unknown parameters.
 
-Targets (issue): pendulum <= 1 ms, exact <= 10 ms (the thesis: about 450 ms).
+Targets (issue): pendulum <= 1 ms, exact <= 10 ms (the thesis: about 450 ms).  Also timed:
+the optimal control (4.1.1, J0, same move; target 100 ms, the thesis: about 1000 ms) and the
+concurrent plan (4.2) on the exact hexapod subsystem, (30, 60) -> (90, 100) deg in 8 s (target
+50 ms).
 
     python benchmarks/bench_planning.py [--quick]
 """
@@ -107,6 +110,20 @@ def main(argv=None) -> dict:
             f"{math.degrees(plan.params['phi_b']):.5f}; shooting {math.degrees(ps_[0]):.5f}, "
             f"{math.degrees(ps_[1]):.5f}; bvp {math.degrees(pb[0]):.5f}, {math.degrees(pb[1]):.5f}"
         )
+    from pin_snake.planning import plan_concurrent, plan_optimal
+
+    t_oc, oc = best(lambda: plan_optimal(sub, th0, thf, tf), 1 if args.quick else 3)
+    hexa = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
+    q0, qf = np.radians([30.0, 60.0]), np.radians([90.0, 100.0])
+    t_cc, cc = best(lambda: plan_concurrent(hexa, q0, qf, 8.0), rep)
+    for name, t, target, plan in (
+        ("optimal control J0", t_oc, 100.0, oc),
+        ("concurrent, exact", t_cc, 50.0, cc),
+    ):
+        met = "met" if 1e3 * t <= target else "NOT met"
+        print(f"{name:<22}{1e3 * t:>9.1f} ms   success {plan.success}   <= {target:g} ms: {met}")
+    out["optimal_ms"] = 1e3 * t_oc
+    out["concurrent_ms"] = 1e3 * t_cc
     return out
 
 

@@ -67,16 +67,28 @@ class XYSigmoidTilt:
 
 
 class _DoublePendulumPlant:
+    """(3.22) with the tilts combined by (4.17)-(4.18); floats in, floats out."""
+
     def __init__(self, dp: ModulatedDoublePendulum):
         self.dp = dp
         self.describe = "ModulatedDoublePendulum (3.22)"
         self.default_steps = 90
 
-    def accel(self, q, dq, phi, dphi, ddphi):
-        return self.dp.acceleration_xy(q, dq, phi[0], phi[1])
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        dp = self.dp
+        phi, gamma = math.hypot(px, py), math.atan2(py, px)
+        h = dp.mass_matrix((q2, q3))
+        c = dp.coriolis((q2, q3), (d2, d3))
+        g = dp.gravity((q2, q3), phi, gamma)
+        r0, r1 = -(c[0] + g[0]), -(c[1] + g[1])
+        a, b, d = h[0, 0], h[0, 1], h[1, 1]
+        det = a * d - b * b
+        return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
 
 
 class _ExactTwoLinkPlant:
+    """(3.14) on the hexapod subsystem with two free joints; floats in, floats out."""
+
     def __init__(self, sub: Subsystem):
         if sub.n_tilt != 2 or len(sub.free_joints) != 2:
             raise RangeError(
@@ -90,42 +102,64 @@ class _ExactTwoLinkPlant:
         self.describe = f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)"
         self.default_steps = 90
 
-    def accel(self, q, dq, phi, dphi, ddphi):
-        self.q[:2], self.q[2:] = phi, q
-        self.v[:2], self.v[2:] = dphi, dq
-        self.a[:2], self.a[2:] = ddphi, 0.0
-        r = pin.rnea(self.model, self.data, self.q, self.v, self.a)[2:]
-        m = pin.crba(self.model, self.data, self.q)
-        a, b, d = m[2, 2], m[2, 3], m[3, 3]
-        det = a * d - b * b
-        return np.array([-(d * r[0] - b * r[1]) / det, -(a * r[1] - b * r[0]) / det])
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        q, v, a = self.q, self.v, self.a
+        q[0], q[1], q[2], q[3] = px, py, q2, q3
+        v[0], v[1], v[2], v[3] = dpx, dpy, d2, d3
+        a[0], a[1] = ddpx, ddpy
+        r = pin.rnea(self.model, self.data, q, v, a)
+        m = pin.crba(self.model, self.data, q)
+        r0, r1 = r[2], r[3]
+        ma, mb, md = m[2, 2], m[2, 3], m[3, 3]
+        det = ma * md - mb * mb
+        return -(md * r0 - mb * r1) / det, -(ma * r1 - mb * r0) / det
 
 
-def _shoot(plant, traj_of, p, grid, q0, keep=False):
-    traj = traj_of(p)
-    q = np.array(q0, float)
-    dq = np.zeros(2)
-    qs, dqs = [q.copy()], [dq.copy()]
+def _table(tf, grid):
+    """Basis (a, a', a'', b, b', b'') of the tf/3 sigmoid at grid points and midpoints."""
+    times = np.empty(2 * len(grid) - 1)
+    times[0::2] = grid
+    times[1::2] = 0.5 * (grid[:-1] + grid[1:])
+    return SigmoidTilt(1.0, 1.0, tf, 1 / 3, 2 / 3).basis_array(times).T.tolist()
+
+
+def _shoot(plant, p, grid, table, q0):
+    """RK4 of the two free links from rest at q0 under the tilts of parameters p (floats)."""
+    xa, xb, ya, yb = (float(x) for x in p)
+    tilt = [
+        (
+            xa * a + xb * b,
+            ya * a + yb * b,
+            xa * da + xb * db,
+            ya * da + yb * db,
+            xa * dda + xb * ddb,
+            ya * dda + yb * ddb,
+        )
+        for a, da, dda, b, db, ddb in table
+    ]
     acc = plant.accel
+    q2, q3 = float(q0[0]), float(q0[1])
+    d2 = d3 = 0.0
+    out = [(q2, q3, d2, d3)]
     for i in range(1, len(grid)):
-        t0, t1 = grid[i - 1], grid[i]
-        h = t1 - t0
-        f0, fm, f1 = traj.evaluate(t0), traj.evaluate(t0 + 0.5 * h), traj.evaluate(t1)
-        k1 = acc(q, dq, *f0)
-        k2 = acc(q + 0.5 * h * dq, dq + 0.5 * h * k1, *fm)
-        v2 = dq + 0.5 * h * k1
-        k3 = acc(q + 0.5 * h * v2, dq + 0.5 * h * k2, *fm)
-        v3 = dq + 0.5 * h * k2
-        k4 = acc(q + h * v3, dq + h * k3, *f1)
-        v4 = dq + h * k3
-        q = q + h / 6.0 * (dq + 2 * v2 + 2 * v3 + v4)
-        dq = dq + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        if keep:
-            qs.append(q.copy())
-            dqs.append(dq.copy())
-    if keep:
-        return q, dq, np.array(qs), np.array(dqs)
-    return q, dq
+        h = grid[i] - grid[i - 1]
+        hh = 0.5 * h
+        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
+        k1 = acc(q2, q3, d2, d3, *f0)
+        v2 = (d2 + hh * k1[0], d3 + hh * k1[1])
+        k2 = acc(q2 + hh * d2, q3 + hh * d3, v2[0], v2[1], *fm)
+        v3 = (d2 + hh * k2[0], d3 + hh * k2[1])
+        k3 = acc(q2 + hh * v2[0], q3 + hh * v2[1], v3[0], v3[1], *fm)
+        v4 = (d2 + h * k3[0], d3 + h * k3[1])
+        k4 = acc(q2 + h * v3[0], q3 + h * v3[1], v4[0], v4[1], *f1)
+        h6 = h / 6.0
+        q2 += h6 * (d2 + 2 * (v2[0] + v3[0]) + v4[0])
+        q3 += h6 * (d3 + 2 * (v2[1] + v3[1]) + v4[1])
+        d2 += h6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0])
+        d3 += h6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1])
+        out.append((q2, q3, d2, d3))
+    arr = np.array(out)
+    return arr[:, :2], arr[:, 2:]
 
 
 def _linear(dp, traj_of, q0, qf, tf):
@@ -209,12 +243,13 @@ def plan_concurrent(
     scale = np.array([1.0, 1.0, 1.0 / max(1.0, probe.tf), 1.0 / max(1.0, probe.tf)])
     count = [0]
     last = {}
+    table = _table(probe.tf, grid)
 
     def residual(p):
         count[0] += 1
-        q, dq, qs, dqs = _shoot(plant, traj_of, p, grid, q0, keep=True)
+        qs, dqs = _shoot(plant, p, grid, table, q0)
         last.update(p=np.array(p, float), qs=qs, dqs=dqs)
-        return np.r_[q - qf, dq] / scale
+        return np.r_[qs[-1] - qf, dqs[-1]] / scale
 
     jac = None
     if x0 is None:
@@ -235,7 +270,7 @@ def plan_concurrent(
         qs, dqs = last["qs"], last["dqs"]
     else:
         count[0] += 1
-        _, _, qs, dqs = _shoot(plant, traj_of, x, grid, q0, keep=True)
+        qs, dqs = _shoot(plant, x, grid, table, q0)
     res = np.r_[qs[-1] - qf, dqs[-1]]
     traj = traj_of(x)
     ok = bool(np.all(np.isfinite(res))) and np.max(np.abs(res)) < tol
