@@ -130,3 +130,11 @@ def test_convergence_map_script(tmp_path):
     # interior moves converge, moves from the folded (singular) position do not
     assert 0.3 < res["exact_solved_fraction"] < 1.0
     assert 0.3 < res["pendulum_solved_fraction"] < 1.0
+
+
+def test_planners_ch4_script(tmp_path):
+    res = _load(REPO / "analysis" / "planners_ch4.py").main(["--quick", "--out", str(tmp_path)])
+    assert (tmp_path / "planners-ch4.png").exists()
+    assert res["fig4-1"]["ddphi"]["success"]
+    assert abs(res["6.2.1"]["error_deg"]) < 0.1
+    assert res["fig4-4"]["optimal_max_tilt_deg"] < res["fig4-4"]["sigmoid_max_tilt_deg"]

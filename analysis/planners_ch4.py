@@ -1,0 +1,157 @@
+"""The planners of Ch. 4 on the setups the thesis reports, our numbers beside the thesis's.
+
+* Fig. 4-1: optimal control 20 -> 50 deg in 4 s with J0 = int phiddot^2 and J0' = int tau^2
+  (fixed3, link 2, joint 3 at 30 deg): max tilt, overshoot, peak and mean torque; and the
+  parameterized plan beside it (Fig. 4-4).
+* Fig. 4-3: sigmoid 0 -> 60 deg in 4 s, eta = 0.33/0.67 and 0.20/0.50, on the identified
+  pendulum (A = 32.8 s^-2, alpha = -3.22 deg) and on the exact model.
+* 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg.
+* 6.2.1: arbitrary axis 0 -> 90 deg on hexapod4 (nominal arm).
+* Fig. 4-8 / 4-9: concurrent in-phase (0 -> 60, 80 -> 25 deg) and out-of-phase (0 -> 80,
+  0 -> 90 deg), 8 s, on the double pendulum and on the exact hexapod subsystem.
+
+Thesis values are quoted for comparison only (``THESIS``); every number of ours is computed.
+Writes planners-ch4.png (Fig. 4-1's comparison) and prints one JSON object.
+
+    python analysis/planners_ch4.py [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+import pin_snake as ps
+from pin_snake.deploy import deploy_axis
+from pin_snake.planning import plan_concurrent, plan_optimal, plan_sigmoid
+
+#: Values printed in the thesis (degrees), for the comparison columns.
+THESIS = {
+    "fig4-3 eta 0.33/0.67": {"phi_a": 1.1, "phi_b": -1.51},
+    "fig4-3 eta 0.20/0.50": {"phi_a": 1.51, "phi_b": -1.26},
+    "6.1.1": {"phi_a": 1.10, "phi_b": -1.10},
+    "6.2.1": {"reached": 87.75},
+    "fig4-8": {"phi_xa": -0.05, "phi_xb": -0.20, "phi_ya": -0.35, "phi_yb": 0.44},
+    "fig4-9": {"phi_xa": -0.39, "phi_xb": 0.38, "phi_ya": -0.38, "phi_yb": 0.32},
+}
+
+
+def _deg(d: dict, keys) -> dict:
+    return {k: round(math.degrees(d[k]), 4) for k in keys}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="skip the slow J0' solve")
+    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
+    args = parser.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fixed3 = ps.load("fixed3")
+    sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
+    sub0 = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.0})
+    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(-3.22))
+    out: dict = {"thesis": THESIS}
+    r = math.radians
+
+    # Fig. 4-1 / 4-4: optimal control and the sigmoid, 20 -> 50 deg
+    costs = ("ddphi",) if args.quick else ("ddphi", "torque")
+    oc = {c: plan_optimal(sub30, r(20), r(50), 4.0, cost=c) for c in costs}
+    sig = plan_sigmoid(sub30, r(20), r(50), 4.0)
+    out["fig4-1"] = {
+        c: {
+            "success": p.success,
+            "max_tilt_deg": math.degrees(p.max_tilt),
+            "overshoot_deg": math.degrees(p.params["theta_overshoot"]),
+            "peak_torque_Nm": p.params["peak_torque_Nm"],
+            "mean_abs_torque_Nm": p.params["mean_abs_torque_Nm"],
+            "solve_ms": 1e3 * p.solve_time,
+        }
+        for c, p in oc.items()
+    }
+    out["fig4-4"] = {
+        "sigmoid_max_tilt_deg": math.degrees(sig.max_tilt),
+        "sigmoid": _deg(sig.params, ("phi_a", "phi_b")),
+        "optimal_max_tilt_deg": math.degrees(oc["ddphi"].max_tilt),
+    }
+
+    # Fig. 4-3 and 6.1.1: sigmoid plans from the folded position
+    for eta in ((0.33, 0.67), (0.20, 0.50)):
+        key = f"fig4-3 eta {eta[0]:.2f}/{eta[1]:.2f}"
+        row = {}
+        for name, model in (("pendulum", pend), ("exact", sub30)):
+            p = plan_sigmoid(model, 0.0, r(60), 4.0, eta)
+            row[name] = {
+                "success": p.success,
+                "message": p.message,
+                **_deg(p.params, ("phi_a", "phi_b")),
+            }
+        # the same move started 10 deg out of the fold, where the planner converges
+        p = plan_sigmoid(pend, r(10), r(60), 4.0, eta)
+        row["pendulum_from_10deg"] = {"success": p.success, **_deg(p.params, ("phi_a", "phi_b"))}
+        out[key] = row
+    p = plan_sigmoid(sub0, 0.0, r(50), 4.0, (0.33, 0.67), friction=0.2)
+    out["6.1.1"] = {
+        "success": p.success,
+        "message": p.message,
+        **_deg(p.params, ("phi_a", "phi_b")),
+    }
+
+    # 6.2.1: the arbitrary axis on the nominal hexapod4
+    hexa = ps.load("hexapod4")
+    dep = deploy_axis(hexa, "joint2", r(90), effects=ps.Effects.ideal(), max_moves=1)
+    out["6.2.1"] = {
+        "reached_deg": math.degrees(dep.reached[-1]),
+        "error_deg": math.degrees(dep.final_error),
+        "gamma_deg": math.degrees(dep.plans[0].gamma),
+    }
+
+    # Fig. 4-8 / 4-9: concurrent plans
+    h23 = hexa.subsystem(free=["joint2", "joint3"])
+    keys = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
+    for fig, q0, qf in (("fig4-8", (0, 80), (60, 25)), ("fig4-9", (0, 0), (80, 90))):
+        row = {}
+        for name, model in (("double_pendulum", h23.double_pendulum()), ("exact", h23)):
+            p = plan_concurrent(model, np.radians(q0), np.radians(qf), 8.0)
+            row[name] = {
+                "success": p.success,
+                "status": p.status,
+                "message": p.message,
+                **_deg(p.params, keys),
+                "max_tilt_deg": math.degrees(p.max_tilt),
+            }
+        out[fig] = row
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    t = np.linspace(0, 4.0, 401)
+    for name, p in [("sigmoid", sig)] + [(f"optimal {c}", q) for c, q in oc.items()]:
+        ax[0].plot(t, [math.degrees(p.phi(x)[0]) for x in t], label=name)
+        ax[1].plot(p.t, np.degrees(p.theta), label=name)
+    ax[0].set_ylabel(r"$\phi$ [deg]")
+    ax[1].set_ylabel(r"$\theta_2$ [deg]")
+    for a in ax:
+        a.set_xlabel("t [s]")
+        a.grid(alpha=0.3)
+        a.legend()
+    fig.suptitle("fixed3, 20 -> 50 deg in 4 s (Fig. 4-1, 4-4)")
+    fig.tight_layout()
+    args.out.mkdir(parents=True, exist_ok=True)
+    png = args.out / "planners-ch4.png"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    out["png"] = str(png)
+    print(json.dumps(out, indent=2, default=str))
+    return out
+
+
+if __name__ == "__main__":
+    main()
