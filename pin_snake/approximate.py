@@ -25,7 +25,12 @@ import numpy as np
 
 from .errors import RangeError
 
-__all__ = ["G0", "ModulatedPendulum", "ModulatedDoublePendulum"]
+__all__ = [
+    "G0",
+    "ModulatedPendulum",
+    "ModulatedDoublePendulum",
+    "concurrent_controllability_matrix",
+]
 
 #: Standard gravity [m/s^2] (DESIGN.md section 2).
 G0 = 9.81
@@ -36,6 +41,19 @@ def _finite(name: str, value: float) -> float:
     if not math.isfinite(v):
         raise RangeError(f"{name} = {value!r} must be finite")
     return v
+
+
+def concurrent_controllability_matrix(b: np.ndarray) -> np.ndarray:
+    """P = [B, AB, A^2 B, A^3 B] of (3.40) for two free links with input matrix b (2 x 2) of
+    the accelerations, state (dq, q): shape (4, 8)."""
+    big_a = np.zeros((4, 4))
+    big_a[2:, :2] = np.eye(2)
+    big_b = np.zeros((4, 2))
+    big_b[:2] = b
+    cols = [big_b]
+    for _ in range(3):
+        cols.append(big_a @ cols[-1])
+    return np.hstack(cols)
 
 
 @dataclass(frozen=True)
@@ -260,15 +278,7 @@ class ModulatedDoublePendulum:
 
     def controllability_matrix(self, q) -> np.ndarray:
         """P = [B, AB, A^2 B, A^3 B] of (3.40) for the state (dq, q), shape (4, 8)."""
-        b = self.input_matrix(q)
-        big_a = np.zeros((4, 4))
-        big_a[2:, :2] = np.eye(2)
-        big_b = np.zeros((4, 2))
-        big_b[:2] = b
-        cols = [big_b]
-        for _ in range(3):
-            cols.append(big_a @ cols[-1])
-        return np.hstack(cols)
+        return concurrent_controllability_matrix(self.input_matrix(q))
 
     def com_vectors(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Planar vectors O2C23 (combined centre of mass of links 2, 3) and O3C3 [m] (3.41)."""

@@ -203,27 +203,14 @@ def cmd_simulate(args) -> int:
     theta0 = [math.radians(x) for x in (args.theta0 or [])]
     phi0 = math.radians(args.tilt)
     gamma = math.radians(args.gamma)
-    if args.A is not None or args.alpha is not None:
-        if args.model is not None:
-            raise RangeError(
-                "give either MODEL or --A/--alpha (the approximate pendulum), not both"
-            )
-        if args.A is None or args.alpha is None:
-            raise RangeError("the approximate pendulum needs both --A (s^-2) and --alpha (deg)")
-        model = ModulatedPendulum(A=args.A, alpha=math.radians(args.alpha), inertia=args.inertia)
+    model = _model_from_args(args)
+    if isinstance(model, ModulatedPendulum):
         n_tilt = 1
         if not args.ideal and args.viscous is None:
             effects = Effects.ideal()
         free = ["theta"]
     else:
-        if args.model is None:
-            raise RangeError(
-                "give an embedded model (fixed3, hexapod4), a URDF path, or --A/--alpha"
-            )
-        arm = load(args.model)
-        locked = _parse_locks(args.lock)
-        free = list(args.free) if args.free else [arm.passive_joints[0]]
-        model = arm.subsystem(free=free, locked=locked)
+        free = list(model.free_joints)
         n_tilt = model.n_tilt
     traj = RampHoldTilt(phi0, args.ramp, args.hold, gamma=gamma, n_tilt=n_tilt)
     t_final = args.t_final if args.t_final is not None else traj.duration + 1.0
@@ -297,7 +284,8 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-def _planning_model(args):
+def _model_from_args(args):
+    """The approximate pendulum (--A, --alpha) or the subsystem MODEL --free --lock."""
     from .approximate import ModulatedPendulum
 
     if args.A is not None or args.alpha is not None:
@@ -318,7 +306,7 @@ def _planning_model(args):
 def cmd_plan(args) -> int:
     from .planning import plan_axis, plan_concurrent, plan_optimal, plan_sigmoid, plan_sinusoid
 
-    model = _planning_model(args)
+    model = _model_from_args(args)
     if args.kind == "concurrent":
         if len(args.theta0) != 2 or len(args.thetaf) != 2:
             raise RangeError("plan concurrent needs --theta0 and --thetaf with two angles each")

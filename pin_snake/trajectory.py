@@ -1,9 +1,9 @@
 """Tilt trajectories: the quintic sigmoid (4.8), the three-segment sigmoid (4.9), the sin^3
 tilt (4.10)-(4.11), the quintic patch (5.17)-(5.23) and a ramp-hold-return profile.
 
-Pure numpy, below the planners and the simulator.  A trajectory has ``phi(t)``, ``dphi(t)``,
-``ddphi(t)`` (arrays of shape (n_tilt,) for the hexapod, floats for the fixed axis) and a
-``duration`` [s].
+Pure numpy, below the planners and the simulator.  A trajectory has ``evaluate(t)`` giving
+(phi, dphi, ddphi), ``phi(t)``, ``dphi(t)``, ``ddphi(t)`` (arrays of shape (n_tilt,): (1,) for
+the fixed axis, (2,) = (phi_x, phi_y) for the hexapod) and a ``duration`` [s].
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 from .errors import RangeError
 
 __all__ = [
+    "TiltTrajectory",
     "smoothstep",
     "RampHoldTilt",
     "SigmoidTilt",
@@ -23,6 +24,23 @@ __all__ = [
     "quintic_patch",
     "QuinticPatch",
 ]
+
+
+class TiltTrajectory:
+    """Base of tilt trajectories: ``evaluate(t)`` gives (phi, dphi, ddphi); the single-value
+    accessors are derived from it."""
+
+    def evaluate(self, t):
+        raise NotImplementedError
+
+    def phi(self, t):
+        return self.evaluate(t)[0]
+
+    def dphi(self, t):
+        return self.evaluate(t)[1]
+
+    def ddphi(self, t):
+        return self.evaluate(t)[2]
 
 
 def _smooth(s: float) -> tuple[float, float, float]:
@@ -48,7 +66,7 @@ def smoothstep(s):
 
 
 @dataclass(frozen=True)
-class RampHoldTilt:
+class RampHoldTilt(TiltTrajectory):
     """Tilt to ``phi0`` along ``gamma`` with a quintic ramp, hold, and return (4.1.4).
 
     phi_x = phi(t) cos(gamma), phi_y = phi(t) sin(gamma) for the hexapod; the fixed axis uses
@@ -99,20 +117,6 @@ class RampHoldTilt:
         u = np.array([math.cos(self.gamma), math.sin(self.gamma)])
         return p * u, dp * u, ddp * u
 
-    def _dir(self, x):
-        if self.n_tilt == 1:
-            return x * math.copysign(1.0, math.cos(self.gamma))
-        return np.array([x * math.cos(self.gamma), x * math.sin(self.gamma)])
-
-    def phi(self, t):
-        return self._dir(self._scalar(t)[0])
-
-    def dphi(self, t):
-        return self._dir(self._scalar(t)[1])
-
-    def ddphi(self, t):
-        return self._dir(self._scalar(t)[2])
-
 
 def _check_time(name: str, value: float) -> float:
     v = float(value)
@@ -121,7 +125,7 @@ def _check_time(name: str, value: float) -> float:
     return v
 
 
-class _LinearTilt:
+class _LinearTilt(TiltTrajectory):
     """phi(t) = phi_a a(t) + phi_b b(t) for subclasses that define ``basis(t)``."""
 
     phi_a: float
@@ -145,15 +149,6 @@ class _LinearTilt:
         """(phi, dphi, ddphi) at t, each of shape (1,) or (2,) with a direction."""
         p, dp, ddp = self._scalar(t)
         return self._out(p), self._out(dp), self._out(ddp)
-
-    def phi(self, t):
-        return self._out(self._scalar(t)[0])
-
-    def dphi(self, t):
-        return self._out(self._scalar(t)[1])
-
-    def ddphi(self, t):
-        return self._out(self._scalar(t)[2])
 
     def max_abs(self) -> float:
         """max |phi| [rad]: the larger of |phi_a| and |phi_b| (each segment is monotone)."""
@@ -305,7 +300,7 @@ def quintic_patch(phi_c, w_c, a_c, phi_f, w_f, a_f, dt: float) -> np.ndarray:
     return np.array([phi_c, w_c * dt, 0.5 * a_c * dt**2, a3, a4, a5])
 
 
-class QuinticPatch:
+class QuinticPatch(TiltTrajectory):
     """A tilt segment given by :func:`quintic_patch`, starting at ``t0``."""
 
     def __init__(self, start, end, dt: float, t0: float = 0.0):
@@ -328,12 +323,3 @@ class QuinticPatch:
     def evaluate(self, t):
         p, dp, ddp = self._scalar(t)
         return np.array([p]), np.array([dp]), np.array([ddp])
-
-    def phi(self, t):
-        return np.array([self._scalar(t)[0]])
-
-    def dphi(self, t):
-        return np.array([self._scalar(t)[1]])
-
-    def ddphi(self, t):
-        return np.array([self._scalar(t)[2]])

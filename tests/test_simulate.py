@@ -125,8 +125,9 @@ def _reference(sub: ps.Subsystem, traj, t_final, theta0, lam=100.0, dt=1e-3):
     for k in range(int(round(t_final / dt))):
         t = k * dt
         q, v = x[:2], x[2:]
-        ff = (traj.dphi(t + dt) - traj.dphi(t)) / dt
-        a = ff - 2 * lam * (v[0] - traj.dphi(t)) - lam**2 * (q[0] - traj.phi(t))
+        phi_d, dphi_d = float(traj.phi(t)[0]), float(traj.dphi(t)[0])
+        ff = (float(traj.dphi(t + dt)[0]) - dphi_d) / dt
+        a = ff - 2 * lam * (v[0] - dphi_d) - lam**2 * (q[0] - phi_d)
         h = pin.crba(m, d, q)
         h = np.triu(h) + np.triu(h, 1).T
         nle = pin.nonLinearEffects(m, d, q, v)
@@ -423,7 +424,7 @@ def test_pendulum_model_simulates(fixed3):
     assert res.theta.shape == (len(res.t), 1)
     # against a plain integration of (3.9)
     sol = solve_ivp(
-        lambda t, y: [y[1], pend.acceleration(y[0], y[1], float(traj.phi(t)))],
+        lambda t, y: [y[1], pend.acceleration(y[0], y[1], float(traj.phi(t)[0]))],
         (0, 2.0),
         [1.0, 0.0],
         t_eval=res.t,

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
+from ..approximate import concurrent_controllability_matrix
 from ..errors import RangeError
 from ..model import Subsystem
 
@@ -303,14 +304,7 @@ def concurrent_input_matrix(sub: Subsystem, q_free) -> np.ndarray:
 
 def concurrent_rank(b: np.ndarray) -> tuple[int, float]:
     """Rank of P = [B, AB, A^2 B, A^3 B] (3.40) and its smallest normalised singular value."""
-    big_a = np.zeros((4, 4))
-    big_a[2:, :2] = np.eye(2)
-    big_b = np.zeros((4, 2))
-    big_b[:2] = b
-    cols = [big_b]
-    for _ in range(3):
-        cols.append(big_a @ cols[-1])
-    p = np.hstack(cols)
+    p = concurrent_controllability_matrix(b)
     sv = np.linalg.svd(p, compute_uv=False)
     return int(np.sum(sv > 1e-10 * sv.max())), float(sv.min() / sv.max())
 

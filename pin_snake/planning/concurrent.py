@@ -22,14 +22,14 @@ import pinocchio as pin
 from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
 from ..model import Subsystem
-from ..trajectory import SigmoidTilt
-from .plan import Plan, PlanningError
+from ..trajectory import SigmoidTilt, TiltTrajectory
+from .plan import Plan, finish_plan
 from .sigmoid import _broyden, _grid
 
 __all__ = ["XYSigmoidTilt", "plan_concurrent"]
 
 
-class XYSigmoidTilt:
+class XYSigmoidTilt(TiltTrajectory):
     """phi_x, phi_y as two three-segment sigmoids (4.9) of the same duration and etas."""
 
     def __init__(self, p, tf: float, eta1: float = 1 / 3, eta2: float = 2 / 3):
@@ -47,15 +47,6 @@ class XYSigmoidTilt:
         px, dpx, ddpx = self.x._scalar(t)
         py, dpy, ddpy = self.y._scalar(t)
         return np.array([px, py]), np.array([dpx, dpy]), np.array([ddpx, ddpy])
-
-    def phi(self, t):
-        return self.evaluate(t)[0]
-
-    def dphi(self, t):
-        return self.evaluate(t)[1]
-
-    def ddphi(self, t):
-        return self.evaluate(t)[2]
 
     def max_abs(self) -> float:
         """max over t of sqrt(phi_x^2 + phi_y^2) [rad], sampled finely."""
@@ -318,20 +309,17 @@ def plan_concurrent(
         "theta3_f": float(qf[1]),
         "small_angle_error": small_err,
     }
-    plan = Plan(
+    return finish_plan(
+        strict=strict,
+        t_start=t_start,
         trajectory=traj,
         params=params,
-        success=status == 0,
         status=status,
         message=message,
         residual=res,
-        solve_time=time.perf_counter() - t_start,
         iterations=count[0],
         t=grid,
         theta=qs,
         dtheta=dqs,
         model=plant.describe,
     )
-    if strict and not plan.success:
-        raise PlanningError(message)
-    return plan

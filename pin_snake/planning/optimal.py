@@ -26,13 +26,14 @@ from scipy.integrate import solve_bvp
 
 from ..errors import RangeError
 from ..model import Subsystem
-from .plan import Plan, PlanningError
+from ..trajectory import TiltTrajectory
+from .plan import Plan, finish_plan
 from .sigmoid import plan_sigmoid
 
 __all__ = ["plan_optimal", "BVPTilt"]
 
 
-class BVPTilt:
+class BVPTilt(TiltTrajectory):
     """The tilt of an optimal-control solution: phi, phi_dot from the BVP's interpolant,
     phi_ddot from the optimal input."""
 
@@ -49,15 +50,6 @@ class BVPTilt:
         t = min(max(float(t), 0.0), self.tf)
         y = self.sol.sol(t)
         return np.array([y[0]]), np.array([y[2]]), np.array([self.ddphi_of(y)])
-
-    def phi(self, t):
-        return self.evaluate(t)[0]
-
-    def dphi(self, t):
-        return self.evaluate(t)[1]
-
-    def ddphi(self, t):
-        return self.evaluate(t)[2]
 
     def max_abs(self) -> float:
         t = np.linspace(0.0, self.tf, 801)
@@ -207,14 +199,14 @@ def plan_optimal(
         ),
         "sigmoid_guess": bool(guess.success),
     }
-    plan = Plan(
+    return finish_plan(
+        strict=strict,
+        t_start=t_start,
         trajectory=traj,
         params=params,
-        success=status == 0,
         status=status,
         message=message,
         residual=res,
-        solve_time=time.perf_counter() - t_start,
         iterations=int(sol.niter),
         t=tt,
         theta=ys[1],
@@ -222,6 +214,3 @@ def plan_optimal(
         model=f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)",
         extra={"torque": torques},
     )
-    if strict and not plan.success:
-        raise PlanningError(message)
-    return plan

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import PinSnakeError
 
-__all__ = ["Plan", "PlanningError"]
+__all__ = ["Plan", "PlanningError", "finish_plan"]
 
 
 class PlanningError(PinSnakeError, RuntimeError):
@@ -88,3 +89,12 @@ class Plan:
             else:
                 out[k] = v
         return out
+
+
+def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:
+    """Build a :class:`Plan` (``success`` from ``status == 0``, ``solve_time`` from
+    ``t_start``) and, with ``strict``, raise :class:`PlanningError` if it failed."""
+    plan = Plan(success=fields["status"] == 0, solve_time=time.perf_counter() - t_start, **fields)
+    if strict and not plan.success:
+        raise PlanningError(plan.message)
+    return plan

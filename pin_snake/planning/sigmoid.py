@@ -19,7 +19,7 @@ from scipy.optimize import root
 
 from ..errors import RangeError
 from ..trajectory import SigmoidTilt, SinusoidTilt
-from .plan import Plan, PlanningError
+from .plan import Plan, finish_plan
 from .plants import planning_plant
 
 __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
@@ -225,23 +225,20 @@ def _solve(
                 f"bound {math.degrees(max_tilt):.4g} deg"
             ),
         )
-    plan = Plan(
+    return finish_plan(
+        strict=strict,
+        t_start=t_start,
         trajectory=traj,
         params=params_of(x),
-        success=status == 0,
         status=status,
         message=message,
         residual=res,
-        solve_time=time.perf_counter() - t_start,
         iterations=count[0],
         t=grid,
         theta=ths,
         dtheta=dths,
         model=plant.describe,
     )
-    if strict and not plan.success:
-        raise PlanningError(message)
-    return plan
 
 
 def plan_sigmoid(
