@@ -3,6 +3,8 @@
 * Fig. 4-1: optimal control 20 -> 50 deg in 4 s with J0 = int phiddot^2 and J0' = int tau^2
   (fixed3, link 2, joint 3 at 30 deg): max tilt, overshoot, peak and mean torque; and the
   parameterized plan beside it (Fig. 4-4).
+* Fig. 4-5: a sigmoid plan across the sign change of g2 (hexapod4 about gamma = 90 deg,
+  60 -> 130 deg) keeps the tilt's sign; one that does not cross it (40 -> 80 deg) changes sign.
 * Fig. 4-3: sigmoid 0 -> 60 deg in 4 s, eta = 0.33/0.67 and 0.20/0.50, on the identified
   pendulum (A = 32.8 s^-2, alpha = -3.22 deg) and on the exact model.
 * 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg.
@@ -82,6 +84,19 @@ def main(argv: list[str] | None = None) -> dict:
         "sigmoid_max_tilt_deg": math.degrees(sig.max_tilt),
         "sigmoid": _deg(sig.params, ("phi_a", "phi_b")),
         "optimal_max_tilt_deg": math.degrees(oc["ddphi"].max_tilt),
+    }
+
+    # Fig. 4-5: a move across the sign change of g2 (hexapod4 tilted about gamma = 90 deg puts
+    # joint 2's singular angle at about 95 deg): the tilt keeps one sign
+    hsub = ps.load("hexapod4").subsystem(free=["joint2"])
+    across = plan_sigmoid(hsub, r(60), r(130), 4.0, gamma=math.pi / 2)
+    within = plan_sigmoid(hsub, r(40), r(80), 4.0, gamma=math.pi / 2)
+    out["fig4-5"] = {
+        "singular_deg": math.degrees(hsub.singular_angles(math.pi / 2)[0]),
+        "across_60_130": {"success": across.success, **_deg(across.params, ("phi_a", "phi_b"))},
+        "within_40_80": {"success": within.success, **_deg(within.params, ("phi_a", "phi_b"))},
+        "tilt_keeps_sign_across": bool(across.params["phi_a"] * across.params["phi_b"] > 0),
+        "tilt_changes_sign_within": bool(within.params["phi_a"] * within.params["phi_b"] < 0),
     }
 
     # Fig. 4-3 and 6.1.1: sigmoid plans from the folded position

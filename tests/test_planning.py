@@ -326,3 +326,18 @@ def test_optimal_control_bad_input(hexapod4, sub30):
         plan_optimal(hexapod4.subsystem(free=["joint2"]), 0.3, 0.9, 4.0)
     with pytest.raises(ps.RangeError, match="cost = 'energy'"):
         plan_optimal(sub30, 0.3, 0.9, 4.0, cost="energy")
+
+
+def test_tilt_keeps_its_sign_across_the_sign_change_of_g2(hexapod4):
+    """4.1.3 / Fig. 4-5: where g2/H22 changes sign during the motion the tilt does not change
+    sign; where it does not, the tilt changes sign once."""
+    sub = hexapod4.subsystem(free=["joint2"])
+    star = sub.singular_angles(math.pi / 2)[0]
+    assert math.radians(60) < star < math.radians(130)
+    across = plan_sigmoid(sub, math.radians(60), math.radians(130), 4.0, gamma=math.pi / 2)
+    within = plan_sigmoid(sub, math.radians(40), math.radians(80), 4.0, gamma=math.pi / 2)
+    assert across.success and within.success
+    assert across.params["phi_a"] * across.params["phi_b"] > 0
+    assert within.params["phi_a"] * within.params["phi_b"] < 0
+    res = ps.simulate(sub, across, 4.0, theta0=math.radians(60), effects=Effects.ideal())
+    assert abs(res.joint("joint2")[-1] - math.radians(130)) < math.radians(0.1)
