@@ -553,7 +553,6 @@ class _Phase:
         self.cv = e.viscous + e.hose_damping
         self.kh = e.hose_stiffness
         self.bias = e.hose_stiffness * e.hose_rest - kin * direction[k]
-        self.kin, self.dirs = kin, direction[k].copy()
         self.scalar = len(k) == 1
         self.bias0 = float(self.bias[0]) if self.scalar else 0.0
 
@@ -628,15 +627,6 @@ class Simulator:
         self.vmax = np.array([lim("velocityLimit", n) for n in self.tilt])
         self.rating = np.array([lim("effortLimit", n) for n in self.passive])
         self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
-
-    def passive_torque(self, q, v, kinetic, direction):
-        """Friction and hose torques on moving passive joints [N m]."""
-        e = self.effects
-        return (
-            -(e.viscous + e.hose_damping) * v
-            - e.hose_stiffness * (q - e.hose_rest)
-            - kinetic * direction
-        )
 
     def run(
         self,
