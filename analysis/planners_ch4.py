@@ -7,7 +7,8 @@
   60 -> 130 deg) keeps the tilt's sign; one that does not cross it (40 -> 80 deg) changes sign.
 * Fig. 4-3: sigmoid 0 -> 60 deg in 4 s, eta = 0.33/0.67 and 0.20/0.50, on the identified
   pendulum (A = 32.8 s^-2, alpha = -3.22 deg) and on the exact model.
-* 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg.
+* 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg; for both
+  setups from the fold, also the optimal control (it converges with a three-lobe tilt).
 * 6.2.1: arbitrary axis 0 -> 90 deg on hexapod4 (nominal arm).
 * Fig. 4-8 / 4-9: concurrent in-phase (0 -> 60, 80 -> 25 deg) and out-of-phase (0 -> 80,
   0 -> 90 deg), 8 s, on the double pendulum and on the exact hexapod subsystem.
@@ -120,6 +121,19 @@ def main(argv: list[str] | None = None) -> dict:
         "message": p.message,
         **_deg(p.params, ("phi_a", "phi_b")),
     }
+    # from the fold, the optimal control does find a tilt: with three lobes (two sign changes)
+    # and amplitudes of several degrees, which the two-parameter sigmoid cannot express
+    tt = np.linspace(0.0, 4.0, 401)
+    for key, model, thf, fr in (("fig4-3", sub30, 60, 0.0), ("6.1.1", sub0, 50, 0.2)):
+        o = plan_optimal(model, 0.0, r(thf), 4.0, friction=fr)
+        ph = np.array([o.phi(x)[0] for x in tt])
+        nz = ph[np.abs(ph) > 1e-6]
+        out[f"{key} optimal from the fold"] = {
+            "success": o.success,
+            "min_tilt_deg": math.degrees(ph.min()),
+            "max_tilt_deg": math.degrees(ph.max()),
+            "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
+        }
 
     # 6.2.1: the arbitrary axis on the nominal hexapod4
     hexa = ps.load("hexapod4")
