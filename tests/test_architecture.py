@@ -1,0 +1,86 @@
+"""The layers of DESIGN.md section 4 (as corrected in the README): a module imports only from
+lower layers, or from its own subpackage.  Read with ast, so nothing is imported."""
+
+from __future__ import annotations
+
+import ast
+
+from .conftest import REPO
+
+#: rank of each top-level module or subpackage of pin_snake (lower imports nothing higher)
+LAYERS = {
+    "errors": 0,
+    "generator": 1,
+    "approximate": 1,
+    "trajectory": 1,
+    "urdf": 1,
+    "model": 2,
+    "dynamics": 3,
+    "appendix_a": 3,
+    "calibration": 3,
+    "analysis": 3,
+    "planning": 3,
+    "simulate": 4,
+    "deploy": 5,
+    "cli": 6,
+}
+
+
+def _unit(path) -> str:
+    rel = path.relative_to(REPO / "pin_snake")
+    return rel.parts[0].removesuffix(".py")
+
+
+def _imports(path):
+    tree = ast.parse(path.read_text())
+    unit = _unit(path)
+    pkg_depth = len(path.relative_to(REPO / "pin_snake").parts) - 1
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolve against pin_snake
+                up = node.level - 1
+                if up > pkg_depth:
+                    continue
+                base = list(path.relative_to(REPO / "pin_snake").parts[: pkg_depth - up])
+                target = base + (node.module.split(".") if node.module else [])
+                if not target:  # "from . import x" at the top: x is the unit
+                    for alias in node.names:
+                        yield unit, alias.name, node.lineno
+                    continue
+                yield unit, target[0].removesuffix(".py"), node.lineno
+            elif node.module and node.module.startswith("pin_snake."):
+                yield unit, node.module.split(".")[1], node.lineno
+
+
+def test_no_module_imports_a_higher_layer():
+    bad = []
+    for path in sorted((REPO / "pin_snake").rglob("*.py")):
+        if path.name == "__init__.py" and path.parent == REPO / "pin_snake":
+            continue  # the package's public face re-exports every layer
+        for unit, target, line in _imports(path):
+            if target == unit or target not in LAYERS:
+                continue
+            if LAYERS[target] >= LAYERS[unit]:
+                bad.append(
+                    f"{path.relative_to(REPO)}:{line}: {unit} (layer {LAYERS[unit]}) "
+                    f"imports {target} (layer {LAYERS[target]})"
+                )
+    assert not bad, "\n".join(bad)
+
+
+def test_every_module_has_a_layer():
+    units = {
+        _unit(p)
+        for p in (REPO / "pin_snake").rglob("*.py")
+        if p.name != "__init__.py" or p.parent != REPO / "pin_snake"
+    }
+    assert units <= set(LAYERS), units - set(LAYERS)
+
+
+def test_the_import_reader_sees_known_imports():
+    """Guards against a vacuous check: known edges are found."""
+    edges = {(u, t) for p in (REPO / "pin_snake").rglob("*.py") for u, t, _ in _imports(p)}
+    assert ("model", "approximate") in edges
+    assert ("simulate", "model") in edges
+    assert ("planning", "trajectory") in edges
+    assert ("cli", "simulate") in edges
