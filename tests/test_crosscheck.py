@@ -31,13 +31,11 @@ def _rel(a, b):
     return np.abs(np.asarray(a) - np.asarray(b)).max() / max(np.abs(b).max(), 1e-300)
 
 
-@pytest.mark.parametrize("lock_deg", [0.0, 30.0, 120.0])
-def test_appendix_a_against_pinocchio_on_fixed3(fixed3, lock_deg):
-    lock = {"joint3": math.radians(lock_deg)}
-    sub = fixed3.subsystem(free=["joint2"], locked=lock)
-    p = appendix_a.dh_parameters(REPO / "urdf" / "fixed3.urdf", lock)
-    rng = np.random.default_rng(int(lock_deg))
-    for _ in range(50):
+def _assert_appendix_a_matches(sub, p, rng, n=50):
+    """(A.1)-(A.7) against Pinocchio at n seeded states to RTOL; returns the worst relative
+    error of the printed (A.4) there."""
+    worst_printed = 0.0
+    for _ in range(n):
         q = np.r_[rng.uniform(-0.3, 0.3), rng.uniform(0, math.pi)]
         dq = rng.normal(size=2) * 2
         h, f, g = sub.terms(q, dq)
@@ -45,6 +43,18 @@ def test_appendix_a_against_pinocchio_on_fixed3(fixed3, lock_deg):
         assert _rel(ha, h) < RTOL
         assert _rel(fa, f) < RTOL
         assert _rel(ga, g) < RTOL
+        _, fp, _ = appendix_a.terms(p, q[0], q[1], dq[0], dq[1], as_printed=True)
+        worst_printed = max(worst_printed, _rel(fp, f))
+    return worst_printed
+
+
+@pytest.mark.parametrize("lock_deg", [0.0, 30.0, 120.0])
+def test_appendix_a_against_pinocchio_on_fixed3(fixed3, lock_deg):
+    lock = {"joint3": math.radians(lock_deg)}
+    sub = fixed3.subsystem(free=["joint2"], locked=lock)
+    p = appendix_a.dh_parameters(REPO / "urdf" / "fixed3.urdf", lock)
+    rng = np.random.default_rng(int(lock_deg))
+    _assert_appendix_a_matches(sub, p, rng)
     a, alpha = appendix_a.pendulum_parameters(p)
     pend = sub.pendulum()
     assert math.isclose(a, pend.A, rel_tol=1e-12)
@@ -61,17 +71,7 @@ def test_appendix_a_against_pinocchio_every_term(tmp_path, seed):
     p = appendix_a.dh_parameters(path, lock)
     assert abs(p.zc2) > 1e-3 and abs(p.Ixz2) > 1e-6 and abs(p.Iyz2) > 1e-6
     rng = np.random.default_rng(seed)
-    worst_printed = 0.0
-    for _ in range(50):
-        q = np.r_[rng.uniform(-0.3, 0.3), rng.uniform(0, math.pi)]
-        dq = rng.normal(size=2) * 2
-        h, f, g = sub.terms(q, dq)
-        ha, fa, ga = appendix_a.terms(p, q[0], q[1], dq[0], dq[1])
-        assert _rel(ha, h) < RTOL
-        assert _rel(fa, f) < RTOL
-        assert _rel(ga, g) < RTOL
-        _, fp, _ = appendix_a.terms(p, q[0], q[1], dq[0], dq[1], as_printed=True)
-        worst_printed = max(worst_printed, _rel(fp, f))
+    worst_printed = _assert_appendix_a_matches(sub, p, rng)
     # the printed (A.4) is wrong (the sign of dH11/dtheta2's mass and inertia terms)
     assert worst_printed > 1e-2
 

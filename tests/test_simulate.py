@@ -210,17 +210,21 @@ def test_brake_locks_at_zero_velocity_located_in_time(hexapod4):
 
 def test_brake_on_a_moving_link_stops_it_and_energy_is_recorded(fixed3):
     t_brake = 0.7654321
-    res = simulate(
-        fixed3,
-        Hold(math.radians(2.0)),
-        2.0,
-        free=["joint2"],
-        locked={"joint3": 0.5, "tilt": math.radians(2.0)},
-        theta0=1.2,
-        effects=IDEAL,
-        brake_events=[BrakeEvent("joint2", "engage", at=t_brake)],
-        servo="ideal",
-    )
+
+    def run(servo):
+        return simulate(
+            fixed3,
+            Hold(math.radians(2.0)),
+            2.0,
+            free=["joint2"],
+            locked={"joint3": 0.5, "tilt": math.radians(2.0)},
+            theta0=1.2,
+            effects=IDEAL,
+            brake_events=[BrakeEvent("joint2", "engage", at=t_brake)],
+            servo=servo,
+        )
+
+    res = run("ideal")
     ev = [e for e in res.events if e["kind"] == "brake_engage"][0]
     assert ev["t"] == pytest.approx(t_brake, abs=1e-12)
     assert ev["energy_lost"] > 1e-4
@@ -232,16 +236,7 @@ def test_brake_on_a_moving_link_stops_it_and_energy_is_recorded(fixed3):
     e = _energy(fixed3, res)
     assert e[k - 1] - e[k + 1] == pytest.approx(ev["energy_lost"], rel=1e-6)
     # the digital servo's brake stop also kicks the tilt, which the servo then corrects
-    res_d = simulate(
-        fixed3,
-        Hold(math.radians(2.0)),
-        2.0,
-        free=["joint2"],
-        locked={"joint3": 0.5, "tilt": math.radians(2.0)},
-        theta0=1.2,
-        effects=IDEAL,
-        brake_events=[BrakeEvent("joint2", "engage", at=t_brake)],
-    )
+    res_d = run("digital")
     assert np.all(res_d.dq[k:, res_d.names.index("joint2")] == 0)
 
 
