@@ -1,16 +1,19 @@
 """pin_snake: the gravity-assisted underactuated snake arm for aircraft wing assembly.
 
-Layers (a module imports only from those above it in this list):
+Layers (a module imports only from those above it in this list; tests/test_architecture.py
+holds the rule):
 
-1. ``errors``, ``generator`` (URDF of nested-channel arms), ``approximate`` (the modulated
-   pendulum (3.9) and double pendulum (3.22), pure numpy)
+0. ``errors``
+1. ``generator`` (URDF of nested-channel arms), ``approximate`` (the modulated pendulum (3.9)
+   and double pendulum (3.22), pure numpy), ``trajectory`` (tilt profiles), ``urdf`` (data)
 2. ``model``: ``load``, ``Arm``, ``Subsystem`` (brakes = locked joints, exact H, F, G from
    Pinocchio, parameters of the approximate models extracted from the model)
 3. ``dynamics`` (modulating coefficients, approximation errors), ``appendix_a`` (the closed
-   forms of Appendix A, independent of Pinocchio), ``calibration``
-4. ``analysis`` (controllability), ``trajectory`` (tilt profiles; pure numpy, usable anywhere
-   above ``errors``), ``simulate`` (the actual system)
-5. ``cli``
+   forms of Appendix A, independent of Pinocchio), ``calibration``, ``analysis``
+   (controllability, Lyapunov function, regions of attraction), ``planning`` (Ch. 4)
+4. ``control`` (Ch. 5 feedback), ``simulate`` (the actual system); neither imports the other
+5. ``deploy``
+6. ``cli``
 
 Quick tour::
 
@@ -22,8 +25,18 @@ Quick tour::
 """
 
 from .approximate import G0, ModulatedDoublePendulum, ModulatedPendulum
+from .control import LyapunovController
 from .errors import GeometryError, JointNameError, ModelError, PinSnakeError, RangeError
 from .model import DEFAULT_MODEL, EMBEDDED_MODELS, Arm, Subsystem, embedded_models, load
+from .planning import (
+    Plan,
+    PlanningError,
+    plan_axis,
+    plan_concurrent,
+    plan_optimal,
+    plan_sigmoid,
+    plan_sinusoid,
+)
 from .simulate import Effects, SimulationResult, simulate
 
 __version__ = "0.1.0"
@@ -46,5 +59,13 @@ __all__ = [
     "Effects",
     "SimulationResult",
     "simulate",
+    "Plan",
+    "PlanningError",
+    "plan_sigmoid",
+    "plan_sinusoid",
+    "plan_optimal",
+    "plan_axis",
+    "plan_concurrent",
+    "LyapunovController",
     "__version__",
 ]

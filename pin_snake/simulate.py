@@ -88,6 +88,14 @@ class Effects:
         coulomb: kinetic Coulomb friction at each passive joint [N m].
         stiction: breakaway torque at each passive joint [N m] (>= coulomb).
         hose_stiffness: cable/hose spring about ``hose_rest`` [N m/rad].
+
+            The defaults of these three are sized against the thesis's experiments: a 1 deg
+            tilt gives link 2 of fixed3 (joint 3 at 30 deg) a gravity torque of about
+            M g r sin(theta) sin(1 deg) = 0.04 N m at 35 deg, and the thesis's 1.1 deg plans land
+            within 1 deg (6.1.1) while its feedback converges in 2.5-6.5 s (6.1.2), so the
+            unmodelled torques must be a small fraction of that: here stiction plus hose at
+            35 deg is 0.003 N m (8 %).  (Earlier values ten times larger, 78 %, let no
+            1 deg plan move the link as far as the thesis's did.)
         hose_damping: cable/hose damping [N m s/rad].
         hose_rest: rest angle of the hose spring [rad].
         mass_error: the plant's masses differ from the nominal model's by up to this fraction
@@ -104,9 +112,9 @@ class Effects:
     """
 
     viscous: float = 0.2
-    coulomb: float = 0.01
-    stiction: float = 0.02
-    hose_stiffness: float = 0.02
+    coulomb: float = 0.001
+    stiction: float = 0.002
+    hose_stiffness: float = 0.002
     hose_damping: float = 0.0
     hose_rest: float = 0.0
     mass_error: float = 0.05

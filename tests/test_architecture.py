@@ -20,6 +20,7 @@ LAYERS = {
     "calibration": 3,
     "analysis": 3,
     "planning": 3,
+    "control": 4,
     "simulate": 4,
     "deploy": 5,
     "cli": 6,

@@ -99,6 +99,8 @@ def test_simulate_both_models_and_the_pendulum(tmp_path):
             "--tilt",
             "-1.5",
             "--lock-at-rest",
+            "--viscous",
+            "0.05",
             "--json",
             "--out",
             str(out),

@@ -1,4 +1,4 @@
-"""Analyses of Ch. 3.3 and Ch. 5 on the exact model (controllability; Lyapunov in later work)."""
+"""Analyses of Ch. 3.3 (controllability) and Ch. 5 (Lyapunov function, regions of attraction)."""
 
 from .controllability import (
     BracketReport,
@@ -9,13 +9,29 @@ from .controllability import (
     linear_controllability,
     singular_free_angles,
 )
+from .lyapunov import (
+    ClosedLoop,
+    RegionEstimate,
+    appendix_c,
+    appendix_e_level,
+    region_of_attraction,
+    simulate_closed_loop,
+    verify_vdot,
+)
 
 __all__ = [
     "BracketReport",
+    "ClosedLoop",
+    "RegionEstimate",
+    "appendix_c",
+    "appendix_e_level",
     "concurrent_input_matrix",
     "concurrent_rank",
     "concurrent_singular_set",
     "lie_bracket_report",
     "linear_controllability",
+    "region_of_attraction",
+    "simulate_closed_loop",
     "singular_free_angles",
+    "verify_vdot",
 ]

@@ -1,0 +1,9 @@
+"""Feedback control of Ch. 5: the Lyapunov tilt law (5.1), its time-varying reference
+(5.15)-(5.16), and intermittent replanning for concurrent deployment (5.2).
+
+Controllers are callables ``f(t, measurement) -> phi_d`` (or ``(phi_d, dphi_d, ddphi_d)``) that
+:func:`pin_snake.simulate` runs at the control rate; they use only the measured state."""
+
+from .lyapunov import LyapunovController, sigmoid_reference
+
+__all__ = ["LyapunovController", "sigmoid_reference"]

@@ -1,0 +1,228 @@
+"""The tilt law (5.1) and its time-varying-reference form (5.15)-(5.16).
+
+The tilt is a pseudo-input (Appendix D): the controller returns the desired tilt phi_d and the
+simulator's servo (the computed torque (D.1) / (3.7) on the nominal model) makes the tilt
+joint follow it.  The controller sees what the simulator measures: the free joint's quantized
+encoder angle and its estimated (filtered) velocity.
+
+    sin phi = sin(k1 (theta_ref - theta) + k2bar (theta_ref' - theta')) sin(theta) / k
+
+with theta = theta_i + alpha the pendulum angle (3.10) (theta_i the joint reading), and
+theta_ref = theta_f (5.1) or the quintic sigmoid (5.15) from theta_0 to theta_f over tf1.
+
+The command filter
+------------------
+On the exact model the tilt's acceleration drives the free link through the inertial coupling
+-H_i1 / H_ii phi_ddot, which the pendulum (3.9), and so Appendix D's cascade argument, leaves
+out.  The law's velocity term feeds theta_dot back into phi_d with gain
+c = k2bar cos(psi) sin(theta) / k, so a servo that follows phi_d with bandwidth lambda closes
+a fast loop theta_dot -> phi_d -> phi_ddot -> theta_ddot.  With kappa = (H_i1 / H_ii) c its
+characteristic polynomial is s^2 + (2 - kappa lambda) lambda s + lambda^2: unstable when
+kappa lambda > 2.  With the servo's lambda = 100 1/s that is kappa > 0.02 s, which 6.1.2's gains
+reach (fixed3, k = 5, k2bar = 0.2 at 70 deg: kappa = 0.034; hexapod4 k = 12, k2bar = 0.3 at
+67 deg: 0.025), and the link is then thrown by tilt accelerations of tens of rad/s^2.  The
+controller therefore passes phi_d through a critically damped second-order filter of natural
+frequency ``filter_omega`` (40 rad/s by default: stable up to kappa = 0.05 s, and its phase
+lag at the closed loop's 1-2 rad/s is a few degrees, which the lightly damped gains of 6.1.2
+(damping ratio about 0.1) tolerate; 10 rad/s already costs them a 0.2-0.5 deg limit cycle)
+and hands the servo the filtered (phi_d, phi_d', phi_d''), so the servo's feedforward is
+consistent.  ``filter_omega=None`` gives the raw law.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..analysis.lyapunov import ClosedLoop
+from ..approximate import ModulatedPendulum
+from ..errors import RangeError
+from ..model import Subsystem
+from ..trajectory import smoothstep
+
+__all__ = ["LyapunovController", "sigmoid_reference"]
+
+
+def sigmoid_reference(theta0: float, thetaf: float, tf1: float, t):
+    """theta_ref, theta_ref', theta_ref'' of (5.15) at t [s] (theta_f after tf1)."""
+    if not (tf1 > 0 and math.isfinite(tf1)):
+        raise RangeError(f"tf1 = {tf1!r} s must be > 0")
+    p, dp, ddp = smoothstep(np.asarray(t, float) / tf1)
+    d = thetaf - theta0
+    return theta0 + p * d, dp * d / tf1, ddp * d / tf1**2
+
+
+class LyapunovController:
+    """Feedback tilt law (5.1), or (5.16) with ``tf1``, as a simulator controller.
+
+    Args:
+        model: the planning model: a ``ModulatedPendulum`` (its alpha turns joint readings
+            into pendulum angles) or a ``Subsystem`` with one free joint (its pendulum is
+            used, and the tilt is returned along the axis at ``gamma`` for the hexapod).
+        theta_f: target joint reading [rad], in [0, pi].
+        k: scale k >= 1; k1: stiffness > 0; k2: damping k2bar > 0 [s].
+        tf1: duration of the sigmoid reference (5.15) [s]; None for the fixed reference.
+        theta0: start of the reference [rad]; default: the first measured angle.
+        max_tilt: bound on |phi| [rad] (wing-box clearance); the command is clipped to it and
+            the time the bound is active is recorded.
+        gamma: tilt axis for the hexapod [rad] (0 for the fixed axis).
+        filter_omega: natural frequency [rad/s] of the command filter (module docstring);
+            None: return the raw law's phi_d (as in the thesis's pendulum simulations).
+
+    Calling it with (t, measurement) returns (phi_d, phi_d', phi_d'') with the filter, or
+    phi_d without it (each of shape (n_tilt,)).  ``history()`` gives the
+    commands it issued; ``bound_active_time`` the time [s] the tilt bound clipped them.
+    """
+
+    def __init__(
+        self,
+        model,
+        theta_f: float,
+        *,
+        k: float,
+        k1: float,
+        k2: float,
+        tf1: float | None = None,
+        theta0: float | None = None,
+        max_tilt: float | None = None,
+        gamma: float = 0.0,
+        filter_omega: float | None = 40.0,
+    ):
+        if isinstance(model, ModulatedPendulum):
+            self.pendulum = model
+            self.joint = "theta"
+            self.direction = np.array([1.0])
+        elif isinstance(model, Subsystem):
+            self.pendulum = model.pendulum()
+            self.joint = model.free_joints[0]
+            self.direction = model.tilt_direction(gamma)
+        else:
+            raise RangeError(
+                f"LyapunovController takes a ModulatedPendulum or a Subsystem, got "
+                f"{type(model).__name__}"
+            )
+        if not (k >= 1 and math.isfinite(k)):
+            raise RangeError(f"k = {k!r} must be >= 1 (so that |sin phi| <= 1 in (5.1))")
+        for name, v in (("k1", k1), ("k2", k2)):
+            if not (v > 0 and math.isfinite(v)):
+                raise RangeError(f"{name} = {v!r} must be > 0")
+        if not 0.0 <= theta_f <= math.pi:
+            raise RangeError(
+                f"theta_f = {theta_f!r} rad ({math.degrees(theta_f):.4g} deg) is outside [0, pi]"
+            )
+        if tf1 is not None and not (tf1 > 0 and math.isfinite(tf1)):
+            raise RangeError(f"tf1 = {tf1!r} s must be > 0")
+        if theta0 is not None and not 0.0 <= theta0 <= math.pi:
+            raise RangeError(
+                f"theta0 = {theta0!r} rad ({math.degrees(theta0):.4g} deg) is outside [0, pi]"
+            )
+        if max_tilt is not None and not (0 < max_tilt <= math.pi / 2):
+            raise RangeError(f"max_tilt = {max_tilt!r} rad must be in (0, pi/2]")
+        if filter_omega is not None and not (filter_omega > 0 and math.isfinite(filter_omega)):
+            raise RangeError(f"filter_omega = {filter_omega!r} rad/s must be > 0 (or None)")
+        self.filter_omega = filter_omega
+        self.k, self.k1, self.k2 = float(k), float(k1), float(k2)
+        self.theta_f = float(theta_f)
+        self.tf1 = tf1
+        self.theta0 = theta0
+        self.max_tilt = max_tilt
+        self.gamma = float(gamma)
+        # pendulum angle = joint reading + offset  (alpha, and the axis for the hexapod)
+        self.offset = self.pendulum.alpha - self.pendulum.axis_sign * self.gamma
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the latched start and the command history (to reuse the controller)."""
+        self._theta0 = self.theta0
+        self._log: list[tuple[float, float, float, bool]] = []
+        self.bound_active_time = 0.0
+        self._t_prev = None
+        self._f = None  # filter state (phi, dphi)
+
+    # --- the law ---------------------------------------------------------------------
+    def reference(self, t: float) -> tuple[float, float]:
+        """(theta_ref, theta_ref') as joint readings [rad, rad/s] at t."""
+        if self.tf1 is None:
+            return self.theta_f, 0.0
+        r, dr, _ = sigmoid_reference(self._theta0, self.theta_f, self.tf1, t)
+        return float(r), float(dr)
+
+    def tilt(self, t: float, theta_i: float, dtheta_i: float) -> tuple[float, float, bool]:
+        """(phi_d, psi, bound active) for the joint reading and velocity at t."""
+        if self._theta0 is None:
+            self._theta0 = float(theta_i)
+        ref, dref = self.reference(t)
+        psi = self.k1 * (ref - theta_i) + self.k2 * (dref - dtheta_i)
+        s = math.sin(psi) * math.sin(theta_i + self.offset) / self.k
+        phi = math.asin(min(1.0, max(-1.0, s)))
+        active = False
+        if self.max_tilt is not None and abs(phi) > self.max_tilt:
+            phi = math.copysign(self.max_tilt, phi)
+            active = True
+        return phi, psi, active
+
+    def __call__(self, t: float, meas):
+        phi, psi, active = self.tilt(t, meas.angle(self.joint), meas.velocity(self.joint))
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        if active:
+            self.bound_active_time += dt
+        self._t_prev = t
+        self._log.append((t, phi, psi, active))
+        if self.filter_omega is None:
+            return phi * self.direction
+        if self._f is None:  # start from the measured tilt, at rest
+            self._f = [float(meas.phi @ self.direction), 0.0]
+        x, v = self._f
+        w = self.filter_omega
+        n = max(1, math.ceil(dt * w / 0.02))
+        h = dt / n
+        for _ in range(n):  # semi-implicit Euler, w h <= 0.02
+            v += h * (w * w * (phi - x) - 2 * w * v)
+            x += h * v
+        self._f = [x, v]
+        acc = w * w * (phi - x) - 2 * w * v
+        u = self.direction
+        return x * u, v * u, acc * u
+
+    # --- records and analysis ----------------------------------------------------------
+    def history(self) -> dict[str, np.ndarray]:
+        """Arrays t [s], phi_d [rad], psi, bound_active over the calls made."""
+        a = np.array(self._log, float).reshape(-1, 4)
+        return {"t": a[:, 0], "phi_d": a[:, 1], "psi": a[:, 2], "bound_active": a[:, 3] > 0.5}
+
+    def bound_report(self) -> dict:
+        """When the tilt bound was active: total time [s] and first/last instants."""
+        h = self.history()
+        on = h["t"][h["bound_active"]]
+        return {
+            "max_tilt_deg": None if self.max_tilt is None else math.degrees(self.max_tilt),
+            "active_s": self.bound_active_time,
+            "first_s": float(on[0]) if on.size else None,
+            "last_s": float(on[-1]) if on.size else None,
+        }
+
+    def closed_loop(self) -> ClosedLoop:
+        """The non-dimensional loop (5.3) of the fixed-reference law on the planning pendulum
+        (k2 = sqrt(A / k) k2bar, theta_f as a pendulum angle)."""
+        return ClosedLoop.from_gains(
+            self.pendulum.A, self.k, self.k1, self.k2, self.theta_f + self.offset
+        )
+
+    def dead_band(self, torque: float) -> float:
+        """Half-width [rad] of the band around theta_f where the law's gravity torque is below
+        ``torque`` [N m] (Coulomb friction, stiction, hose): there sin(k1 e) sin^2(theta) / k
+        M g r < torque with e the error, so a link stopped in it stays stopped.  This is the
+        steady-state error 5.1.4 attributes to Coulomb friction; it grows with k / k1.
+        Needs the pendulum's inertia (M g r = A H_ii)."""
+        if self.pendulum.inertia is None:
+            raise RangeError("dead_band needs the pendulum's inertia (M g r = A inertia)")
+        mgr = self.pendulum.A * self.pendulum.inertia
+        s2 = math.sin(self.theta_f + self.offset) ** 2
+        x = torque * self.k / (mgr * s2)
+        return math.asin(min(1.0, x)) / self.k1 if x < 1 else math.pi / (2 * self.k1)
+
+    def initial_tilt(self, theta0: float) -> float:
+        """phi_0 of (5.14) for a start at rest at joint reading theta0 [rad]."""
+        s = math.sin(self.k1 * (self.theta_f - theta0)) * math.sin(theta0 + self.offset) / self.k
+        return math.asin(s)
