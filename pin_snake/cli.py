@@ -4,6 +4,8 @@
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]
     pin-snake simulate --A 32.8 --alpha -3.22 --tilt DEG [...]      (the approximate model)
+    pin-snake simulate (MODEL | --A --alpha) --controller lyapunov --k K --k1 K1 --k2 S
+                       --thetaf DEG [--tf1 S] [--max-tilt DEG] --theta0 DEG [...]
     pin-snake plan {sigmoid,sinusoid,optimal,axis,concurrent} (MODEL --free J ... | --A S-2
                    --alpha DEG) --theta0 DEG ... --thetaf DEG ... --tf S [--eta E1 E2] [--json]
 
@@ -201,7 +203,6 @@ def cmd_simulate(args) -> int:
 
         effects = replace(effects, viscous=args.viscous)
     theta0 = [math.radians(x) for x in (args.theta0 or [])]
-    phi0 = math.radians(args.tilt)
     gamma = math.radians(args.gamma)
     model = _model_from_args(args)
     if isinstance(model, ModulatedPendulum):
@@ -212,12 +213,47 @@ def cmd_simulate(args) -> int:
     else:
         free = list(model.free_joints)
         n_tilt = model.n_tilt
-    traj = RampHoldTilt(phi0, args.ramp, args.hold, gamma=gamma, n_tilt=n_tilt)
-    t_final = args.t_final if args.t_final is not None else traj.duration + 1.0
-    target = [math.radians(x) for x in args.target] if args.target else None
+    ctrl = None
+    if args.controller == "lyapunov":
+        from .control import LyapunovController
+
+        missing = [n for n in ("k", "k1", "k2", "thetaf") if getattr(args, n) is None]
+        if missing:
+            raise RangeError("--controller lyapunov needs " + ", ".join(f"--{n}" for n in missing))
+        if args.tilt is not None:
+            raise RangeError("--tilt sets the open-loop profile; the controller sets the tilt")
+        if len(free) != 1:
+            raise RangeError(f"the Lyapunov law steers one free link; --free gives {free}")
+        ctrl = LyapunovController(
+            model,
+            math.radians(args.thetaf),
+            k=args.k,
+            k1=args.k1,
+            k2=args.k2,
+            tf1=args.tf1,
+            max_tilt=math.radians(args.max_tilt) if args.max_tilt is not None else None,
+            gamma=gamma,
+            filter_omega=("auto" if args.filter_omega is None else (args.filter_omega or None)),
+        )
+        driver = ctrl
+        t_final = args.t_final if args.t_final is not None else (args.tf1 or 10.0) + 10.0
+        target = [math.radians(args.thetaf)]
+        if args.target:
+            raise RangeError("with --controller the target is --thetaf; drop --target")
+    else:
+        for n in ("k", "k1", "k2", "thetaf", "tf1", "max_tilt", "filter_omega"):
+            if getattr(args, n) is not None:
+                raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
+        if args.tilt is None:
+            raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
+        driver = RampHoldTilt(
+            math.radians(args.tilt), args.ramp, args.hold, gamma=gamma, n_tilt=n_tilt
+        )
+        t_final = args.t_final if args.t_final is not None else driver.duration + 1.0
+        target = [math.radians(x) for x in args.target] if args.target else None
     res = simulate(
         model,
-        traj,
+        driver,
         t_final,
         theta0=theta0 or None,
         effects=effects,
@@ -250,6 +286,24 @@ def cmd_simulate(args) -> int:
         "t_final_s": t_final,
         "wall_time_s": res.meta["wall_time_s"],
     }
+    if ctrl is not None:
+        j = free[0]
+        x = res.joint(j)
+        out["controller"] = {
+            "law": "(5.16) sigmoid reference" if args.tf1 else "(5.1) fixed reference",
+            "k": args.k,
+            "k1": args.k1,
+            "k2_s": args.k2,
+            "thetaf_deg": args.thetaf,
+            "tf1_s": args.tf1,
+            "filter_omega_rad_s": ctrl.filter_omega,
+            "initial_tilt_deg": math.degrees(ctrl.history()["phi_d"][0]),
+            "tilt_bound": ctrl.bound_report(),
+        }
+        if args.tf1:
+            k = int(np.searchsorted(res.t, args.tf1 - 1e-9))
+            out["theta_at_tf1_deg"] = math.degrees(float(x[min(k, len(x) - 1)]))
+        out["settle_time_1deg_s"] = res.settle_time(j, target[0], math.radians(1.0))
     if args.out:
         out["out"] = str(res.save(args.out))
     if args.csv:
@@ -277,6 +331,15 @@ def cmd_simulate(args) -> int:
     lines.append(
         "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
     )
+    if ctrl is not None:
+        c = out["controller"]
+        lines.append(
+            f"  controller {c['law']}: initial tilt {c['initial_tilt_deg']:.3f} deg, "
+            f"within 1 deg after {out['settle_time_1deg_s']:.3f} s"
+            + (f", {out['theta_at_tf1_deg']:.3f} deg at tf1" if args.tf1 else "")
+            + (f", tilt bound active {c['tilt_bound']['active_s']:.3f} s" if args.max_tilt else "")
+            + "\n"
+        )
     for key in ("out", "csv"):
         if key in out:
             lines.append(f"  wrote {out[key]}\n")
@@ -461,7 +524,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--free", nargs="+", metavar="J", help="joints to release (default joint2)")
     p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of braked joints")
     p.add_argument("--theta0", nargs="+", type=float, metavar="DEG", help="initial free angles")
-    p.add_argument("--tilt", type=float, required=True, metavar="DEG", help="tilt amplitude")
+    p.add_argument("--tilt", type=float, metavar="DEG", help="open-loop tilt amplitude")
+    p.add_argument(
+        "--controller",
+        choices=("lyapunov",),
+        help="feedback instead of the open-loop profile: the tilt law (5.1), or (5.16) with --tf1",
+    )
+    p.add_argument("--k", type=float, help="lyapunov: scale k >= 1")
+    p.add_argument("--k1", type=float, help="lyapunov: stiffness k1 > 0")
+    p.add_argument("--k2", type=float, metavar="S", help="lyapunov: damping k2bar > 0 [s]")
+    p.add_argument("--thetaf", type=float, metavar="DEG", help="lyapunov: target angle")
+    p.add_argument("--tf1", type=float, metavar="S", help="lyapunov: sigmoid reference (5.15)")
+    p.add_argument("--max-tilt", type=float, metavar="DEG", help="lyapunov: bound on |phi|")
+    p.add_argument(
+        "--filter-omega",
+        type=float,
+        metavar="RAD_S",
+        help="lyapunov: command filter frequency (default 40 on arms, none on --A; 0 = raw)",
+    )
     p.add_argument(
         "--gamma",
         type=float,

@@ -283,3 +283,42 @@ def test_plan_failure_exits_1(capsys):
     )
     d = json.loads(capsys.readouterr().out)
     assert d["success"] is False and "did not converge" in d["message"]
+
+
+def test_simulate_lyapunov_example_from_the_issue():
+    args = "simulate --A 32.8 --alpha -3.22 --controller lyapunov --theta0 10 --thetaf 70 "
+    args += "--k 5 --k1 1 --k2 0.2 --tf1 12 --t-final 20 --json"
+    r = _run(args.split())
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert abs(d["final_error_deg"][0]) < 0.2
+    assert d["theta_at_tf1_deg"] == pytest.approx(70, abs=1.0)
+    assert 0 < d["max_tilt_deg"] < 2.0
+    assert d["controller"]["law"].startswith("(5.16)")
+
+
+def test_simulate_lyapunov_on_fixed3_with_a_tilt_bound(capsys):
+    args = "simulate fixed3 --lock joint3=30 --controller lyapunov --theta0 35 --thetaf 50 "
+    args += "--k 12 --k1 1.2 --k2 0.2 --t-final 12 --max-tilt 0.7 --json"
+    assert main(args.split()) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["max_tilt_deg"] <= 0.7 + 1e-3
+    assert d["controller"]["tilt_bound"]["active_s"] > 0
+    assert abs(d["final_error_deg"][0]) < 1.0
+    assert d["controller"]["filter_omega_rad_s"] == 40.0
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        ("--controller lyapunov --k 5 --k1 1 --thetaf 50", "needs --k2"),
+        ("--controller lyapunov --k 5 --k1 1 --k2 0.2 --thetaf 50 --tilt 1", "--tilt sets"),
+        ("--tilt 1 --k 5", "--k needs --controller"),
+        ("", "give --tilt DEG"),
+        ("--controller lyapunov --k 0.5 --k1 1 --k2 0.2 --thetaf 50", "k = 0.5 must be >= 1"),
+    ],
+)
+def test_simulate_controller_bad_input(extra, message):
+    r = _run(f"simulate --A 32.8 --alpha -3.22 --theta0 10 {extra}".split())
+    assert r.returncode == 2
+    assert message in r.stderr

@@ -68,7 +68,8 @@ class LyapunovController:
             the time the bound is active is recorded.
         gamma: tilt axis for the hexapod [rad] (0 for the fixed axis).
         filter_omega: natural frequency [rad/s] of the command filter (module docstring);
-            None: return the raw law's phi_d (as in the thesis's pendulum simulations).
+            None: return the raw law's phi_d; ``"auto"``: 40 rad/s on an exact subsystem, None
+            on the pendulum (which has no inertial coupling, and whose tilt is the input).
 
     Calling it with (t, measurement) returns (phi_d, phi_d', phi_d'') with the filter, or
     phi_d without it (each of shape (n_tilt,)).  ``history()`` gives the
@@ -87,7 +88,7 @@ class LyapunovController:
         theta0: float | None = None,
         max_tilt: float | None = None,
         gamma: float = 0.0,
-        filter_omega: float | None = 40.0,
+        filter_omega: float | str | None = "auto",
     ):
         if isinstance(model, ModulatedPendulum):
             self.pendulum = model
@@ -119,6 +120,10 @@ class LyapunovController:
             )
         if max_tilt is not None and not (0 < max_tilt <= math.pi / 2):
             raise RangeError(f"max_tilt = {max_tilt!r} rad must be in (0, pi/2]")
+        if isinstance(filter_omega, str):
+            if filter_omega != "auto":
+                raise RangeError(f"filter_omega = {filter_omega!r}: a frequency, None or 'auto'")
+            filter_omega = None if isinstance(model, ModulatedPendulum) else 40.0
         if filter_omega is not None and not (filter_omega > 0 and math.isfinite(filter_omega)):
             raise RangeError(f"filter_omega = {filter_omega!r} rad/s must be > 0 (or None)")
         self.filter_omega = filter_omega
