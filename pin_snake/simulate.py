@@ -1032,6 +1032,9 @@ class _Run:
     def capacity(self, k: int) -> tuple[float, float]:
         e = self.sim.effects
         static = self.sim.rating[k] if self.brake[k] else e.stiction
+        # a floor of 1e-9 N m: without stiction, a link at rest (or at an end stop) whose
+        # holding torque is round-off would break away and stop again forever at one instant
+        static = max(static, 1e-9)
         lo, hi = -static, static
         if self.at_stop[k] < 0:
             hi = math.inf

@@ -23,6 +23,7 @@ __all__ = [
     "SinusoidTilt",
     "quintic_patch",
     "QuinticPatch",
+    "PatchedSigmoidTilt",
 ]
 
 
@@ -323,3 +324,62 @@ class QuinticPatch(TiltTrajectory):
     def evaluate(self, t):
         p, dp, ddp = self._scalar(t)
         return np.array([p]), np.array([dp]), np.array([ddp])
+
+
+class PatchedSigmoidTilt(SigmoidTilt):
+    """The three-segment sigmoid (4.9) whose first segment starts from a moving tilt: on
+    [0, eta1 tf] the quintic patch (5.17)-(5.23) from ``start`` = (phi_c, omega_c, alpha_c) to
+    (phi_a, 0, 0), then phi_a -> phi_b -> 0 as in (4.9).  This is the updated trajectory of
+    5.2.1 (Fig. 5-7): it joins the running one with phi, phi' and phi'' continuous.
+
+    phi(t) = c(t) + phi_a a(t) + phi_b b(t) stays affine in the parameters: the patch from
+    (phi_c, omega_c, alpha_c) to (phi_a, 0, 0) is the patch from the start to rest at 0, c(t),
+    plus phi_a times the quintic sigmoid (4.8), which is a(t) on the first segment.
+    """
+
+    def __init__(
+        self,
+        start,
+        phi_a: float,
+        phi_b: float,
+        tf: float,
+        eta1: float = 0.33,
+        eta2: float = 0.67,
+        direction=None,
+    ):
+        super().__init__(phi_a, phi_b, tf, eta1, eta2, direction)
+        st = tuple(float(x) for x in start)
+        if len(st) != 3 or not all(math.isfinite(x) for x in st):
+            raise RangeError(f"start = {start!r} must be finite (phi, dphi, ddphi)")
+        self.start = st
+        self.offset_coef = quintic_patch(*st, 0.0, 0.0, 0.0, self.eta1 * self.tf)
+
+    def offset(self, t: float) -> tuple[float, float, float]:
+        """(c, c', c'') at t: the patch from the start to rest at 0 over [0, eta1 tf]."""
+        t1 = self.eta1 * self.tf
+        if t < 0.0 or t >= t1:
+            return 0.0, 0.0, 0.0
+        s = t / t1
+        c = self.offset_coef
+        p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
+        dp = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))
+        ddp = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))
+        return p, dp / t1, ddp / t1**2
+
+    def offset_array(self, t: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`offset`: shape (3, len(t))."""
+        t = np.asarray(t, float)
+        return np.array([self.offset(float(x)) for x in t]).T.reshape(3, t.size)
+
+    def _scalar(self, t):
+        p, dp, ddp = super()._scalar(t)
+        c, dc, ddc = self.offset(float(t))
+        return p + c, dp + dc, ddp + ddc
+
+    def max_abs(self) -> float:
+        """max |phi| [rad], sampled (the patched segment need not be monotone)."""
+        t = np.linspace(0.0, self.tf, 801)
+        return float(max(abs(self._scalar(x)[0]) for x in t))
+
+    def reversed(self):
+        raise NotImplementedError("a patched sigmoid starts from a moving tilt: no retraction")

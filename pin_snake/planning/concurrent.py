@@ -22,7 +22,7 @@ import pinocchio as pin
 from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
 from ..model import Subsystem
-from ..trajectory import SigmoidTilt, TiltTrajectory
+from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
 from .plan import Plan, finish_plan
 from .sigmoid import _broyden, _grid
 
@@ -30,13 +30,20 @@ __all__ = ["XYSigmoidTilt", "plan_concurrent"]
 
 
 class XYSigmoidTilt(TiltTrajectory):
-    """phi_x, phi_y as two three-segment sigmoids (4.9) of the same duration and etas."""
+    """phi_x, phi_y as two three-segment sigmoids (4.9) of the same duration and etas; with
+    ``start`` = ((phi, dphi, ddphi) of x, of y) each starts from a moving tilt through the
+    quintic patch of 5.2.1 (:class:`~pin_snake.trajectory.PatchedSigmoidTilt`)."""
 
-    def __init__(self, p, tf: float, eta1: float = 1 / 3, eta2: float = 2 / 3):
+    def __init__(self, p, tf: float, eta1: float = 1 / 3, eta2: float = 2 / 3, start=None):
         p = [float(x) for x in p]
         self.params = p
-        self.x = SigmoidTilt(p[0], p[1], tf, eta1, eta2)
-        self.y = SigmoidTilt(p[2], p[3], tf, eta1, eta2)
+        self.start = start
+        if start is None:
+            self.x = SigmoidTilt(p[0], p[1], tf, eta1, eta2)
+            self.y = SigmoidTilt(p[2], p[3], tf, eta1, eta2)
+        else:
+            self.x = PatchedSigmoidTilt(start[0], p[0], p[1], tf, eta1, eta2)
+            self.y = PatchedSigmoidTilt(start[1], p[2], p[3], tf, eta1, eta2)
         self.tf = self.x.tf
 
     @property
@@ -54,15 +61,26 @@ class XYSigmoidTilt(TiltTrajectory):
         bx, by = self.x.basis_array(t), self.y.basis_array(t)
         px = self.x.phi_a * bx[0] + self.x.phi_b * bx[3]
         py = self.y.phi_a * by[0] + self.y.phi_b * by[3]
+        if self.start is not None:
+            px = px + self.x.offset_array(t)[0]
+            py = py + self.y.offset_array(t)[0]
         return float(np.max(np.hypot(px, py)))
+
+    def max_abs_ddphi(self) -> float:
+        """max over t of |(phi_x'', phi_y'')| [rad/s^2], sampled finely."""
+        t = np.linspace(0.0, self.tf, 1201)
+        return float(max(np.hypot(*self.evaluate(x)[2]) for x in t))
 
 
 class _DoublePendulumPlant:
     """(3.22) with the tilts combined by (4.17)-(4.18); floats in, floats out."""
 
-    def __init__(self, dp: ModulatedDoublePendulum):
+    def __init__(self, dp: ModulatedDoublePendulum, friction: float = 0.0):
         self.dp = dp
-        self.describe = "ModulatedDoublePendulum (3.22)"
+        self.b = float(friction)
+        self.describe = "ModulatedDoublePendulum (3.22)" + (
+            f" + viscous {friction:g} N m s" if friction else ""
+        )
         self.default_steps = 90
 
     def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
@@ -71,7 +89,7 @@ class _DoublePendulumPlant:
         h = dp.mass_matrix((q2, q3))
         c = dp.coriolis((q2, q3), (d2, d3))
         g = dp.gravity((q2, q3), phi, gamma)
-        r0, r1 = -(c[0] + g[0]), -(c[1] + g[1])
+        r0, r1 = -(c[0] + g[0]) - self.b * d2, -(c[1] + g[1]) - self.b * d3
         a, b, d = h[0, 0], h[0, 1], h[1, 1]
         det = a * d - b * b
         return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
@@ -80,7 +98,7 @@ class _DoublePendulumPlant:
 class _ExactTwoLinkPlant:
     """(3.14) on the hexapod subsystem with two free joints; floats in, floats out."""
 
-    def __init__(self, sub: Subsystem):
+    def __init__(self, sub: Subsystem, friction: float = 0.0):
         if sub.n_tilt != 2 or len(sub.free_joints) != 2:
             raise RangeError(
                 "the concurrent planner needs the hexapod's two tilts and two free joints; got "
@@ -90,7 +108,10 @@ class _ExactTwoLinkPlant:
         self.model = sub.model
         self.data = sub.model.createData()
         self.q, self.v, self.a = np.zeros(4), np.zeros(4), np.zeros(4)
-        self.describe = f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)"
+        self.b = float(friction)
+        self.describe = f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)" + (
+            f" + viscous {friction:g} N m s" if friction else ""
+        )
         self.default_steps = 90
 
     def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
@@ -100,22 +121,34 @@ class _ExactTwoLinkPlant:
         a[0], a[1] = ddpx, ddpy
         r = pin.rnea(self.model, self.data, q, v, a)
         m = pin.crba(self.model, self.data, q)
-        r0, r1 = r[2], r[3]
+        r0, r1 = r[2] + self.b * d2, r[3] + self.b * d3
         ma, mb, md = m[2, 2], m[2, 3], m[3, 3]
         det = ma * md - mb * mb
         return -(md * r0 - mb * r1) / det, -(ma * r1 - mb * r0) / det
 
 
-def _table(tf, grid):
-    """Basis (a, a', a'', b, b', b'') of the tf/3 sigmoid at grid points and midpoints."""
+def _times(grid):
     times = np.empty(2 * len(grid) - 1)
     times[0::2] = grid
     times[1::2] = 0.5 * (grid[:-1] + grid[1:])
-    return SigmoidTilt(1.0, 1.0, tf, 1 / 3, 2 / 3).basis_array(times).T.tolist()
+    return times
 
 
-def _shoot(plant, p, grid, table, q0):
-    """RK4 of the two free links from rest at q0 under the tilts of parameters p (floats)."""
+def _table(tf, grid, eta1=1 / 3, eta2=2 / 3):
+    """Basis (a, a', a'', b, b', b'') of the sigmoid at grid points and midpoints."""
+    return SigmoidTilt(1.0, 1.0, tf, eta1, eta2).basis_array(_times(grid)).T.tolist()
+
+
+def _offsets(traj, grid):
+    """(c_x, c_y, c_x', c_y', c_x'', c_y'') of a patched plan at grid points and midpoints."""
+    t = _times(grid)
+    ox, oy = traj.x.offset_array(t), traj.y.offset_array(t)
+    return np.array([ox[0], oy[0], ox[1], oy[1], ox[2], oy[2]]).T.tolist()
+
+
+def _shoot(plant, p, grid, table, q0, dq0=(0.0, 0.0), off=None):
+    """RK4 of the two free links from (q0, dq0) under the tilts of parameters p (floats),
+    plus the tilts ``off`` that do not depend on p (the patch from a moving tilt)."""
     xa, xb, ya, yb = (float(x) for x in p)
     tilt = [
         (
@@ -128,9 +161,14 @@ def _shoot(plant, p, grid, table, q0):
         )
         for a, da, dda, b, db, ddb in table
     ]
+    if off is not None:
+        tilt = [
+            tuple(u + w for u, w in zip(row, o, strict=True))
+            for row, o in zip(tilt, off, strict=True)
+        ]
     acc = plant.accel
     q2, q3 = float(q0[0]), float(q0[1])
-    d2 = d3 = 0.0
+    d2, d3 = float(dq0[0]), float(dq0[1])
     out = [(q2, q3, d2, d3)]
     for i in range(1, len(grid)):
         h = grid[i] - grid[i - 1]
@@ -153,13 +191,19 @@ def _shoot(plant, p, grid, table, q0):
     return arr[:, :2], arr[:, 2:]
 
 
-def _linear(dp, traj_of, q0, qf, tf):
-    """Initial guess and Jacobian from theta_ddot = B(theta_bar) (phi_x, phi_y) (3.34)."""
+def _linear(dp, traj_of, q0, qf, tf, dq0=(0.0, 0.0)):
+    """Initial guess and Jacobian from theta_ddot = B(theta_bar) (phi_x, phi_y) (3.34).
+
+    With an initial velocity and a patched start, the fixed part of the tilt (the patch to
+    rest) and the drift dq0 t move to the right-hand side."""
     t = np.linspace(0.0, tf, 121)
     mu = t / tf
     s = 10 * mu**3 - 15 * mu**4 + 6 * mu**5
     path = np.asarray(q0)[None, :] + s[:, None] * (np.asarray(qf) - np.asarray(q0))[None, :]
     unit = traj_of([1.0, 1.0, 1.0, 1.0])
+    fixed = None
+    if getattr(unit, "start", None) is not None:
+        fixed = np.array([unit.x.offset_array(t)[0], unit.y.offset_array(t)[0]])  # 2 x n
     bx = unit.x.basis_array(t)
     a, b = bx[0], bx[3]
     cols = [(a, 0), (b, 0), (a, 1), (b, 1)]  # d phi / d p_k: (basis, which axis)
@@ -173,7 +217,13 @@ def _linear(dp, traj_of, q0, qf, tf):
             g = bm[:, ax] * basis[i] * wts[i]
             jac[:2, k] += g * (tf - ti)
             jac[2:, k] += g
-    rhs = np.r_[np.asarray(qf) - np.asarray(q0), 0.0, 0.0]
+    dq0 = np.asarray(dq0, float)
+    rhs = np.r_[np.asarray(qf) - np.asarray(q0) - dq0 * tf, -dq0]
+    if fixed is not None:
+        for i, ti in enumerate(t):
+            g = dp.input_matrix(path[i]) @ fixed[:, i] * wts[i]
+            rhs[:2] -= g * (tf - ti)
+            rhs[2:] -= g
     try:
         x = np.linalg.solve(jac, rhs)
     except np.linalg.LinAlgError:
@@ -192,16 +242,27 @@ def plan_concurrent(
     tol: float = 1e-8,
     strict: bool = False,
     x0=None,
+    dq0=None,
+    start=None,
+    eta=(1 / 3, 2 / 3),
+    friction: float = 0.0,
 ) -> Plan:
     """Concurrent plan (4.2.1) taking (theta2, theta3) from ``q0`` to ``qf`` at rest in tf.
 
     Args:
         model: a ``ModulatedDoublePendulum`` or a hexapod ``Subsystem`` with two free joints.
         q0, qf: joint readings (theta2, theta3) [rad], each in [0, pi].
-        tf: duration [s]; the three segments last tf / 3 each.
+        tf: duration [s]; the segments switch at eta[0] tf and eta[1] tf.
         max_tilt, n_steps, tol, strict, x0: as :func:`pin_snake.planning.plan_sigmoid`.
+        dq0: initial velocities [rad/s] (default rest): a replan from a measured state (5.2).
+        start: the tilt's state at t = 0, ((phi_x, phi_x', phi_x''), (phi_y, ...)) [rad,
+            rad/s, rad/s^2]: the first segments then start with the quintic patch of 5.2.1
+            from it (default: from rest at 0, (4.9)).
+        friction: viscous friction b_v at both free joints in the planning model [N m s].
     """
     t_start = time.perf_counter()
+    if not (friction >= 0 and math.isfinite(friction)):
+        raise RangeError(f"friction = {friction!r} N m s must be >= 0")
     q0 = np.asarray(q0, float)
     qf = np.asarray(qf, float)
     for name, v in (("q0", q0), ("qf", qf)):
@@ -213,38 +274,47 @@ def plan_concurrent(
                     f"{name} angle {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]"
                 )
     if isinstance(model, ModulatedDoublePendulum):
-        plant, dp, sub = _DoublePendulumPlant(model), model, None
+        plant, dp, sub = _DoublePendulumPlant(model, friction), model, None
     elif isinstance(model, Subsystem):
-        plant = _ExactTwoLinkPlant(model)
+        plant = _ExactTwoLinkPlant(model, friction)
         dp, sub = model.double_pendulum(), model
     else:
         raise RangeError(
             "plan_concurrent takes a ModulatedDoublePendulum or a Subsystem, got "
             f"{type(model).__name__}"
         )
-    probe = SigmoidTilt(0.0, 0.0, tf, 1 / 3, 2 / 3)
+    e1, e2 = (float(x) for x in eta)
+    probe = SigmoidTilt(0.0, 0.0, tf, e1, e2)
     if max_tilt is not None and not max_tilt > 0:
         raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
+    dq0 = np.zeros(2) if dq0 is None else np.asarray(dq0, float)
+    if dq0.shape != (2,) or not np.all(np.isfinite(dq0)):
+        raise RangeError(f"dq0 must be two finite velocities [rad/s], got {dq0!r}")
+    if start is not None:
+        start = tuple(tuple(float(v) for v in ax) for ax in start)
+        if len(start) != 2 or any(len(ax) != 3 for ax in start):
+            raise RangeError("start must be ((phi_x, dphi_x, ddphi_x), (phi_y, dphi_y, ddphi_y))")
 
     def traj_of(p):
-        return XYSigmoidTilt(p, probe.tf)
+        return XYSigmoidTilt(p, probe.tf, e1, e2, start=start)
 
     n = int(n_steps or plant.default_steps)
-    grid = _grid([0.0, probe.tf / 3, 2 * probe.tf / 3, probe.tf], n)
+    grid = _grid([0.0, e1 * probe.tf, e2 * probe.tf, probe.tf], n)
     scale = np.array([1.0, 1.0, 1.0 / max(1.0, probe.tf), 1.0 / max(1.0, probe.tf)])
     count = [0]
     last = {}
-    table = _table(probe.tf, grid)
+    table = _table(probe.tf, grid, e1, e2)
+    off = None if start is None else _offsets(traj_of([0.0] * 4), grid)
 
     def residual(p):
         count[0] += 1
-        qs, dqs = _shoot(plant, p, grid, table, q0)
+        qs, dqs = _shoot(plant, p, grid, table, q0, dq0, off)
         last.update(p=np.array(p, float), qs=qs, dqs=dqs)
         return np.r_[qs[-1] - qf, dqs[-1]] / scale
 
     jac = None
     if x0 is None:
-        x0, jac = _linear(dp, traj_of, q0, qf, probe.tf)
+        x0, jac = _linear(dp, traj_of, q0, qf, probe.tf, dq0)
     x, msg = _broyden(
         residual,
         np.asarray(x0, float),
@@ -261,7 +331,7 @@ def plan_concurrent(
         qs, dqs = last["qs"], last["dqs"]
     else:
         count[0] += 1
-        qs, dqs = _shoot(plant, x, grid, table, q0)
+        qs, dqs = _shoot(plant, x, grid, table, q0, dq0, off)
     res = np.r_[qs[-1] - qf, dqs[-1]]
     traj = traj_of(x)
     ok = bool(np.all(np.isfinite(res))) and np.max(np.abs(res)) < tol
@@ -308,6 +378,12 @@ def plan_concurrent(
         "theta2_f": float(qf[0]),
         "theta3_f": float(qf[1]),
         "small_angle_error": small_err,
+        "eta1": e1,
+        "eta2": e2,
+        "dtheta2_0": float(dq0[0]),
+        "dtheta3_0": float(dq0[1]),
+        "patched": start is not None,
+        "friction": float(friction),
     }
     return finish_plan(
         strict=strict,
