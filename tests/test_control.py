@@ -130,7 +130,7 @@ def test_controller_on_the_pendulum_converges_and_starts_at_5_14():
         assert math.degrees(abs(res.phases[0]["error"][0])) < 0.1
         assert abs(res.dtheta[-1, 0]) < D(0.05)
         assert c.history()["phi_d"][0] == pytest.approx(c.initial_tilt(D(35)), abs=1e-12)
-        assert res.q[0, 0] == 0.0 and res.q[1, 0] < 0.1 * c.initial_tilt(D(35))  # filtered
+        assert c.filter_omega is None  # 'auto': the pendulum's tilt is its input, raw
         assert np.degrees(res.max_tilt) < 1.3  # the wing-box clearance of 6.1.2
 
 
