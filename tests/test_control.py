@@ -185,11 +185,26 @@ def test_command_filter_prevents_the_fast_coupling_loop(sub_fixed3):
     sub = sub_fixed3.arm.subsystem(free=["joint2"])
     out = {}
     for w in (None, 40.0):
-        c = LyapunovController(sub, D(70), k=5, k1=1, k2=0.2, tf1=12.0, filter_omega=w)
+        c = LyapunovController(
+            sub, D(70), k=5, k1=1, k2=0.2, tf1=12.0, filter_omega=w, observer_omega=None
+        )
         res = ps.simulate(sub, c, 16.0, theta0=D(10), target=D(70), effects=Effects.ideal())
         out[w] = (math.degrees(abs(res.phases[0]["error"][0])), math.degrees(res.max_tilt))
     assert out[40.0][0] < 0.2 and out[None][0] > 10 * out[40.0][0]
     assert out[None][1] > 2 * out[40.0][1]
+
+
+def test_observer_removes_the_quantization_noise_from_the_tilt(sub_fixed3):
+    """With 1000-count encoders, the differentiated angle makes the law shake the tilt; the
+    model-based observer keeps phi'' two orders of magnitude quieter for the same move."""
+    rms = {}
+    for ob in (None, 10.0):
+        c = LyapunovController(sub_fixed3, D(50), k=12, k1=1.2, k2=0.2, observer_omega=ob)
+        res = ps.simulate(sub_fixed3, c, 6.0, theta0=D(35), target=D(50))
+        dd = np.gradient(res.dq[:, 0], res.t)[res.t > 0.5]
+        rms[ob] = float(np.sqrt(np.mean(dd**2)))
+        assert abs(math.degrees(res.phases[0]["error"][0])) < 1.0
+    assert rms[10.0] < 0.1 * rms[None]
 
 
 def test_controller_bad_input(sub_fixed3, hexapod4):

@@ -70,6 +70,14 @@ class LyapunovController:
         filter_omega: natural frequency [rad/s] of the command filter (module docstring);
             None: return the raw law's phi_d; ``"auto"``: 40 rad/s on an exact subsystem, None
             on the pendulum (which has no inertial coupling, and whose tilt is the input).
+        observer_omega: bandwidth [rad/s] of a state observer for (theta_i, theta_i'): it
+            predicts with the pendulum (3.9) under the measured tilt and corrects with the
+            encoder (critically damped gains 2 w dt, w^2 dt).  A 1000-count encoder
+            differentiated and low-passed at 20 Hz gives velocity steps of 0.7 rad/s per
+            count, which the law turns into tilt accelerations of several rad/s^2 RMS (3.2
+            measured on 6.1.2's move): noise the link feels through H_i1.  None: use the
+            simulator's measured velocity; ``"auto"``: 10 rad/s on an exact subsystem, None on
+            the pendulum.
 
     Calling it with (t, measurement) returns (phi_d, phi_d', phi_d'') with the filter, or
     phi_d without it (each of shape (n_tilt,)).  ``history()`` gives the
@@ -89,6 +97,7 @@ class LyapunovController:
         max_tilt: float | None = None,
         gamma: float = 0.0,
         filter_omega: float | str | None = "auto",
+        observer_omega: float | str | None = "auto",
     ):
         if isinstance(model, ModulatedPendulum):
             self.pendulum = model
@@ -127,6 +136,17 @@ class LyapunovController:
         if filter_omega is not None and not (filter_omega > 0 and math.isfinite(filter_omega)):
             raise RangeError(f"filter_omega = {filter_omega!r} rad/s must be > 0 (or None)")
         self.filter_omega = filter_omega
+        if isinstance(observer_omega, str):
+            if observer_omega != "auto":
+                raise RangeError(
+                    f"observer_omega = {observer_omega!r}: a frequency, None or 'auto'"
+                )
+            observer_omega = None if isinstance(model, ModulatedPendulum) else 10.0
+        if observer_omega is not None and not (
+            observer_omega > 0 and math.isfinite(observer_omega)
+        ):
+            raise RangeError(f"observer_omega = {observer_omega!r} rad/s must be > 0 (or None)")
+        self.observer_omega = observer_omega
         self.k, self.k1, self.k2 = float(k), float(k1), float(k2)
         self.theta_f = float(theta_f)
         self.tf1 = tf1
@@ -144,6 +164,7 @@ class LyapunovController:
         self.bound_active_time = 0.0
         self._t_prev = None
         self._f = None  # filter state (phi, dphi)
+        self._obs = None  # observer state (theta, dtheta, t)
 
     # --- the law ---------------------------------------------------------------------
     def reference(self, t: float) -> tuple[float, float]:
@@ -167,8 +188,31 @@ class LyapunovController:
             active = True
         return phi, psi, active
 
+    def estimate(self, t: float, meas) -> tuple[float, float]:
+        """(theta_i, theta_i') the law uses: the measurement, or the observer's estimate."""
+        y = meas.angle(self.joint)
+        if self.observer_omega is None:
+            return y, meas.velocity(self.joint)
+        if self._obs is None:
+            self._obs = [y, meas.velocity(self.joint), t]
+            return y, self._obs[1]
+        x, v, t0 = self._obs
+        dt = t - t0
+        if dt > 0:
+            # predict with the pendulum (3.9) under the measured tilt, then correct
+            phi = float(meas.phi @ self.direction)
+            a = self.pendulum.A * math.sin(x + self.offset) * math.sin(phi)
+            x += dt * v + 0.5 * dt * dt * a
+            v += dt * a
+            w = self.observer_omega
+            e = y - x
+            x += 2 * w * dt * e
+            v += w * w * dt * e
+        self._obs = [x, v, t]
+        return x, v
+
     def __call__(self, t: float, meas):
-        phi, psi, active = self.tilt(t, meas.angle(self.joint), meas.velocity(self.joint))
+        phi, psi, active = self.tilt(t, *self.estimate(t, meas))
         dt = 0.0 if self._t_prev is None else t - self._t_prev
         if active:
             self.bound_active_time += dt

@@ -1,0 +1,285 @@
+"""The tilt law (5.1) and its time-varying reference (5.16) in simulation (5.1.3-5.1.4) and on
+the simulated prototype (6.1.2), our numbers beside the thesis's.
+
+* Fig. 5-4: the modulated pendulum (A = 32.8 s^-2, alpha = -3.22 deg, viscous friction),
+  35 -> 50 deg, the three gain sets of 6.1.2: max tilt, settling time, overshoot.
+* Fig. 5-5: sigmoid reference (tf1 = 10 s) against the fixed reference, 10 -> 70 deg: max tilt.
+* 6.1.2 on fixed3 in the simulator (friction, stiction, hose, plant error, encoders): 35 -> 50
+  deg with joint 3 at 30 deg for the three gain sets; and (5.16) 10 -> 70 deg, joint 3 at 0,
+  k = 5, k1 = 1, k2bar = 0.2 s, tf1 = 12 s.
+* Fig. 6-4: gravitational, inertial and centrifugal parts of link 2's acceleration along those
+  runs, from the exact model and the simulated (true) states.
+* Closed loop against open loop: the same moves and disturbances (three plant seeds), an
+  open-loop sigmoid planned on the nominal model with b_v = 0.2 against feedback.
+
+Thesis values are quoted for comparison only (``THESIS``).  Writes fig5-4.png, fig5-5.png,
+fig6-3.png, fig6-4.png and prints one JSON object.
+
+    python analysis/feedback_ch5.py [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+import pin_snake as ps
+from pin_snake.control import LyapunovController
+from pin_snake.simulate import Effects
+
+THESIS = {
+    "fig5-4 / 6.1.2": {"max_tilt_deg (k=12, k1=1.2)": 1.3, "convergence_s": [6.5, 4.0, 2.5]},
+    "fig5-5": {"max_tilt_sigmoid_ref_deg": 0.4, "max_tilt_fixed_ref_deg": 10.0},
+    "6.1.2 time-varying": {"theta_at_12s_deg": 69.7, "max_tilt_deg": 1.1},
+}
+GAINS_612 = [(12, 1.2, 0.2), (12, 1.0, 0.4), (12, 0.8, 0.4)]
+D = math.radians
+
+
+def _settle(res, joint, target, tol_deg):
+    return res.settle_time(joint, target, D(tol_deg))
+
+
+def _summary(res, joint, target, t_ref=None):
+    x = res.joint(joint)
+    d = {
+        "max_tilt_deg": math.degrees(res.max_tilt),
+        "final_deg": math.degrees(float(x[-1])),
+        "final_error_deg": math.degrees(float(x[-1]) - target),
+        "overshoot_deg": max(0.0, math.degrees(float(np.max(x)) - target)),
+        "settle_1deg_s": _settle(res, joint, target, 1.0),
+        "settle_0.5deg_s": _settle(res, joint, target, 0.5),
+    }
+    if t_ref is not None:
+        k = min(int(np.searchsorted(res.t, t_ref - 1e-9)), len(x) - 1)
+        d["theta_at_tf1_deg"] = math.degrees(float(x[k]))
+    return d
+
+
+def contributions(sub: ps.Subsystem, res) -> dict:
+    """Fig. 6-4: link 2's acceleration split into -G2/H22 (gravity), -H21 phi''/H22 (inertial)
+    and -F2/H22 (centrifugal and Coriolis), from the exact model on the recorded states."""
+    names = [res.names.index(n) for n in (*sub.tilt_joints, *sub.free_joints)]
+    q, dq, t = res.q[:, names], res.dq[:, names], res.t
+    ddphi = np.gradient(dq[:, 0], t)
+    n = sub.n_tilt
+    g, inert, cent = (np.zeros(len(t)) for _ in range(3))
+    for k in range(0, len(t), 10):
+        h, f, gg = sub.terms(q[k], dq[k])
+        g[k] = -gg[n] / h[n, n]
+        inert[k] = -h[n, 0] * ddphi[k] / h[n, n]
+        cent[k] = -f[n] / h[n, n]
+    sel = slice(0, len(t), 10)
+    return {
+        "t": t[sel],
+        "gravity": g[sel],
+        "inertial": inert[sel],
+        "centrifugal": cent[sel],
+        "max_abs": {
+            "gravity": float(np.max(np.abs(g[sel]))),
+            "inertial": float(np.max(np.abs(inert[sel]))),
+            "centrifugal": float(np.max(np.abs(cent[sel]))),
+        },
+        # after the first 0.5 s: the step to the initial tilt (5.14), smoothed by the command
+        # filter, gives the inertial term a 50 ms peak at the start that dominates the maxima
+        "max_abs_after_0.5s": {
+            key: float(np.max(np.abs(arr[sel][t[sel] > 0.5])))
+            for key, arr in (("gravity", g), ("inertial", inert), ("centrifugal", cent))
+        },
+        "rms": {
+            key: float(np.sqrt(np.mean(arr[sel] ** 2)))
+            for key, arr in (("gravity", g), ("inertial", inert), ("centrifugal", cent))
+        },
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="one plant seed, shorter runs")
+    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
+    args = parser.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    fixed3 = ps.load("fixed3")
+    sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": D(30)})
+    sub0 = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.0})
+    p30 = sub30.pendulum()
+    pend = ps.ModulatedPendulum(A=32.8, alpha=D(-3.22), inertia=p30.inertia)
+    fx_pend = replace(Effects.ideal(), viscous=0.05)
+    out: dict = {"thesis": THESIS}
+    t_fb = 15.0 if args.quick else 20.0
+
+    # Fig. 5-4 on the pendulum
+    fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    out["fig5-4"] = {"friction_Nms": fx_pend.viscous, "inertia": pend.inertia}
+    for k, k1, k2 in GAINS_612:
+        c = LyapunovController(pend, D(50), k=k, k1=k1, k2=k2)
+        r = ps.simulate(pend, c, t_fb, theta0=D(35), effects=fx_pend, target=D(50))
+        lab = f"k={k}, k1={k1}, k2={k2} s"
+        out["fig5-4"][lab] = _summary(r, "theta", D(50))
+        out["fig5-4"][lab]["initial_tilt_deg"] = math.degrees(c.initial_tilt(D(35)))
+        axs[0].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
+        axs[1].plot(r.t, np.degrees(r.theta[:, 0]))
+    axs[0].set_ylabel("phi [deg]")
+    axs[1].set_ylabel("theta2 [deg]")
+    axs[1].set_xlabel("t [s]")
+    axs[0].legend()
+    axs[0].set_title("Fig. 5-4: the tilt law on the modulated pendulum, 35 -> 50 deg")
+    fig.savefig(args.out / "fig5-4.png", dpi=110)
+    plt.close(fig)
+
+    # Fig. 5-5: sigmoid reference against the fixed one, 10 -> 70 deg
+    out["fig5-5"] = {}
+    fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for k in (1, 2, 5):
+        for tf1 in (None, 10.0):
+            c = LyapunovController(pend, D(70), k=k, k1=1.0, k2=0.2, tf1=tf1)
+            r = ps.simulate(pend, c, 25.0, theta0=D(10), effects=fx_pend, target=D(70))
+            lab = f"k={k}, " + ("fixed reference" if tf1 is None else f"sigmoid tf1={tf1:g} s")
+            out["fig5-5"][lab] = _summary(r, "theta", D(70), tf1)
+            axs[0 if tf1 else 1].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
+    axs[0].set_ylabel("phi [deg], sigmoid ref")
+    axs[1].set_ylabel("phi [deg], fixed ref")
+    axs[1].set_xlabel("t [s]")
+    for a in axs:
+        a.legend(fontsize=8)
+    axs[0].set_title("Fig. 5-5: tilt with the sigmoid reference (5.16) and the fixed one (5.1)")
+    fig.savefig(args.out / "fig5-5.png", dpi=110)
+    plt.close(fig)
+
+    # 6.1.2 on the simulated prototype
+    real = Effects()
+    out["6.1.2"] = {
+        "effects": {
+            k: getattr(real, k)
+            for k in (
+                "viscous",
+                "coulomb",
+                "stiction",
+                "hose_stiffness",
+                "mass_error",
+                "com_error",
+                "encoder_counts",
+            )
+        }
+    }
+    fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    runs = {}
+    for k, k1, k2 in GAINS_612:
+        c = LyapunovController(sub30, D(50), k=k, k1=k1, k2=k2)
+        r = ps.simulate(sub30, c, t_fb, theta0=D(35), effects=real, target=D(50))
+        lab = f"k={k}, k1={k1}, k2={k2} s"
+        s = _summary(r, "joint2", D(50))
+        s["dead_band_deg"] = math.degrees(c.dead_band(real.stiction + real.hose_stiffness * D(50)))
+        s["saturated"] = r.saturated
+        out["6.1.2"][lab] = s
+        runs[lab] = (sub30, r)
+        axs[0].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
+        axs[1].plot(r.t, np.degrees(r.joint("joint2")))
+    # the thesis ran (5.16) with joint 3 at 0; our fixed3 then has alpha = -7.04 deg, so 10 deg
+    # is 3 deg from the singular angle; the identified model (joint 3 at 30) is run beside it
+    for sub, j3, style in ((sub0, 0, "k--"), (sub30, 30, "k:")):
+        c = LyapunovController(sub, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
+        r = ps.simulate(sub, c, t_fb + 5, theta0=D(10), effects=real, target=D(70))
+        lab = f"(5.16) 10 -> 70, joint3 = {j3}, k=5, k1=1, k2=0.2 s, tf1=12 s"
+        out["6.1.2"][lab] = _summary(r, "joint2", D(70), 12.0)
+        out["6.1.2"][lab]["alpha_deg"] = math.degrees(sub.pendulum().alpha)
+        runs[lab] = (sub, r)
+        axs[0].plot(r.t, np.degrees(r.phi[:, 0]), style, label=lab)
+        axs[1].plot(r.t, np.degrees(r.joint("joint2")), style)
+    axs[0].set_ylabel("phi [deg]")
+    axs[1].set_ylabel("theta2 [deg]")
+    axs[1].set_xlabel("t [s]")
+    axs[0].legend(fontsize=7)
+    axs[0].set_title("Fig. 6-3 / 6-5: feedback on the simulated fixed3")
+    fig.savefig(args.out / "fig6-3.png", dpi=110)
+    plt.close(fig)
+
+    # Fig. 6-4: contributions to link 2's acceleration
+    fig, axs = plt.subplots(len(runs), 1, figsize=(7, 2.2 * len(runs)), sharex=True)
+    out["fig6-4"] = {}
+    for ax, (lab, (sub, r)) in zip(axs, runs.items(), strict=True):
+        cb = contributions(sub, r)
+        out["fig6-4"][lab] = {k: cb[k] for k in ("max_abs", "max_abs_after_0.5s", "rms")}
+        for key in ("gravity", "inertial", "centrifugal"):
+            ax.plot(cb["t"], cb[key], label=key)
+        ax.set_ylabel("rad/s^2")
+        ax.set_title(lab, fontsize=8)
+    axs[0].legend(fontsize=7)
+    axs[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(args.out / "fig6-4.png", dpi=110)
+    plt.close(fig)
+
+    # closed loop against open loop, same disturbances
+    seeds = [0] if args.quick else [0, 1, 2]
+    out["open_vs_closed"] = {}
+    plan = ps.plan_sigmoid(sub30, D(35), D(50), 4.0, eta=(0.33, 0.67), friction=0.2)
+    plan_tv = ps.plan_sigmoid(sub30, D(10), D(70), 12.0, eta=(0.33, 0.67), friction=0.2)
+    for seed in seeds:
+        fx = replace(real, seed=seed)
+        o = ps.simulate(
+            sub30,
+            plan,
+            8.0,
+            theta0=D(35),
+            effects=fx,
+            target=D(50),
+            lock_at_rest=True,
+            lock_after=3.5,
+        )
+        c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2)
+        f = ps.simulate(sub30, c, t_fb, theta0=D(35), effects=fx, target=D(50))
+        o2 = ps.simulate(
+            sub30,
+            plan_tv,
+            16.0,
+            theta0=D(10),
+            effects=fx,
+            target=D(70),
+            lock_at_rest=True,
+            lock_after=11.5,
+        )
+        c2 = LyapunovController(sub30, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
+        f2 = ps.simulate(sub30, c2, t_fb + 5, theta0=D(10), effects=fx, target=D(70))
+        out["open_vs_closed"][f"seed {seed}"] = {
+            "35->50 open-loop sigmoid error_deg": math.degrees(o.phases[0]["error"][0]),
+            "35->50 feedback (5.1) error_deg": math.degrees(f.phases[0]["error"][0]),
+            "10->70 (joint3 = 30) open-loop sigmoid error_deg": math.degrees(
+                o2.phases[0]["error"][0]
+            ),
+            "10->70 (joint3 = 30) feedback (5.16) error_deg": math.degrees(
+                f2.phases[0]["error"][0]
+            ),
+            "open-loop max tilt_deg": [math.degrees(o.max_tilt), math.degrees(o2.max_tilt)],
+            "feedback max tilt_deg": [math.degrees(f.max_tilt), math.degrees(f2.max_tilt)],
+        }
+    out["open_loop_plans"] = {
+        "35->50": {
+            "phi_a_deg": math.degrees(plan.params["phi_a"]),
+            "phi_b_deg": math.degrees(plan.params["phi_b"]),
+            "success": plan.success,
+        },
+        "10->70": {
+            "phi_a_deg": math.degrees(plan_tv.params["phi_a"]),
+            "phi_b_deg": math.degrees(plan_tv.params["phi_b"]),
+            "success": plan_tv.success,
+        },
+    }
+    print(json.dumps(out, indent=1, default=float))
+    return out
+
+
+if __name__ == "__main__":
+    main()
