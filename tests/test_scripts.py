@@ -138,3 +138,44 @@ def test_planners_ch4_script(tmp_path):
     assert res["fig4-1"]["ddphi"]["success"]
     assert abs(res["6.2.1"]["error_deg"]) < 0.1
     assert res["fig4-4"]["optimal_max_tilt_deg"] < res["fig4-4"]["sigmoid_max_tilt_deg"]
+
+
+def test_lyapunov_ch5_script(tmp_path):
+    res = _load(REPO / "analysis" / "lyapunov_ch5.py").main(["--quick", "--out", str(tmp_path)])
+    for f in ("fig5-1.png", "fig5-2.png", "fig5-3.png"):
+        assert (tmp_path / f).stat().st_size > 10_000
+    assert res["V_closed_form_vs_quadrature_max"] < 1e-10
+    assert res["appendix_c"]["largest_vdot"] <= 1e-15
+    f52 = res["fig5-2"]
+    assert all(
+        v == 1.0 for k, v in f52["estimate_points_that_converge"].items() if k != "numerical_omega"
+    )
+    assert f52["areas"]["appendix_e"] < f52["areas"]["hamiltonian"] <= f52["areas"]["numerical"]
+    assert all(v["inside_direct"] for v in res["6.1.2_start_inside"].values())
+
+
+def test_feedback_ch5_script(tmp_path):
+    res = _load(REPO / "analysis" / "feedback_ch5.py").main(["--quick", "--out", str(tmp_path)])
+    for f in ("fig5-4.png", "fig5-5.png", "fig6-3.png", "fig6-4.png"):
+        assert (tmp_path / f).exists()
+    for v in res["fig5-4"].values():
+        if isinstance(v, dict):
+            assert abs(v["final_error_deg"]) < 0.2 and v["max_tilt_deg"] < 1.3
+    ovc = res["open_vs_closed"]["seed 0"]
+    assert abs(ovc["35->50 feedback (5.1) error_deg"]) < abs(
+        ovc["35->50 open-loop sigmoid error_deg"]
+    )
+    f64 = res["fig6-4"]["k=12, k1=1.2, k2=0.2 s"]["rms"]
+    assert f64["gravity"] > f64["centrifugal"]
+
+
+def test_intermittent_script(tmp_path):
+    res = _load(REPO / "analysis" / "intermittent_5_2.py").main(["--quick", "--out", str(tmp_path)])
+    for fig in ("fig5-8", "fig5-9"):
+        assert (tmp_path / f"{fig}.png").exists()
+        m = res[fig]["model"]
+        assert m["update_success"] and max(abs(x) for x in m["landing_error_deg"]) < 1e-3
+    sim = res["fig5-8"]["simulated_hexapod4"]
+    assert max(map(abs, sim["single_update_6s"]["error_deg"])) < max(
+        map(abs, sim["open_loop"]["error_deg"])
+    )

@@ -169,6 +169,7 @@ class IntermittentController:
         start = ((phi[0], dphi[0], ddphi[0]), (phi[1], dphi[1], ddphi[1]))
         q = np.clip(q, 0.0, math.pi)
         tried = []
+        last_message = ""
         t_solve = time.perf_counter()
         for dtf in self._durations(t):
             p = plan_concurrent(
@@ -183,6 +184,7 @@ class IntermittentController:
             )
             peak = p.trajectory.max_abs_ddphi() if p.success else math.inf
             tried.append((dtf, p.success, peak))
+            last_message = p.message
             fixed = self.delta_tf is not None or (
                 self.horizon == "receding" and len(self.segments) > 1
             )
@@ -199,9 +201,12 @@ class IntermittentController:
                 }
         return {
             "replanned": False,
-            "reason": "no duration gave a converged plan within the tilt acceleration bound"
-            if tried
-            else f"less than min_horizon = {self.min_horizon} s left",
+            "reason": (
+                f"no duration gave a converged plan within the tilt acceleration bound "
+                f"(last: {last_message})"
+                if tried
+                else f"less than min_horizon = {self.min_horizon} s left"
+            ),
             "solve_s": time.perf_counter() - t_solve,
             "tried": tried,
         }
