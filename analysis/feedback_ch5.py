@@ -95,6 +95,10 @@ def contributions(sub: ps.Subsystem, res) -> dict:
             key: float(np.sqrt(np.mean(arr[sel] ** 2)))
             for key, arr in (("gravity", g), ("inertial", inert), ("centrifugal", cent))
         },
+        "rms_after_0.5s": {
+            key: float(np.sqrt(np.mean(arr[sel][t[sel] > 0.5] ** 2)))
+            for key, arr in (("gravity", g), ("inertial", inert), ("centrifugal", cent))
+        },
     }
 
 
@@ -211,7 +215,9 @@ def main(argv: list[str] | None = None) -> dict:
     out["fig6-4"] = {}
     for ax, (lab, (sub, r)) in zip(axs, runs.items(), strict=True):
         cb = contributions(sub, r)
-        out["fig6-4"][lab] = {k: cb[k] for k in ("max_abs", "max_abs_after_0.5s", "rms")}
+        out["fig6-4"][lab] = {
+            k: cb[k] for k in ("max_abs", "max_abs_after_0.5s", "rms", "rms_after_0.5s")
+        }
         for key in ("gravity", "inertial", "centrifugal"):
             ax.plot(cb["t"], cb[key], label=key)
         ax.set_ylabel("rad/s^2")
