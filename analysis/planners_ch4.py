@@ -143,6 +143,15 @@ def main(argv: list[str] | None = None) -> dict:
         "error_deg": math.degrees(dep.final_error),
         "gamma_deg": math.degrees(dep.plans[0].gamma),
     }
+    # and on the actual system (friction, hose, plant error, encoders), with the corrections
+    act = deploy_axis(hexa, "joint2", r(90), effects=ps.Effects(), max_moves=3)
+    out["6.2.1 actual system"] = {
+        "stages": act.stages,
+        "reached_deg": [math.degrees(x) for x in act.reached],
+        "error_deg": math.degrees(act.final_error),
+        "success": act.success,
+        "fine_stage_max_tilt_deg": math.degrees(act.results[-1].max_tilt),
+    }
 
     # Fig. 4-8 / 4-9: concurrent plans
     h23 = hexa.subsystem(free=["joint2", "joint3"])

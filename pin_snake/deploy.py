@@ -2,7 +2,10 @@
 
 :func:`deploy_axis` executes the arbitrary-axis move of 4.1.4 (:func:`pin_snake.planning.
 plan_axis`) on the simulator: tilt with the brake on, release, lock at zero velocity, tilt back;
-then corrects what is left with further, smaller moves planned from the measured angle.
+then corrects what is left with further moves planned from the measured angle, and finally
+with the tilt law (5.1) (``fine="feedback"``), which constant-tilt moves cannot replace for the
+last fraction of a degree: there stiction and the hose torque exceed what a small swing's
+gravity torque can overcome.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .control import LyapunovController
+from .errors import RangeError
 from .model import Arm
 from .planning.axis import AxisPlan, plan_axis
 from .simulate import BrakeEvent, Effects, Measurement, SimulationResult, Simulator
@@ -40,6 +45,23 @@ class _AxisDriver:
         return self.target * p, -self.target * dp / r, self.target * ddp / r**2
 
 
+class _FeedbackThenReturn:
+    """The tilt law until ``t_end``, then a quintic return of the tilt to 0 over ``ramp``."""
+
+    def __init__(self, law: LyapunovController, t_end: float, ramp: float):
+        self.law, self.t_end, self.ramp = law, t_end, ramp
+        self.last = None
+
+    def __call__(self, t: float, meas: Measurement):
+        if t < self.t_end or self.last is None:
+            out = self.law(t, meas)
+            self.last = out[0] if isinstance(out, tuple) else out
+            return out
+        p, dp, ddp = _smooth(1.0 - (t - self.t_end) / self.ramp)
+        x = self.last
+        return x * p, -x * dp / self.ramp, x * ddp / self.ramp**2
+
+
 @dataclass
 class AxisDeployment:
     """The result of :func:`deploy_axis`: one entry per move, the last simulation."""
@@ -50,6 +72,7 @@ class AxisDeployment:
     errors: list[float]
     success: bool
     message: str
+    stages: list[str] = field(default_factory=list)
 
     @property
     def final_error(self) -> float:
@@ -70,17 +93,32 @@ def deploy_axis(
     ramp: float = 0.5,
     exact: bool = True,
     dt: float = 1e-3,
+    fine: str = "feedback",
+    fine_gains: tuple[float, float, float] = (6.0, 2.0, 0.2),
+    fine_time: float = 8.0,
 ) -> AxisDeployment:
     """Move ``joint`` to ``thetaf`` by (4.1.4) on the actual system, with correction moves.
 
     Each move plans from the *measured* angle (the encoder), tilts with the brake on, releases,
     locks at zero velocity, tilts back.  Friction makes a move fall short, so further moves start
-    from the measured angle and aim at the target again (they approach it from one side and
-    never overshoot on the nominal arm); a move that barely moves the link (stiction and the
-    hose hold it) doubles the tilt for the next, up to ``phi_max``.  It stops when the measured
-    error is below ``tol`` or after ``max_moves`` moves.  With quantized encoders the measured
-    error cannot resolve less than half a count.
+    from the measured angle and aim beyond the target by the share of its swing the previous
+    move achieved (viscous friction makes that share nearly constant; the lock at zero
+    velocity keeps the link from passing the aim); a move that barely moves the link (stiction
+    and the hose hold it) doubles the tilt for the next, up to ``phi_max``.  It stops when the
+    measured error is below ``tol`` or after ``max_moves`` moves.  With quantized encoders the
+    measured error cannot resolve less than half a count.
+
+    ``fine="feedback"``: if the moves end outside ``tol``, a last stage runs the tilt law (5.1)
+    with ``fine_gains`` (k, k1, k2bar [s]) for ``fine_time`` seconds about the axis that puts
+    the pendulum angle at 90 deg (where the law's gain sin^2 theta is largest), tilt bounded by
+    ``phi_max``, then locks the brake and tilts back.  Its dead band (stiction plus hose over
+    the law's gravity torque) is about 0.07 deg on hexapod4 with the default gains, whose
+    coupling gain kappa = 0.04 s stays below the command filter's limit (module
+    :mod:`pin_snake.control.lyapunov`); the encoder's count is the limit.
+    ``fine="none"``: moves only.
     """
+    if fine not in ("feedback", "none"):
+        raise RangeError(f"fine = {fine!r}: 'feedback' or 'none'")
     q = dict(q0 or {})
     plans, results, reached, errors = [], [], [], []
     sim = Simulator(arm, effects, dt=dt)
@@ -90,9 +128,12 @@ def deploy_axis(
     def measured(x):
         return round(x / res_enc) * res_enc if res_enc else x
 
+    fraction = 1.0  # share of the planned swing the last move achieved
     for _k in range(max_moves):
         th_meas = min(max(measured(q.get(joint, 0.0)), 0.0), math.pi)
-        aim = thetaf
+        # friction makes a move achieve a roughly constant share of its swing: aim beyond the
+        # target by the share the last move achieved, so the link stops near the target
+        aim = min(max(th_meas + (thetaf - th_meas) / fraction, 0.0), math.pi)
         locked = {n: v for n, v in q.items() if n != joint}
         sub = arm.subsystem(free=[joint], locked=locked)
         plan = plan_axis(sub, th_meas, aim, phi_k, exact=exact)
@@ -120,10 +161,37 @@ def deploy_axis(
         achieved = (now - th_meas) / (aim - th_meas) if abs(aim - th_meas) > 1e-9 else 1.0
         if achieved < 0.1:
             phi_k = min(2.0 * phi_k, phi_max)
+        else:
+            fraction = min(max(achieved, 0.2), 1.0)
+    stages = ["axis"] * len(plans)
+    if fine == "feedback" and abs(errors[-1]) >= tol:
+        locked = {n: v for n, v in q.items() if n != joint}
+        sub = arm.subsystem(free=[joint], locked=locked)
+        pend = sub.pendulum()
+        gamma = pend.axis_sign * (thetaf + pend.alpha - math.pi / 2)
+        k, k1, k2 = fine_gains
+        law = LyapunovController(sub, thetaf, k=k, k1=k1, k2=k2, max_tilt=phi_max, gamma=gamma)
+        drv = _FeedbackThenReturn(law, fine_time, ramp)
+        horizon = fine_time + ramp + 0.2
+        events = [
+            BrakeEvent(joint, "release", at=0.0),
+            BrakeEvent(joint, "engage", at=fine_time),
+        ]
+        res = sim.run(
+            arm.configuration(q), [(0.0, horizon, drv)], horizon, released=(), brake_events=events
+        )
+        q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
+        plans.append(None)
+        results.append(res)
+        reached.append(q[joint])
+        errors.append(q[joint] - thetaf)
+        stages.append("feedback")
     ok = abs(errors[-1]) < tol
     msg = (
-        f"reached {math.degrees(reached[-1]):.4f} deg in {len(plans)} move(s), error "
+        f"reached {math.degrees(reached[-1]):.4f} deg in {stages.count('axis')} move(s)"
+        + (" and a feedback stage" if "feedback" in stages else "")
+        + ", error "
         f"{math.degrees(errors[-1]):+.4f} deg ({'within' if ok else 'outside'} "
         f"{math.degrees(tol):g} deg)"
     )
-    return AxisDeployment(plans, results, reached, errors, ok, msg)
+    return AxisDeployment(plans, results, reached, errors, ok, msg, stages)

@@ -20,7 +20,7 @@ What it simulates
   torque above the rating makes it slip until it sticks again.  The joint limits [0, pi] are
   end stops (plastic impacts).
 * The plant may differ from the model the controller uses (masses and centres of mass off by
-  a given fraction, seeded).  The controller sees only quantized encoder angles (1000 counts
+  a given fraction, seeded).  The controller sees only quantized encoder angles (1000 pulses x 4
   per revolution on the passive joints, 2500 x 4 x 100 on the tilt motors), a noisy tilt sensor,
   and velocities estimated by a low-pass filtered difference of those.
 
@@ -101,7 +101,10 @@ class Effects:
         mass_error: the plant's masses differ from the nominal model's by up to this fraction
             (seeded, uniform in +-mass_error per body).
         com_error: the plant's centres of mass are scaled by up to 1 +- com_error (seeded).
-        encoder_counts: counts per revolution of the passive joints' encoders (None: exact).
+        encoder_counts: counts per revolution of the passive joints' encoders (None: exact):
+            the thesis's 1000 pulses/rev read in quadrature (x4), as the tilt encoders are.
+            Read x1 (1000), one count is 0.36 deg, and no correction of 4.1.4 or feedback can
+            confirm the 0.1 deg the issues ask for.
         tilt_encoder_counts: counts per revolution of the tilt joints: the 2500-line encoder
             usual on an AC servo of the prototypes' kind, read in quadrature (x4), through the
             100:1 harmonic drive (the thesis gives 1000 pulses/rev only for the joints).
@@ -119,7 +122,7 @@ class Effects:
     hose_rest: float = 0.0
     mass_error: float = 0.05
     com_error: float = 0.05
-    encoder_counts: int | None = 1000
+    encoder_counts: int | None = 4000
     tilt_encoder_counts: int | None = 1_000_000
     tilt_noise: float = math.radians(0.01)
     velocity_cutoff: float | None = 20.0

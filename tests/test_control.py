@@ -175,7 +175,7 @@ def test_closed_loop_beats_open_loop_on_the_actual_system(sub_fixed3):
     # the law's own dead band: stiction + hose at the target over its gravity torque
     fx = Effects()
     band = c.dead_band(fx.stiction + fx.hose_stiffness * thf)
-    assert e_closed < math.degrees(band) + 0.36 + 0.05  # plus one encoder count
+    assert e_closed < math.degrees(band) + 0.09 + 0.05  # plus one encoder count
 
 
 def test_command_filter_prevents_the_fast_coupling_loop(sub_fixed3):
@@ -200,7 +200,8 @@ def test_observer_removes_the_quantization_noise_from_the_tilt(sub_fixed3):
     rms = {}
     for ob in (None, 10.0):
         c = LyapunovController(sub_fixed3, D(50), k=12, k1=1.2, k2=0.2, observer_omega=ob)
-        res = ps.simulate(sub_fixed3, c, 6.0, theta0=D(35), target=D(50))
+        fx = replace(Effects(), encoder_counts=1000)
+        res = ps.simulate(sub_fixed3, c, 6.0, theta0=D(35), target=D(50), effects=fx)
         dd = np.gradient(res.dq[:, 0], res.t)[res.t > 0.5]
         rms[ob] = float(np.sqrt(np.mean(dd**2)))
         assert abs(math.degrees(res.phases[0]["error"][0])) < 1.0

@@ -225,10 +225,29 @@ def test_axis_move_lands_on_the_nominal_arm_6_2_1(hexapod4):
 def test_axis_corrections_approach_from_one_side_on_the_actual_system(hexapod4):
     from pin_snake.deploy import deploy_axis
 
-    d = deploy_axis(hexapod4, "joint2", math.radians(90), effects=Effects(), max_moves=3)
+    d = deploy_axis(
+        hexapod4, "joint2", math.radians(90), effects=Effects(), max_moves=3, fine="none"
+    )
     errs = [abs(e) for e in d.errors]
-    assert errs[-1] < errs[0]  # the corrections make progress
+    assert errs[1] < 0.05 * errs[0]  # aiming beyond by the last share: 32.7 -> 0.5 deg
     assert all(e <= 0 for e in d.errors)  # friction only ever leaves it short
+    assert d.stages == ["axis"] * 3
+
+
+def test_axis_deployment_with_the_feedback_stage_reaches_0_1_deg(hexapod4):
+    """6.2.1 (0 -> 90 deg) on the actual system: moves bring link 2 within half a degree, where
+    stiction and the hose outweigh a small swing's gravity torque; the tilt law (5.1) finishes
+    within 0.1 deg with a tilt of a fraction of a degree, and the tilt returns to zero."""
+    from pin_snake.deploy import deploy_axis
+
+    d = deploy_axis(hexapod4, "joint2", math.radians(90), effects=Effects(), max_moves=3)
+    assert d.stages[-1] == "feedback" and d.success, d.message
+    assert abs(d.final_error) < math.radians(0.1)
+    last = d.results[-1]
+    assert last.max_tilt < math.radians(1.0)
+    assert np.abs(last.phi[-1]).max() < 1e-4
+    with pytest.raises(ps.RangeError, match="fine"):
+        deploy_axis(hexapod4, "joint2", 1.0, fine="later")
 
 
 def test_axis_plan_bad_input(fixed3, hexapod4):

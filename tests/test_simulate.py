@@ -455,5 +455,5 @@ def test_controller_sees_quantized_measurements(fixed3):
         return 0.0
 
     simulate(fixed3.subsystem(free=["joint2"]), ctrl, 0.05, theta0=0.5)
-    res = 2 * math.pi / 1000
+    res = 2 * math.pi / 4000  # 1000 pulses/rev in quadrature
     assert all(abs(x / res - round(x / res)) < 1e-9 for x in seen)

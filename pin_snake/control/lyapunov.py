@@ -72,7 +72,7 @@ class LyapunovController:
             on the pendulum (which has no inertial coupling, and whose tilt is the input).
         observer_omega: bandwidth [rad/s] of a state observer for (theta_i, theta_i'): it
             predicts with the pendulum (3.9) under the measured tilt and corrects with the
-            encoder (critically damped gains 2 w dt, w^2 dt).  A 1000-count encoder
+            encoder (critically damped gains 2 w dt, w^2 dt).  A 1000-count encoder (x1)
             differentiated and low-passed at 20 Hz gives velocity steps of 0.7 rad/s per
             count, which the law turns into tilt accelerations of several rad/s^2 RMS (3.2
             measured on 6.1.2's move): noise the link feels through H_i1.  None: use the
