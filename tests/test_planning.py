@@ -131,8 +131,14 @@ def test_retraction_uses_swapped_parameters():
     fwd = plan_sigmoid(PEND, math.radians(30), math.radians(70), 4.0, (0.3, 0.7))
     back = plan_sigmoid(PEND, math.radians(70), math.radians(30), 4.0, (0.3, 0.7))
     assert fwd.success and back.success
-    assert back.params["phi_a"] == pytest.approx(fwd.params["phi_b"], abs=1e-8)
-    assert back.params["phi_b"] == pytest.approx(fwd.params["phi_a"], abs=1e-8)
+    # exact for the continuous problem; RK4 is not time-symmetric, so up to its error
+    assert back.params["phi_a"] == pytest.approx(fwd.params["phi_b"], abs=5e-7)
+    assert back.params["phi_b"] == pytest.approx(fwd.params["phi_a"], abs=5e-7)
+    fine = [
+        plan_sigmoid(PEND, math.radians(a), math.radians(b), 4.0, (0.3, 0.7), n_steps=160)
+        for a, b in ((30, 70), (70, 30))
+    ]
+    assert fine[1].params["phi_a"] == pytest.approx(fine[0].params["phi_b"], abs=1e-10)
     rev = fwd.trajectory.reversed()
     assert (rev.phi_a, rev.phi_b, rev.eta1, rev.eta2) == pytest.approx(
         (fwd.params["phi_b"], fwd.params["phi_a"], 0.3, 0.7)

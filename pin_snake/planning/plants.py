@@ -38,7 +38,9 @@ class PendulumPlant:
         self.describe = (
             f"ModulatedPendulum(A={pend.A:.6g} s^-2, alpha={math.degrees(pend.alpha):.6g} deg)"
         )
-        self.default_steps = 40
+        # 20 RK4 steps over the three segments: the parameters are within 1e-5 deg of the
+        # converged (800-step) solution, and a plan costs 7 shoots of 0.13 ms
+        self.default_steps = 20
 
     def accel(self, th, dth, phi, dphi, ddphi):
         return self.A * math.sin(th + self.offset) * math.sin(phi) - self.c * dth
