@@ -4,7 +4,8 @@
   (fixed3, link 2, joint 3 at 30 deg): max tilt, overshoot, peak and mean torque; and the
   parameterized plan beside it (Fig. 4-4).
 * Fig. 4-5: a sigmoid plan across the sign change of g2 (hexapod4 about gamma = 90 deg,
-  60 -> 130 deg) keeps the tilt's sign; one that does not cross it (40 -> 80 deg) changes sign.
+  60 -> 130 deg) keeps the tilt's sign; one that does not cross it (40 -> 80 deg) changes sign;
+  the optimal control of both moves, the table constrained to the axis, does the same.
 * Fig. 4-3: sigmoid 0 -> 60 deg in 4 s, eta = 0.33/0.67 and 0.20/0.50, on the identified
   pendulum (A = 32.8 s^-2, alpha = -3.22 deg) and on the exact model.
 * 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg; for both
@@ -99,6 +100,19 @@ def main(argv: list[str] | None = None) -> dict:
         "tilt_keeps_sign_across": bool(across.params["phi_a"] * across.params["phi_b"] > 0),
         "tilt_changes_sign_within": bool(within.params["phi_a"] * within.params["phi_b"] < 0),
     }
+    # the optimal control of the same two moves (the table constrained to the axis)
+    tt = np.linspace(0.0, 4.0, 401)
+    for key, a, b in (("across_60_130", 60, 130), ("within_40_80", 40, 80)):
+        o = plan_optimal(hsub, r(a), r(b), 4.0, gamma=math.pi / 2)
+        py = np.array([o.phi(x)[1] for x in tt])
+        nz = py[np.abs(py) > 1e-6]
+        out["fig4-5"][f"optimal_{key}"] = {
+            "success": o.success,
+            "min_tilt_deg": math.degrees(py.min()),
+            "max_tilt_deg": math.degrees(py.max()),
+            "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
+            "solve_ms": 1e3 * o.solve_time,
+        }
 
     # Fig. 4-3 and 6.1.1: sigmoid plans from the folded position
     for eta in ((0.33, 0.67), (0.20, 0.50)):

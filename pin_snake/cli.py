@@ -456,7 +456,6 @@ def cmd_plan(args) -> int:
     elif args.kind == "optimal":
         if args.tf is None:
             raise RangeError("plan optimal needs --tf (seconds)")
-        del common["gamma"]
         plan = plan_optimal(model, th0, thf, args.tf, cost=args.cost, **common)
     else:
         tf1 = args.tf1 if args.tf1 is not None else (args.tf / 2 if args.tf else None)

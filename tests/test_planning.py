@@ -347,8 +347,10 @@ def test_optimal_control_cost_comparison_of_fig_4_1(oc_plans):
 def test_optimal_control_bad_input(hexapod4, sub30):
     from pin_snake.planning import plan_optimal
 
-    with pytest.raises(ps.RangeError, match="fixed-axis subsystem"):
-        plan_optimal(hexapod4.subsystem(free=["joint2"]), 0.3, 0.9, 4.0)
+    with pytest.raises(ps.RangeError, match="one free joint"):
+        plan_optimal(hexapod4.subsystem(free=["joint2", "joint3"]), 0.3, 0.9, 4.0)
+    with pytest.raises(ps.RangeError, match="fixed tilt axis cannot be turned"):
+        plan_optimal(sub30, 0.3, 0.9, 4.0, gamma=0.5)
     with pytest.raises(ps.RangeError, match="cost = 'energy'"):
         plan_optimal(sub30, 0.3, 0.9, 4.0, cost="energy")
 
@@ -366,3 +368,28 @@ def test_tilt_keeps_its_sign_across_the_sign_change_of_g2(hexapod4):
     assert within.params["phi_a"] * within.params["phi_b"] < 0
     res = ps.simulate(sub, across, 4.0, theta0=math.radians(60), effects=Effects.ideal())
     assert abs(res.joint("joint2")[-1] - math.radians(130)) < math.radians(0.1)
+
+
+def test_optimal_control_across_the_sign_change_keeps_one_sign(hexapod4):
+    """Fig. 4-5's comparison for the optimal control: hexapod4 tilted about gamma = 90 deg has
+    joint 2's singular angle at 95.3 deg; the J0 tilt for 60 -> 130 deg keeps one sign, the one
+    for 40 -> 80 deg changes sign; both land on the nominal arm, the table along the axis."""
+    from pin_snake.planning import plan_optimal
+
+    sub = hexapod4.subsystem(free=["joint2"])
+    t = np.linspace(0.0, 4.0, 201)
+    signs = {}
+    for a, b in ((60, 130), (40, 80)):
+        o = plan_optimal(sub, math.radians(a), math.radians(b), 4.0, gamma=math.pi / 2)
+        assert o.success, o.message
+        ph = np.array([o.phi(x) for x in t])
+        assert np.max(np.abs(ph[:, 0])) < 1e-12  # phi_x = 0: the axis is the table's y
+        py = ph[:, 1][np.abs(ph[:, 1]) > 1e-6]
+        signs[(a, b)] = int(np.sum(np.diff(np.sign(py)) != 0))
+        res = ps.simulate(
+            sub, o, 4.0, theta0=math.radians(a), effects=Effects.ideal(), target=math.radians(b)
+        )
+        assert abs(res.phases[0]["error"][0]) < math.radians(0.01)
+    assert signs[(60, 130)] == 0 and signs[(40, 80)] >= 1
+    with pytest.raises(ps.RangeError, match="exact Subsystem"):
+        plan_optimal(PEND, 0.3, 0.6, 4.0)

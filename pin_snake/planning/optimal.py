@@ -37,10 +37,11 @@ class BVPTilt(TiltTrajectory):
     """The tilt of an optimal-control solution: phi, phi_dot from the BVP's interpolant,
     phi_ddot from the optimal input."""
 
-    def __init__(self, sol, ddphi_of, tf: float):
+    def __init__(self, sol, ddphi_of, tf: float, direction=None):
         self.sol = sol
         self.ddphi_of = ddphi_of
         self.tf = float(tf)
+        self.direction = None if direction is None else np.asarray(direction, float)
 
     @property
     def duration(self) -> float:
@@ -49,7 +50,10 @@ class BVPTilt(TiltTrajectory):
     def evaluate(self, t):
         t = min(max(float(t), 0.0), self.tf)
         y = self.sol.sol(t)
-        return np.array([y[0]]), np.array([y[2]]), np.array([self.ddphi_of(y)])
+        if self.direction is None:
+            return np.array([y[0]]), np.array([y[2]]), np.array([self.ddphi_of(y)])
+        u = self.direction
+        return y[0] * u, y[2] * u, self.ddphi_of(y) * u
 
     def max_abs(self) -> float:
         t = np.linspace(0.0, self.tf, 801)
@@ -57,10 +61,15 @@ class BVPTilt(TiltTrajectory):
 
 
 class _OCP:
-    def __init__(self, sub: Subsystem, cost: str, friction: float):
-        if sub.n_tilt != 1 or len(sub.free_joints) != 1:
+    """The optimal-control problem on (phi, theta).  On the fixed axis phi is the tilt joint;
+    on the hexapod the table is constrained to tilt along u = tilt_direction(gamma),
+    (phi_x, phi_y) = phi u, and the reduced Lagrangian system has M' = J^T M J and bias
+    J^T n (J maps (phi_dot, theta_dot) to the joint rates), input tau along u."""
+
+    def __init__(self, sub: Subsystem, cost: str, friction: float, gamma: float = 0.0):
+        if sub.n_tilt not in (1, 2) or len(sub.free_joints) != 1:
             raise RangeError(
-                "the optimal-control planner takes a fixed-axis subsystem with one free joint; "
+                "the optimal-control planner takes a subsystem with one free joint; "
                 f"got tilts {list(sub.tilt_joints)}, free {list(sub.free_joints)}"
             )
         if cost not in ("ddphi", "torque"):
@@ -69,9 +78,35 @@ class _OCP:
         self.d = sub.model.createData()
         self.cost = cost
         self.b = float(friction)
+        self.nt = sub.n_tilt
+        if self.nt == 1 and gamma:
+            sub.tilt_direction(gamma)  # raises for an unreachable axis
+        u = sub.tilt_direction(gamma)
+        self.jac = np.zeros((self.nt + 1, 2))
+        self.jac[: self.nt, 0] = u
+        self.jac[self.nt, 1] = 1.0
+
+    # --- the reduced dynamics (hexapod) ---------------------------------------------------
+    def _full(self, x):
+        j = self.jac
+        return j @ x[:2], j @ x[2:]
+
+    def _reduced(self, x, u):
+        """(M'^-1, acceleration) of the constrained system at x with tilt torque u."""
+        q, v = self._full(x)
+        j = self.jac
+        mm = pin.crba(self.m, self.d, q)
+        mm = np.triu(mm) + np.triu(mm, 1).T
+        nle = pin.nonLinearEffects(self.m, self.d, q, v)
+        mr = j.T @ mm @ j
+        minv = np.linalg.inv(mr)
+        tau = np.array([u, -self.b * x[3]])
+        return minv, minv @ (tau - j.T @ nle)
 
     def parts(self, x):
         """Minv, the drift acceleration a0 (u = 0) at x."""
+        if self.nt == 2:
+            return self._reduced(x, 0.0)
         q, v = x[:2], x[2:]
         tau = np.array([0.0, -self.b * v[1]])
         a0 = pin.aba(self.m, self.d, q, v, tau).copy()
@@ -88,15 +123,30 @@ class _OCP:
             return (ddphi - a0[0]) / g1
         return -0.5 * lg
 
+    def _derivatives(self, x, u, minv):
+        """(acceleration, d acc / d q, d acc / d v) at x with tilt torque u."""
+        if self.nt == 1:
+            q, v = x[:2], x[2:]
+            tau = np.array([u, -self.b * v[1]])
+            da_dq, da_dv, _ = pin.computeABADerivatives(self.m, self.d, q, v, tau)
+            da_dv = da_dv.copy()
+            da_dv[:, 1] += minv[:, 1] * (-self.b)  # friction torque depends on theta_dot
+            return self.d.ddq.copy(), da_dq.copy(), da_dv
+        # the constrained hexapod: central differences of the reduced dynamics
+        acc = self._reduced(x, u)[1]
+        h = 1e-7
+        jq, jv = np.zeros((2, 2)), np.zeros((2, 2))
+        for k in range(4):
+            e = np.zeros(4)
+            e[k] = h
+            col = (self._reduced(x + e, u)[1] - self._reduced(x - e, u)[1]) / (2 * h)
+            (jq if k < 2 else jv)[:, k % 2] = col
+        return acc, jq, jv
+
     def rhs(self, x, lam):
         minv, a0 = self.parts(x)
         u = self.control(x, lam, minv, a0)
-        q, v = x[:2], x[2:]
-        tau = np.array([u, -self.b * v[1]])
-        da_dq, da_dv, _ = pin.computeABADerivatives(self.m, self.d, q, v, tau)
-        da_dv = da_dv.copy()
-        da_dv[:, 1] += minv[:, 1] * (-self.b)  # friction torque depends on theta_dot
-        acc = self.d.ddq.copy()
+        acc, da_dq, da_dv = self._derivatives(x, u, minv)
         jf = np.zeros((4, 4))
         jf[:2, 2:] = np.eye(2)
         jf[2:, :2] = da_dq
@@ -121,11 +171,14 @@ def plan_optimal(
     max_nodes: int = 2000,
     max_tilt: float | None = None,
     strict: bool = False,
+    gamma: float = 0.0,
 ) -> Plan:
     """Optimal tilt (4.1.1) taking the free link from theta0 to thetaf at rest in tf.
 
     Args:
-        sub: fixed-axis subsystem with one free joint (exact model).
+        sub: subsystem with one free joint (exact model): the fixed axis, or the hexapod tilted
+            about the horizontal axis at ``gamma`` ((phi_x, phi_y) = phi tilt_direction(gamma);
+            the trajectory then returns both).
         cost: ``"ddphi"`` for J0 = int phi_ddot^2 (4.1), ``"torque"`` for J0' = int tau^2.
         friction: viscous b_v [N m s] at the free joint.
         nodes: initial mesh of solve_bvp; tol: its tolerance (1e-4 lands Fig. 4-1's move
@@ -138,14 +191,20 @@ def plan_optimal(
             raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
     if not (tf > 0 and math.isfinite(tf)):
         raise RangeError(f"tf = {tf!r} s must be > 0")
-    ocp = _OCP(sub, cost, friction)
+    if not isinstance(sub, Subsystem):
+        raise RangeError(
+            "plan_optimal solves the TPBVP (4.4)-(4.7) on an exact Subsystem, got "
+            f"{type(sub).__name__} (use plan_sigmoid on the approximate models)"
+        )
+    ocp = _OCP(sub, cost, friction, gamma)
     t = np.linspace(0.0, tf, nodes)
-    guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction)
+    guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction, gamma=gamma)
     y = np.zeros((8, nodes))
     if guess.success:
         tr = guess.trajectory
-        y[0] = [tr.phi(x)[0] for x in t]
-        y[2] = [tr.dphi(x)[0] for x in t]
+        u = sub.tilt_direction(gamma)
+        y[0] = [float(np.asarray(tr.phi(x)) @ u) for x in t]
+        y[2] = [float(np.asarray(tr.dphi(x)) @ u) for x in t]
         y[1] = np.interp(t, guess.t, guess.theta)
         y[3] = np.interp(t, guess.t, guess.dtheta)
     else:
@@ -167,7 +226,7 @@ def plan_optimal(
     def ddphi_of(yy):
         return ocp.rhs(yy[:4], yy[4:])[2]
 
-    traj = BVPTilt(sol, ddphi_of, tf)
+    traj = BVPTilt(sol, ddphi_of, tf, None if sub.n_tilt == 1 else sub.tilt_direction(gamma))
     tt = np.linspace(0.0, tf, 201)
     ys = sol.sol(tt)
     res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
@@ -198,6 +257,7 @@ def plan_optimal(
             0.0, float(np.max((ys[1] - thetaf) * math.copysign(1.0, thetaf - theta0)))
         ),
         "sigmoid_guess": bool(guess.success),
+        "gamma": float(gamma),
     }
     return finish_plan(
         strict=strict,
