@@ -393,3 +393,20 @@ def test_optimal_control_across_the_sign_change_keeps_one_sign(hexapod4):
     assert signs[(60, 130)] == 0 and signs[(40, 80)] >= 1
     with pytest.raises(ps.RangeError, match="exact Subsystem"):
         plan_optimal(PEND, 0.3, 0.6, 4.0)
+
+
+def test_concurrent_out_of_phase_fig_4_9_by_continuation(hexa23):
+    """Fig. 4-9 (0 -> 80, 0 -> 90 deg, 8 s) starts at the fold, next to the singular set
+    theta3 = 7.99 deg; the direct solve fails, the start-point continuation finds the plan."""
+    from pin_snake.planning import plan_concurrent
+
+    dp = hexa23.double_pendulum()
+    q0, qf = np.radians([0.0, 0.0]), np.radians([80.0, 90.0])
+    direct = plan_concurrent(dp, q0, qf, 8.0, continuation=False)
+    assert direct.status == 1 and not direct.success
+    p = plan_concurrent(dp, q0, qf, 8.0)
+    assert p.success and p.params["continuation_from"] in (0.25, 0.5)
+    assert "continuation" in p.message
+    assert np.max(np.abs(p.residual)) < 1e-8
+    ex = plan_concurrent(hexa23, q0, qf, 8.0)
+    assert ex.status == 2 and "joint range" in ex.message  # dips 0.02 deg below the fold

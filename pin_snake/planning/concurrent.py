@@ -23,7 +23,7 @@ from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
-from .plan import Plan, finish_plan
+from .plan import Plan, PlanningError, finish_plan
 from .sigmoid import _broyden, _grid
 
 __all__ = ["XYSigmoidTilt", "plan_concurrent"]
@@ -246,6 +246,7 @@ def plan_concurrent(
     start=None,
     eta=(1 / 3, 2 / 3),
     friction: float = 0.0,
+    continuation: bool = True,
 ) -> Plan:
     """Concurrent plan (4.2.1) taking (theta2, theta3) from ``q0`` to ``qf`` at rest in tf.
 
@@ -259,7 +260,48 @@ def plan_concurrent(
             rad/s, rad/s^2]: the first segments then start with the quintic patch of 5.2.1
             from it (default: from rest at 0, (4.9)).
         friction: viscous friction b_v at both free joints in the planning model [N m s].
+        continuation: if the direct solve does not converge (and no ``x0`` is given), solve
+            from a start a quarter (then half) of the way to the target, where the linear
+            guess is good, and carry that solution back to the true start in 8 steps, each
+            seeding the next.  This finds the plans of moves that start next to the singular
+            set (3.41), such as Fig. 4-9's from the fold.
     """
+    if continuation and x0 is None:
+        t_all = time.perf_counter()
+        kw = dict(
+            max_tilt=max_tilt,
+            n_steps=n_steps,
+            tol=tol,
+            dq0=dq0,
+            start=start,
+            eta=eta,
+            friction=friction,
+        )
+        direct = plan_concurrent(model, q0, qf, tf, continuation=False, **kw)
+        if direct.status != 1:
+            return direct
+        keys = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
+        a0, b0 = np.asarray(q0, float), np.asarray(qf, float)
+        for frac in (0.25, 0.5):
+            qs = a0 + frac * (b0 - a0)
+            p = plan_concurrent(model, qs, qf, tf, continuation=False, **kw)
+            for s in np.linspace(0.0, 1.0, 9)[1:]:
+                if p.status == 1:
+                    break
+                x = [p.params[k] for k in keys]
+                p = plan_concurrent(
+                    model, qs + s * (a0 - qs), qf, tf, continuation=False, x0=x, **kw
+                )
+            if p.status != 1:
+                p.params["continuation_from"] = frac
+                p.message += f" (by continuation from {frac:g} of the way)"
+                p.solve_time = time.perf_counter() - t_all
+                if strict and not p.success:
+                    raise PlanningError(p.message)
+                return p
+        if strict:
+            raise PlanningError(direct.message)
+        return direct
     t_start = time.perf_counter()
     if not (friction >= 0 and math.isfinite(friction)):
         raise RangeError(f"friction = {friction!r} N m s must be >= 0")
