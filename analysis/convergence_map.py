@@ -1,9 +1,12 @@
-"""Where the sigmoid planner (4.1.2) converges over (theta0, thetaf) in [0, 180] deg^2 (7.2).
+"""Where the single-link planners converge over (theta0, thetaf) in [0, 180] deg^2 (7.2).
 
-fixed3, link 2, joint 3 at 30 deg, tf = 4 s, eta = 0.33/0.67, on the modulated pendulum and on
-the exact subsystem; a cell counts as solved if the plan converged, stays in the joint range and
-keeps max |phi| under the bound (default 5 deg).  Writes convergence-map.png and prints the
-solved fractions.
+fixed3, link 2, joint 3 at 30 deg, tf = 4 s: the sigmoid (4.1.2, eta = 0.33/0.67) and the
+sinusoid (Remark 4.1.1, tf1 = 2 s) on the modulated pendulum and on the exact subsystem, and the
+optimal control (4.1.1, J0) on the exact subsystem (a coarser grid: each solve takes 0.1-1 s).
+A cell counts as solved if the plan converged, stays in the joint range and keeps max |phi|
+under the bound (default 5 deg).  The arbitrary-axis plan (4.1.4) has a closed form and the
+concurrent plan a four-dimensional domain; they are not mapped here.  Writes
+convergence-map.png and prints the solved fractions.
 
     python analysis/convergence_map.py [--quick] [--out DIR] [--max-tilt DEG]
 """
@@ -18,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import pin_snake as ps
-from pin_snake.planning import plan_sigmoid
+from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -35,37 +38,55 @@ def main(argv: list[str] | None = None) -> dict:
     import matplotlib.pyplot as plt
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
-    models = {"pendulum": sub.pendulum(), "exact": sub}
-    n = 7 if args.quick else 19
-    grid = np.linspace(0.0, 180.0, n)
+    pend = sub.pendulum()
     bound = math.radians(args.max_tilt)
-    maps, tilts = {}, {}
-    for name, model in models.items():
-        ok = np.zeros((n, n), bool)
-        tilt = np.full((n, n), np.nan)
+    r = math.radians
+    n = 7 if args.quick else 19
+    n_oc = 4 if args.quick else 10
+    planners = {
+        "pendulum": (pend, lambda m, a, b: plan_sigmoid(m, r(a), r(b), 4.0, max_tilt=bound), n),
+        "exact": (sub, lambda m, a, b: plan_sigmoid(m, r(a), r(b), 4.0, max_tilt=bound), n),
+        "sinusoid_pendulum": (
+            pend,
+            lambda m, a, b: plan_sinusoid(m, r(a), r(b), 2.0, 4.0, max_tilt=bound),
+            n,
+        ),
+        "sinusoid_exact": (
+            sub,
+            lambda m, a, b: plan_sinusoid(m, r(a), r(b), 2.0, 4.0, max_tilt=bound),
+            n,
+        ),
+        "optimal_exact": (
+            sub,
+            lambda m, a, b: plan_optimal(m, r(a), r(b), 4.0, max_tilt=bound),
+            n_oc,
+        ),
+    }
+    maps, tilts, grids = {}, {}, {}
+    for name, (model, plan, k) in planners.items():
+        grid = np.linspace(0.0, 180.0, k)
+        ok = np.zeros((k, k), bool)
+        tilt = np.full((k, k), np.nan)
         for i, th0 in enumerate(grid):
             for j, thf in enumerate(grid):
                 if i == j:
                     continue
-                p = plan_sigmoid(model, math.radians(th0), math.radians(thf), 4.0, max_tilt=bound)
+                p = plan(model, th0, thf)
                 ok[i, j] = p.success
                 if p.status in (0, 2):
                     tilt[i, j] = math.degrees(p.max_tilt)
-        off = ~np.eye(n, dtype=bool)
-        maps[name] = ok
-        tilts[name] = tilt
+        off = ~np.eye(k, dtype=bool)
+        maps[name], tilts[name], grids[name] = ok, tilt, grid
         print(f"{name}: solved {ok[off].mean():.1%} of {off.sum()} moves")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    fig, axes = plt.subplots(1, len(maps), figsize=(4.2 * len(maps), 4.2), sharey=True)
     for ax, (name, ok) in zip(axes, maps.items(), strict=True):
+        grid = grids[name]
         img = np.where(ok, tilts[name], np.nan)
         im = ax.pcolormesh(
             grid, grid, img.T, shading="nearest", cmap="viridis", vmin=0, vmax=args.max_tilt
         )
         ax.set_xlabel(r"$\theta_{20}$ [deg]")
-        ax.set_title(
-            f"{name}: max |phi| of converged plans [deg]\n(blank: no plan within "
-            f"{args.max_tilt:g} deg)"
-        )
+        ax.set_title(f"{name}\nmax |phi| of solved plans [deg]", fontsize=9)
         ax.axvline(np.degrees(sub.singular_angles()[0]), color="r", lw=0.8)
         ax.axhline(np.degrees(sub.singular_angles()[0]), color="r", lw=0.8)
     axes[0].set_ylabel(r"$\theta_{2f}$ [deg]")
@@ -74,9 +95,11 @@ def main(argv: list[str] | None = None) -> dict:
     png = args.out / "convergence-map.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)
-    off = ~np.eye(n, dtype=bool)
-    result = {f"{k}_solved_fraction": float(v[off].mean()) for k, v in maps.items()}
-    result["grid_deg"] = grid.tolist()
+    result = {}
+    for k, v in maps.items():
+        off = ~np.eye(v.shape[0], dtype=bool)
+        result[f"{k}_solved_fraction"] = float(v[off].mean())
+    result["grid_deg"] = {k: g.tolist() for k, g in grids.items()}
     result["png"] = str(png)
     print(json.dumps({k: v for k, v in result.items() if k != "grid_deg"}, indent=2))
     return result

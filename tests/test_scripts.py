@@ -130,6 +130,8 @@ def test_convergence_map_script(tmp_path):
     # interior moves converge, moves from the folded (singular) position do not
     assert 0.3 < res["exact_solved_fraction"] < 1.0
     assert 0.3 < res["pendulum_solved_fraction"] < 1.0
+    assert 0.3 < res["sinusoid_exact_solved_fraction"] < 1.0
+    assert 0.0 < res["optimal_exact_solved_fraction"] < 1.0
 
 
 def test_planners_ch4_script(tmp_path):
