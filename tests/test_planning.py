@@ -391,8 +391,28 @@ def test_optimal_control_across_the_sign_change_keeps_one_sign(hexapod4):
         )
         assert abs(res.phases[0]["error"][0]) < math.radians(0.01)
     assert signs[(60, 130)] == 0 and signs[(40, 80)] >= 1
-    with pytest.raises(ps.RangeError, match="exact Subsystem"):
-        plan_optimal(PEND, 0.3, 0.6, 4.0)
+    with pytest.raises(ps.RangeError, match="needs the exact model"):
+        plan_optimal(PEND, 0.3, 0.6, 4.0, cost="torque")
+
+
+def test_optimal_control_and_axis_plan_on_the_pendulum(sub30, hexapod4):
+    """Both planners also take the approximate model; the optimal control made on it is
+    replayed on the exact arm, and its landing error there is the approximation's cost."""
+    from pin_snake.planning import plan_axis, plan_optimal
+
+    th0, thf = math.radians(20), math.radians(50)
+    o = plan_optimal(sub30.pendulum(), th0, thf, 4.0)
+    assert o.success, o.message
+    on_pend = ps.simulate(sub30.pendulum(), o, 4.0, theta0=th0, target=thf)
+    assert abs(on_pend.phases[0]["error"][0]) < math.radians(0.01)
+    exact = plan_optimal(sub30, th0, thf, 4.0)
+    assert o.max_tilt == pytest.approx(exact.max_tilt, rel=0.05)
+    on_arm = ps.simulate(sub30, o, 4.0, theta0=th0, target=thf, effects=Effects.ideal())
+    assert 0.1 < math.degrees(abs(on_arm.phases[0]["error"][0])) < 3.0  # the model's cost
+    h = hexapod4.subsystem(free=["joint2"])
+    a, b = plan_axis(h, 0.0, math.radians(90)), plan_axis(h.pendulum(), 0.0, math.radians(90))
+    assert a.gamma == pytest.approx(b.gamma) and not b.exact
+    np.testing.assert_allclose(a.phi_xy, b.phi_xy, atol=1e-5)  # (4.17)-(4.18) vs exact
 
 
 def test_concurrent_out_of_phase_fig_4_9_by_continuation(hexa23):

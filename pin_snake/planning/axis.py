@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import root
 
+from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
 
@@ -85,13 +86,21 @@ def plan_axis(
     """Tilt axis and tilt for a move of the subsystem's single free joint (4.1.4), (4.12).
 
     Args:
-        sub: a hexapod subsystem (two tilt joints) with one free joint.
+        sub: a hexapod subsystem (two tilt joints) with one free joint, or the approximate
+            pendulum (a ``ModulatedPendulum``: gamma from its alpha and axis sign, the table
+            tilts by (4.17)-(4.18), azimuth 0).
         theta0, thetaf: joint readings [rad] in [0, pi].
         phi0: tilt magnitude [rad] (> 0; the sign is chosen by the rule above).
-        exact: invert the exact two-axis rotation for (phi_x, phi_y); else (4.17)-(4.18).
+        exact: invert the exact two-axis rotation for (phi_x, phi_y); else (4.17)-(4.18)
+            (the pendulum always uses (4.17)-(4.18)).
     """
     t0 = time.perf_counter()
-    if sub.n_tilt != 2:
+    approx = isinstance(sub, ModulatedPendulum)
+    if not approx and not isinstance(sub, Subsystem):
+        raise RangeError(
+            f"plan_axis takes a hexapod Subsystem or a ModulatedPendulum, got {type(sub).__name__}"
+        )
+    if not approx and sub.n_tilt != 2:
         raise RangeError(
             f"an arbitrary tilt axis needs the hexapod's two tilt joints; {sub.arm.name} has "
             f"{list(sub.tilt_joints)}"
@@ -101,15 +110,16 @@ def plan_axis(
             raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
     if not (0 < phi0 < math.radians(15)):
         raise RangeError(f"phi0 = {phi0!r} rad must be in (0, 15 deg)")
-    pend = sub.pendulum()
+    pend = sub if approx else sub.pendulum()
     s = pend.axis_sign
     mid = 0.5 * (theta0 + thetaf)
     gamma = math.atan2(math.sin(s * (mid + pend.alpha)), math.cos(s * (mid + pend.alpha)))
     phi = -abs(phi0)
-    az = sub.locked.get(sub.arm.azimuth, 0.0)
+    az = 0.0 if approx else sub.locked.get(sub.arm.azimuth, 0.0)
     g_table = gamma + az + math.pi  # phi < 0 about gamma = |phi| about gamma + pi
     small = np.array([abs(phi) * math.cos(g_table), abs(phi) * math.sin(g_table)])
     phi_xy = small
+    exact = bool(exact) and not approx
     if exact:
 
         def resid(x):
@@ -128,7 +138,7 @@ def plan_axis(
     amp = 0.5 * abs(thetaf - theta0)
     swing = _half_period(pend.A * math.sin(abs(phi)), amp)
     return AxisPlan(
-        joint=sub.free_joints[0],
+        joint="theta" if approx else sub.free_joints[0],
         theta0=float(theta0),
         thetaf=float(thetaf),
         gamma=float(gamma),

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_bvp
 
+from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import TiltTrajectory
@@ -158,6 +159,38 @@ class _OCP:
         return np.r_[x[2:], acc, lam_dot], u, acc[0]
 
 
+class _PendulumOCP:
+    """J0 = int phi_ddot^2 on the modulated pendulum (3.9), the tilt as pseudo-input:
+    x = (phi, theta, phi_dot, theta_dot), u = phi_ddot, theta_ddot = A sin(theta + alpha)
+    sin(phi) - (b / I) theta_dot.  H = u^2 + lambda^T f gives u = -lambda_3 / 2."""
+
+    def __init__(self, pend: ModulatedPendulum, cost: str, friction: float):
+        if cost != "ddphi":
+            raise RangeError(
+                f"cost = {cost!r}: on the pendulum only 'ddphi' (J0 of 4.1); the tilt torque of "
+                "J0' needs the exact model"
+            )
+        if friction and pend.inertia is None:
+            raise RangeError(f"friction {friction} N m s needs the pendulum's inertia")
+        self.A = float(pend.A)
+        self.off = float(pend.alpha)
+        self.c = float(friction / pend.inertia) if friction else 0.0
+
+    def rhs(self, x, lam):
+        phi, th, dphi, dth = x
+        u = -0.5 * lam[2]
+        sth, cth = math.sin(th + self.off), math.cos(th + self.off)
+        sp, cp = math.sin(phi), math.cos(phi)
+        acc = np.array([u, self.A * sth * sp - self.c * dth])
+        jf = np.zeros((4, 4))
+        jf[0, 2] = jf[1, 3] = 1.0
+        jf[3, 0] = self.A * sth * cp
+        jf[3, 1] = self.A * cth * sp
+        jf[3, 3] = -self.c
+        lam_dot = -(jf.T @ lam)
+        return np.r_[x[2:], acc, lam_dot], u, u
+
+
 def plan_optimal(
     sub: Subsystem,
     theta0: float,
@@ -178,7 +211,8 @@ def plan_optimal(
     Args:
         sub: subsystem with one free joint (exact model): the fixed axis, or the hexapod tilted
             about the horizontal axis at ``gamma`` ((phi_x, phi_y) = phi tilt_direction(gamma);
-            the trajectory then returns both).
+            the trajectory then returns both); or the modulated pendulum (3.9), the tilt as
+            pseudo-input, cost J0 only (``peak_torque_Nm`` then reports phi_ddot [rad/s^2]).
         cost: ``"ddphi"`` for J0 = int phi_ddot^2 (4.1), ``"torque"`` for J0' = int tau^2.
         friction: viscous b_v [N m s] at the free joint.
         nodes: initial mesh of solve_bvp; tol: its tolerance (1e-4 lands Fig. 4-1's move
@@ -191,18 +225,24 @@ def plan_optimal(
             raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
     if not (tf > 0 and math.isfinite(tf)):
         raise RangeError(f"tf = {tf!r} s must be > 0")
-    if not isinstance(sub, Subsystem):
+    if isinstance(sub, ModulatedPendulum):
+        if gamma:
+            raise RangeError("on the pendulum the axis is fixed: gamma must be 0")
+        ocp = _PendulumOCP(sub, cost, friction)
+    elif isinstance(sub, Subsystem):
+        ocp = _OCP(sub, cost, friction, gamma)
+    else:
         raise RangeError(
-            "plan_optimal solves the TPBVP (4.4)-(4.7) on an exact Subsystem, got "
-            f"{type(sub).__name__} (use plan_sigmoid on the approximate models)"
+            "plan_optimal takes an exact Subsystem or a ModulatedPendulum, got "
+            f"{type(sub).__name__}"
         )
-    ocp = _OCP(sub, cost, friction, gamma)
+    pendulum = isinstance(sub, ModulatedPendulum)
     t = np.linspace(0.0, tf, nodes)
     guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction, gamma=gamma)
     y = np.zeros((8, nodes))
     if guess.success:
         tr = guess.trajectory
-        u = sub.tilt_direction(gamma)
+        u = np.array([1.0]) if pendulum else sub.tilt_direction(gamma)
         y[0] = [float(np.asarray(tr.phi(x)) @ u) for x in t]
         y[2] = [float(np.asarray(tr.dphi(x)) @ u) for x in t]
         y[1] = np.interp(t, guess.t, guess.theta)
@@ -226,7 +266,8 @@ def plan_optimal(
     def ddphi_of(yy):
         return ocp.rhs(yy[:4], yy[4:])[2]
 
-    traj = BVPTilt(sol, ddphi_of, tf, None if sub.n_tilt == 1 else sub.tilt_direction(gamma))
+    direction = None if pendulum or sub.n_tilt == 1 else sub.tilt_direction(gamma)
+    traj = BVPTilt(sol, ddphi_of, tf, direction)
     tt = np.linspace(0.0, tf, 201)
     ys = sol.sol(tt)
     res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
@@ -271,6 +312,10 @@ def plan_optimal(
         t=tt,
         theta=ys[1],
         dtheta=ys[3],
-        model=f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)",
+        model=(
+            f"ModulatedPendulum(A={sub.A:.6g} s^-2, alpha={math.degrees(sub.alpha):.6g} deg)"
+            if pendulum
+            else f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)"
+        ),
         extra={"torque": torques},
     )
