@@ -74,9 +74,21 @@ def test_wheel_installs_and_loads_both_models(tmp_path):
             out[name] = [arm.source, len(arm.passive_joints)]
         sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
         out["A"] = sub.pendulum().A
+        # every module of the source tree must come from the wheel (an editable install on
+        # the dependency path would otherwise supply what the wheel lacks)
+        import importlib
+        out["modules"] = {}
+        for name in MODULES:
+            mod = importlib.import_module(name)
+            out["modules"][name] = getattr(mod, "__file__", "") or ""
         print(json.dumps(out))
         """
     )
+    modules = sorted(
+        ".".join(p.relative_to(REPO).with_suffix("").parts).removesuffix(".__init__")
+        for p in (REPO / "pin_snake").rglob("*.py")
+    )
+    code = f"MODULES = {modules!r}\n" + code
     r = subprocess.run(
         [str(py), "-I", "-c", code], capture_output=True, text=True, timeout=300, cwd=tmp_path
     )
@@ -88,3 +100,6 @@ def test_wheel_installs_and_loads_both_models(tmp_path):
     assert out["fixed3"][0].startswith(str(env_dir)) and out["fixed3"][1] == 2
     assert out["hexapod4"][0].startswith(str(env_dir)) and out["hexapod4"][1] == 3
     assert abs(out["A"] - 32.8) < 1e-6
+    assert len(out["modules"]) == len(modules) > 20
+    stray = {k: v for k, v in out["modules"].items() if not v.startswith(str(env_dir))}
+    assert not stray, f"modules not from the wheel: {stray}"
