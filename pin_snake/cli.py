@@ -6,6 +6,8 @@
     pin-snake simulate --A 32.8 --alpha -3.22 --tilt DEG [...]      (the approximate model)
     pin-snake simulate (MODEL | --A --alpha) --controller lyapunov --k K --k1 K1 --k2 S
                        --thetaf DEG [--tf1 S] [--max-tilt DEG] --theta0 DEG [...]
+    pin-snake play RESULT.npz [--html OUT.html] [--png OUT.png] [--open]
+    pin-snake show [MODEL] [--lock J=DEG ...] [--html OUT.html] [--png OUT.png] [--open]
     pin-snake plan {sigmoid,sinusoid,optimal,axis,concurrent} (MODEL --free J ... | --A S-2
                    --alpha DEG) --theta0 DEG ... --thetaf DEG ... --tf S [--eta E1 E2] [--json]
 
@@ -19,6 +21,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -493,6 +496,104 @@ def cmd_plan(args) -> int:
     return 0 if plan.success else 1
 
 
+def _wingbox(args):
+    from .visualize import WingBox
+
+    return WingBox(
+        rib_spacing=args.rib_spacing, spar_spacing=args.spar_spacing, height=args.box_height
+    )
+
+
+def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
+    from .visualize import export_html, find_browser, live, screenshot, snapshot_matplotlib
+
+    out: dict = {"model": arm.name}
+    box = _wingbox(args)
+    html = args.html or (None if (args.open and not args.png) else default_html)
+    if html:
+        out.update(export_html(html, arm, result, q, wingbox=box, fps=args.fps))
+    if args.png:
+        if html and find_browser():
+            at = args.at if args.at is not None else (float(result.t[-1]) if result else 0.5)
+            out["png"] = str(screenshot(html, args.png, at_s=at))
+            out["png_renderer"] = "chromium"
+        else:
+            qq = q
+            if result is not None:
+                idx = [list(result.names).index(n) for n in arm.joint_names]
+                qq = arm.configuration(dict(zip(arm.joint_names, result.q[-1, idx], strict=True)))
+            out["png"] = str(snapshot_matplotlib(args.png, arm, qq, box))
+            out["png_renderer"] = "matplotlib"
+    if args.open:
+        vis, rep = live(arm, result, q, wingbox=box, fps=args.fps)
+        out["url"] = rep["url"]
+        print(f"meshcat: {rep['url']} (Ctrl-C to stop)", file=sys.stderr)
+        if not args.json:
+            import time
+
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
+    return out
+
+
+def _emit_visual(out: dict, as_json: bool) -> None:
+    lines = [f"{out['model']}:"]
+    if "html" in out:
+        lines.append(
+            f" wrote {out['html']} ({out['bytes'] / 1e6:.1f} MB, plays offline"
+            + (f", {out['frames']} frames" if "frames" in out else "")
+            + ")"
+        )
+    if "png" in out:
+        lines.append(f" snapshot {out['png']} ({out['png_renderer']})")
+    if out.get("legs_out_of_stroke_s"):
+        t = out["legs_out_of_stroke_s"]
+        lines.append(
+            f" hexapod legs out of their +-{1e3 * out['stroke_m']:.0f} mm stroke in "
+            f"{len(t)} frames ({t[0]:.2f}-{t[-1]:.2f} s)"
+        )
+    _emit(out, as_json, "\n".join(lines) + "\n")
+
+
+def cmd_play(args) -> int:
+    from .simulate import SimulationResult
+
+    res = SimulationResult.load(args.result)
+    name = args.model or res.meta.get("model", "")
+    if name not in EMBEDDED_MODELS and not str(name).endswith(".urdf"):
+        raise RangeError(
+            f"the result was made on {name!r}, which is no arm model to draw "
+            "(give --model NAME|URDF for a result made on a URDF)"
+        )
+    arm = load(name)
+    out = _visual_outputs(args, arm, res, None, str(Path(args.result).with_suffix(".html")))
+    _emit_visual(out, args.json)
+    return 0
+
+
+def cmd_show(args) -> int:
+    arm = load(args.model)
+    q = arm.configuration(_parse_locks(args.lock))
+    out = _visual_outputs(args, arm, None, q, f"{arm.name}.html")
+    _emit_visual(out, args.json)
+    return 0
+
+
+def _add_visual_args(p) -> None:
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
+    p.add_argument("--png", metavar="OUT.png", help="write a PNG snapshot")
+    p.add_argument("--at", type=float, metavar="S", help="snapshot time (default: the end)")
+    p.add_argument("--open", action="store_true", help="show it live on a meshcat server")
+    p.add_argument("--fps", type=float, default=25.0, help="animation frames per second")
+    p.add_argument("--rib-spacing", type=float, default=1.2, metavar="M")
+    p.add_argument("--spar-spacing", type=float, default=1.5, metavar="M")
+    p.add_argument("--box-height", type=float, default=0.5, metavar="M")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pin-snake",
@@ -609,6 +710,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--replay", action="store_true", help="replay on the nominal arm")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
+    p = sp.add_parser(
+        "play",
+        help="3D playback of a simulation result in the wing-box (HTML that plays offline)",
+    )
+    p.add_argument("result", help="a result file written by `pin-snake simulate --out F.npz`")
+    p.add_argument("--model", help="the arm (default: the one named in the result)")
+    _add_visual_args(p)
+    p.set_defaults(func=cmd_play)
+    p = sp.add_parser("show", help="a model at rest in the wing-box (HTML, PNG or live)")
+    p.add_argument("model", nargs="?", default=DEFAULT_MODEL, help="embedded model or URDF")
+    p.add_argument("--lock", nargs="+", metavar="J=DEG", help="joint angles to show")
+    _add_visual_args(p)
+    p.set_defaults(func=cmd_show)
     return parser
 
 

@@ -23,6 +23,7 @@ LAYERS = {
     "control": 4,
     "simulate": 4,
     "deploy": 5,
+    "visualize": 5,
     "cli": 6,
 }
 
