@@ -12,8 +12,9 @@ holds the rule):
    forms of Appendix A, independent of Pinocchio), ``calibration``, ``analysis``
    (controllability, Lyapunov function, regions of attraction), ``planning`` (Ch. 4)
 4. ``control`` (Ch. 5 feedback), ``simulate`` (the actual system); neither imports the other
-5. ``deploy``
-6. ``cli``
+5. ``deploy``, ``visualize`` (meshcat playback)
+6. ``demo`` (the main job)
+7. ``cli``
 
 Quick tour::
 

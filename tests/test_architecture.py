@@ -24,7 +24,8 @@ LAYERS = {
     "simulate": 4,
     "deploy": 5,
     "visualize": 5,
-    "cli": 6,
+    "demo": 6,
+    "cli": 7,
 }
 
 

@@ -1,0 +1,286 @@
+"""The main job (``pin-snake demo``): deploy hexapod4 inside the wing-box end to end on the
+actual system, then contract it.
+
+1. Folded at the porthole (every passive joint at 0).
+2. Sequential deployment, closed loop: each link in turn by the time-varying tilt law (5.16)
+   about the axis that puts its pendulum angle at 90 deg at the target (where the law's gain
+   sin^2 theta is largest, and away from the fold's singular angle); brake released at the
+   start, engaged when the move ends, tilt returned to level.  The working configuration puts
+   the end-effector at a fastener on the inboard rib's flange.
+3. Concurrent deployment of links 2 and 3 to a second fastener with intermittent replanning
+   (5.2): a plan on the double pendulum (3.22) with b_v = 0.2, checked every second from
+   4.77 s, replanned (end time kept) when the measurement departs from the prediction.
+4. Contraction back to the fold, link by link (4, 3, 2), by the same law; a link left short of
+   the fold is seated on its stop by a small constant tilt.
+
+Every phase runs on :class:`~pin_snake.simulate.Simulator` with its unmodelled effects
+(friction, stiction, hose, plant error, quantized encoders); the phases chain: each starts from
+the previous one's final state.  The result of the whole run is one
+:class:`~pin_snake.simulate.SimulationResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .control import IntermittentController, LyapunovController
+from .deploy import _FeedbackThenReturn
+from .errors import RangeError
+from .model import Arm, load
+from .planning import plan_concurrent
+from .simulate import BrakeEvent, Effects, SimulationResult, Simulator
+from .trajectory import RampHoldTilt
+
+__all__ = ["DemoPhase", "DemoResult", "run_demo", "WORKING", "SECOND"]
+
+D = math.radians
+#: the working configuration (sequential phase) and the concurrent phase's target [deg]
+WORKING = {"joint2": 60.0, "joint3": 100.0, "joint4": 60.0}
+SECOND = {"joint2": 85.0, "joint3": 70.0}
+#: gains (k, k1, k2bar [s]) of the correction stage
+FINE_GAINS = (8.0, 2.0, 0.35)
+
+
+@dataclass
+class DemoPhase:
+    name: str
+    joints: list[str]
+    target_deg: list[float]
+    reached_deg: list[float]
+    max_tilt_deg: float
+    duration_s: float
+    brake_events: int
+    wall_s: float
+
+    @property
+    def error_deg(self) -> list[float]:
+        return [r - t for r, t in zip(self.reached_deg, self.target_deg, strict=True)]
+
+
+@dataclass
+class DemoResult:
+    phases: list[DemoPhase]
+    result: SimulationResult
+    fasteners: dict
+    wall_s: float
+
+
+def _tip_point(arm: Arm, q) -> np.ndarray:
+    from .visualize import _Scene
+
+    sc = _Scene.__new__(_Scene)
+    sc.arm = arm
+    j, local = _Scene._tip(sc)
+    d = arm.model.createData()
+    pin.forwardKinematics(arm.model, d, q)
+    return d.oMi[j].act(local)
+
+
+def _concat(parts: list[tuple[float, SimulationResult]]) -> SimulationResult:
+    first = parts[0][1]
+    ts, qs, dqs, taus, bs, ss, events, phases = [], [], [], [], [], [], [], []
+    for k, (t0, r) in enumerate(parts):
+        sl = slice(0 if k == 0 else 1, None)  # drop each run's first sample (the previous end)
+        ts.append(r.t[sl] + t0)
+        qs.append(r.q[sl])
+        dqs.append(r.dq[sl])
+        taus.append(r.tau[sl])
+        bs.append(r.brake[sl])
+        ss.append(r.stuck[sl])
+        events += [{**e, "t": e["t"] + t0} for e in r.events]
+        phases += [{**p, "t_start": p["t_start"] + t0, "t_end": p["t_end"] + t0} for p in r.phases]
+    return SimulationResult(
+        t=np.concatenate(ts),
+        q=np.concatenate(qs),
+        dq=np.concatenate(dqs),
+        tau=np.concatenate(taus),
+        brake=np.concatenate(bs),
+        stuck=np.concatenate(ss),
+        names=first.names,
+        tilt_joints=first.tilt_joints,
+        passive_joints=first.passive_joints,
+        events=events,
+        meta={**first.meta, "t_final": float(sum(r.t[-1] for _, r in parts))},
+        phases=phases,
+    )
+
+
+def run_demo(
+    model: str = "hexapod4",
+    *,
+    quick: bool = False,
+    effects: Effects | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> DemoResult:
+    """Run the deployment of the module docstring; ``quick`` does the first link, the
+    concurrent move and one contraction with shorter moves (for the tests)."""
+    t_wall = time.perf_counter()
+    arm = load(model)
+    if len(arm.tilt_joints) != 2 or len(arm.passive_joints) < 3:
+        raise RangeError(
+            f"the demo needs a hexapod arm with three passive joints; {arm.name} has tilts "
+            f"{list(arm.tilt_joints)} and passive {list(arm.passive_joints)}"
+        )
+    say = progress or (lambda s: None)
+    fx = effects if effects is not None else Effects()
+    sim = Simulator(arm, fx, dt=1e-3)
+    q = {n: 0.0 for n in arm.joint_names if n not in arm.tilt_joints}
+    parts: list[tuple[float, SimulationResult]] = []
+    phases: list[DemoPhase] = []
+    clock = 0.0
+    tf1 = 5.0 if quick else 7.0
+    settle = 2.5 if quick else 4.0
+    fine_time = 3.0 if quick else 5.0
+    tol = 0.1  # deg: a link outside it after its move gets a correction
+    ramp = 0.5
+
+    def record(name, joints, targets, res, wall):
+        nonlocal clock, q
+        q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
+        phases.append(
+            DemoPhase(
+                name=name,
+                joints=list(joints),
+                target_deg=[float(x) for x in targets],
+                reached_deg=[math.degrees(q[j]) for j in joints],
+                max_tilt_deg=math.degrees(res.max_tilt),
+                duration_s=float(res.t[-1]),
+                brake_events=sum(1 for e in res.events if e["kind"].startswith("brake")),
+                wall_s=wall,
+            )
+        )
+        parts.append((clock, res))
+        clock += float(res.t[-1])
+        p = phases[-1]
+        say(
+            f"  {name:<24} {', '.join(joints):<14} error "
+            + ", ".join(f"{e:+.2f}" for e in p.error_deg)
+            + f" deg, max tilt {p.max_tilt_deg:.2f} deg, {p.duration_s:.1f} s ({wall:.1f} s)"
+        )
+
+    def single(name, joint, target_deg, fine=False):
+        """One link by the law: the move puts the pendulum angle at 90 deg at the move's
+        midpoint (start and target then stay inside (0, 180) deg, so the law never has to
+        cross its singular angle); the correction puts it at 90 deg at the target, where the
+        law's gain is largest."""
+        w0 = time.perf_counter()
+        locked = {n: v for n, v in q.items() if n != joint}
+        sub = arm.subsystem(free=[joint], locked=locked)
+        pend = sub.pendulum()
+        thf = D(target_deg)
+        at = thf if fine else 0.5 * (thf + q[joint])
+        gamma = pend.axis_sign * (at + pend.alpha - math.pi / 2)
+        law = LyapunovController(
+            sub,
+            thf,
+            k=FINE_GAINS[0] if fine else 6.0,
+            k1=FINE_GAINS[1] if fine else 2.0,
+            k2=FINE_GAINS[2] if fine else 0.2,
+            tf1=None if fine else tf1,
+            theta0=q[joint],
+            max_tilt=D(3.0),
+            gamma=gamma,
+        )
+        t_lock = fine_time if fine else tf1 + settle
+        drv = _FeedbackThenReturn(law, t_lock, ramp)
+        horizon = t_lock + ramp + 0.2
+        res = sim.run(
+            arm.configuration(q),
+            [(0.0, horizon, drv)],
+            horizon,
+            released=(joint,),
+            brake_events=[BrakeEvent(joint, "engage", at=t_lock)],
+            record_every=10,
+        )
+        record(name, [joint], [target_deg], res, time.perf_counter() - w0)
+
+    def concurrent(name, targets):
+        w0 = time.perf_counter()
+        joints = list(targets)
+        locked = {n: v for n, v in q.items() if n not in joints}
+        sub = arm.subsystem(free=joints, locked=locked)
+        dp = sub.double_pendulum()
+        q0 = np.array([q[j] for j in joints])
+        qf = np.radians([targets[j] for j in joints])
+        tf = 8.0
+        pre = plan_concurrent(dp, q0, qf, tf, friction=fx.viscous)
+        if pre.status == 1:
+            raise RangeError(f"the concurrent plan failed: {pre.message}")
+        ctrl = IntermittentController(
+            dp,
+            pre,
+            check_times=np.arange(4.77, 4.77 + 6.0, 1.0),
+            delta_tf=6.0,
+            horizon="receding",
+            min_horizon=3.0,
+            joints=joints,
+        )
+        t_lock = 4.77 + 6.0 + 0.05
+        res = sim.run(
+            arm.configuration(q),
+            [(0.0, t_lock + 0.3, ctrl)],
+            t_lock + 0.3,
+            released=tuple(joints),
+            brake_events=[BrakeEvent(j, "engage", at=t_lock) for j in joints],
+            record_every=10,
+        )
+        record(name, joints, [targets[j] for j in joints], res, time.perf_counter() - w0)
+        phases[-1].replans = ctrl.report()["replans"]
+
+    def seat(joint):
+        """Fold a link onto its stop: a small constant tilt about the axis whose gravity pulls
+        it towards 0 (theta_p = theta_i - 90 deg), brake at the end.  The stop, not the law,
+        is then the reference: near the fold the law's gain is small and the hose pulls."""
+        w0 = time.perf_counter()
+        locked = {n: v for n, v in q.items() if n != joint}
+        sub = arm.subsystem(free=[joint], locked=locked)
+        pend = sub.pendulum()
+        gamma = pend.axis_sign * (pend.alpha + math.pi / 2)
+        drv = RampHoldTilt(D(0.5), ramp, 2.5, gamma=gamma, n_tilt=2)
+        res = sim.run(
+            arm.configuration(q),
+            [(0.0, drv.duration + 0.2, drv)],
+            drv.duration + 0.2,
+            released=(joint,),
+            brake_events=[BrakeEvent(joint, "engage", at=ramp + 2.5)],
+            record_every=10,
+        )
+        record(f"seat {joint} on its stop", [joint], [0.0], res, time.perf_counter() - w0)
+
+    def move(name, joint, target_deg):
+        single(f"{name} {joint}", joint, target_deg)
+        if abs(phases[-1].error_deg[0]) > tol:
+            if target_deg == 0.0:
+                seat(joint)
+            else:
+                single(f"correct {joint}", joint, target_deg, fine=True)
+
+    say("deploying (closed loop on the simulated hexapod4, unmodelled effects on):")
+    seq = ["joint2"] if quick else list(arm.passive_joints[:3])
+    for j in seq:
+        move("deploy", j, WORKING[j])
+    tip_work = _tip_point(arm, arm.configuration(q))
+    second = SECOND
+    concurrent("concurrent joint2+joint3", second)
+    for j, tgt in second.items():  # the sequential closed loop compensates (6.2.2)
+        if abs(math.degrees(q[j]) - tgt) > tol:
+            single(f"correct {j}", j, tgt, fine=True)
+    tip_second = _tip_point(arm, arm.configuration(q))
+    back = ["joint3", "joint2"] if quick else list(reversed(arm.passive_joints[:3]))
+    for j in back:
+        move("contract", j, 0.0)
+    result = _concat(parts)
+    result.meta["demo"] = [p.__dict__ for p in phases]
+    fasteners = {
+        "working_tip_m": tip_work.tolist(),
+        "second_tip_m": tip_second.tolist(),
+        "note": "end-effector positions in the world frame; the wing-box's inboard rib is at "
+        "x = -0.6 m, the arm plane at z = 0.35 m",
+    }
+    return DemoResult(phases, result, fasteners, time.perf_counter() - t_wall)
