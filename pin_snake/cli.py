@@ -1,6 +1,7 @@
 """The ``pin-snake`` console script.
 
     pin-snake demo [--quick] [--out DIR] [--json]         (the main job)
+    pin-snake reproduce [--quick] [--out DIR] [--json]    (analysis/ -> report.md, .json)
     pin-snake models [--json]
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]
@@ -690,6 +691,40 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    from .reproduce import run_reproduce
+
+    analysis = (
+        Path(args.analysis) if args.analysis else Path(__file__).resolve().parents[1] / ("analysis")
+    )
+    print(f"running the analysis scripts from {analysis} ...", file=sys.stderr, flush=True)
+    rep = run_reproduce(
+        analysis,
+        args.out,
+        quick=args.quick,
+        progress=lambda s: print(s, file=sys.stderr, flush=True),
+    )
+    if args.readme:
+        from .reproduce import update_readme
+
+        update_readme(args.readme, rep)
+    out = {
+        "report_md": str(Path(args.out) / "report.md"),
+        "report_json": str(Path(args.out) / "report.json"),
+        "figures": sorted(rep["figures"]),
+        "comparisons": len(rep["comparisons"]),
+        "total_seconds": rep["total_seconds"],
+        "finite": rep["finite"],
+    }
+    _emit(
+        out,
+        args.json,
+        f"wrote {out['report_md']} and {out['report_json']}: {len(out['figures'])} figures, "
+        f"{out['comparisons']} numbers beside the thesis's, in {out['total_seconds']:.0f} s\n",
+    )
+    return 0
+
+
 def _add_visual_args(p) -> None:
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
     p.add_argument("--png", metavar="OUT.png", help="write a PNG snapshot")
@@ -828,6 +863,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=10.0, help="playback frames per second")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_demo)
+    p = sp.add_parser(
+        "reproduce",
+        help="run analysis/ and write report.md, report.json: the thesis's numbers beside ours",
+    )
+    p.add_argument("--out", default="out/reproduce", help="output folder")
+    p.add_argument("--quick", action="store_true", help="the scripts' short modes")
+    p.add_argument("--analysis", help="the analysis/ folder (default: the checkout's)")
+    p.add_argument("--readme", metavar="README.md", help="also update its reproduce table")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_reproduce)
     p = sp.add_parser(
         "play",
         help="3D playback of a simulation result in the wing-box (HTML that plays offline)",

@@ -25,6 +25,7 @@ LAYERS = {
     "deploy": 5,
     "visualize": 5,
     "demo": 6,
+    "reproduce": 6,
     "cli": 7,
 }
 

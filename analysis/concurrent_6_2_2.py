@@ -1,0 +1,74 @@
+"""6.2.2 (Fig. 6-9): the concurrent plans of Fig. 4-8 (in phase, 0 -> 60, 80 -> 25 deg) and
+Fig. 4-9 (out of phase, 0 -> 80, 0 -> 90 deg), 8 s, run open loop on the simulated hexapod4
+(friction, stiction, hose, plant error, encoders), final positions beside the thesis's
+experiment.  The plans are made on the double pendulum (3.22) with b_v = 0.2 N m s (Fig. 4-9's
+by continuation, see plan_concurrent).  Writes fig6-9.png and prints one JSON object.
+
+    python analysis/concurrent_6_2_2.py [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+import pin_snake as ps
+
+THESIS = {"fig6-9 in-phase": [56.25, 29.97], "fig6-9 out-of-phase": [77.58, 90.45]}
+CASES = {"fig6-9 in-phase": ((0, 80), (60, 25)), "fig6-9 out-of-phase": ((0, 0), (80, 90))}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--quick", action="store_true", help="(same run; it is short)")
+    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
+    args = parser.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    sub = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
+    dp = sub.double_pendulum()
+    out: dict = {"thesis": THESIS}
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (key, (q0, qf)) in zip(axs, CASES.items(), strict=True):
+        plan = ps.plan_concurrent(dp, np.radians(q0), np.radians(qf), 8.0, friction=0.2)
+        res = ps.simulate(sub, plan, 8.5, theta0=np.radians(q0), target=np.radians(qf))
+        k = int(np.searchsorted(res.t, 8.0 - 1e-9))
+        final = [math.degrees(res.joint(j)[k]) for j in ("joint2", "joint3")]
+        out[key] = {
+            "plan_success": plan.success,
+            "plan_message": plan.message,
+            "target_deg": list(qf),
+            "final_deg": final,
+            "error_deg": [f - t for f, t in zip(final, qf, strict=True)],
+            "thesis_final_deg": THESIS[key],
+            "thesis_error_deg": [f - t for f, t in zip(THESIS[key], qf, strict=True)],
+            "max_tilt_deg": math.degrees(res.max_tilt),
+        }
+        for j in ("joint2", "joint3"):
+            ax.plot(res.t, np.degrees(res.joint(j)), label=j)
+        ax.plot(plan.t, np.degrees(plan.theta), "k:", lw=0.8)
+        ax.set_title(key)
+        ax.set_xlabel("t [s]")
+        ax.legend()
+    axs[0].set_ylabel("joint angle [deg] (dotted: the plan)")
+    png = args.out / "fig6-9.png"
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    out["png"] = str(png)
+    print(json.dumps(out, indent=1, default=float))
+    return out
+
+
+if __name__ == "__main__":
+    main()

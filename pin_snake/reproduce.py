@@ -1,0 +1,355 @@
+"""``pin-snake reproduce``: run the analysis scripts and write ``report.md`` and
+``report.json``, the thesis's numbers beside ours with one line on each difference.
+
+The scripts live in the checkout's ``analysis/`` folder (one per chapter section; each also
+runs alone).  A figure id (``"fig4-3"``) maps to the numbers its script computed and the PNG it
+wrote.  Nothing here is copied from the thesis except the ``thesis`` column.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import json
+import math
+import time
+from pathlib import Path
+
+from .errors import PinSnakeError
+
+__all__ = ["SCRIPTS", "FIGURES", "run_reproduce"]
+
+#: analysis scripts, in the order they run
+SCRIPTS = (
+    "fig3_2_modulating_coefficients",
+    "controllability_3_3",
+    "approximations_ch3",
+    "planners_ch4",
+    "convergence_map",
+    "lyapunov_ch5",
+    "feedback_ch5",
+    "intermittent_5_2",
+    "concurrent_6_2_2",
+)
+
+#: figure id -> (script, keys of its result, PNG file)
+FIGURES = {
+    "fig3-2": ("fig3_2_modulating_coefficients", ["joint3_30deg", "joint3_0deg"], "fig3-2.png"),
+    "ctrl3-3": ("controllability_3_3", None, "controllability-3-3.png"),
+    "fig4-1": ("planners_ch4", ["fig4-1"], "planners-ch4.png"),
+    "fig4-3": (
+        "planners_ch4",
+        ["fig4-3 eta 0.33/0.67", "fig4-3 eta 0.20/0.50", "fig4-3 optimal from the fold"],
+        "planners-ch4.png",
+    ),
+    "fig4-4": ("planners_ch4", ["fig4-4"], "planners-ch4.png"),
+    "fig4-5": ("planners_ch4", ["fig4-5"], "planners-ch4.png"),
+    "fig4-8": ("planners_ch4", ["fig4-8"], "planners-ch4.png"),
+    "fig4-9": ("planners_ch4", ["fig4-9"], "planners-ch4.png"),
+    "map7-2": ("convergence_map", None, "convergence-map.png"),
+    "fig5-1": ("lyapunov_ch5", ["fig5-1"], "fig5-1.png"),
+    "fig5-2": ("lyapunov_ch5", ["fig5-2"], "fig5-2.png"),
+    "fig5-3": ("lyapunov_ch5", ["fig5-3"], "fig5-3.png"),
+    "fig5-4": ("feedback_ch5", ["fig5-4"], "fig5-4.png"),
+    "fig5-5": ("feedback_ch5", ["fig5-5"], "fig5-5.png"),
+    "fig5-8": ("intermittent_5_2", ["fig5-8"], "fig5-8.png"),
+    "fig5-9": ("intermittent_5_2", ["fig5-9"], "fig5-9.png"),
+    "fig6-2": ("planners_ch4", ["6.1.1", "6.1.1 optimal from the fold"], "planners-ch4.png"),
+    "fig6-3": ("feedback_ch5", ["6.1.2"], "fig6-3.png"),
+    "fig6-4": ("feedback_ch5", ["fig6-4"], "fig6-4.png"),
+    "fig6-5": ("feedback_ch5", ["6.1.2"], "fig6-3.png"),
+    "fig6-8": ("planners_ch4", ["6.2.1", "6.2.1 actual system"], "planners-ch4.png"),
+    "fig6-9": ("concurrent_6_2_2", ["fig6-9 in-phase", "fig6-9 out-of-phase"], "fig6-9.png"),
+}
+
+G612 = ["k=12, k1=1.2, k2=0.2 s", "k=12, k1=1.0, k2=0.4 s", "k=12, k1=0.8, k2=0.4 s"]
+TV0 = "(5.16) 10 -> 70, joint3 = 0, k=5, k1=1, k2=0.2 s, tf1=12 s"
+TV30 = "(5.16) 10 -> 70, joint3 = 30, k=5, k1=1, k2=0.2 s, tf1=12 s"
+WHY_FOLD = (
+    "with theta = 0 folded and alpha = -3.22 deg the fold is 3.22 deg from the singular angle; "
+    "the thesis's small tilts fit a reference a quarter turn away (README)"
+)
+WHY_PROTO = "our prototype's dimensions and friction are our choices; the thesis's are unpublished"
+
+
+def _get(d, *path):
+    for p in path:
+        if d is None:
+            return None
+        d = d.get(p) if isinstance(d, dict) else None
+    return d
+
+
+def _comparisons(r: dict) -> list[dict]:
+    """(figure, quantity, thesis, ours, why) rows for every number the thesis states."""
+    p4, fb, lc = r.get("planners_ch4", {}), r.get("feedback_ch5", {}), r.get("lyapunov_ch5", {})
+    c622 = r.get("concurrent_6_2_2", {})
+    rows = []
+
+    def add(fig, what, thesis, ours, why):
+        rows.append({"figure": fig, "quantity": what, "thesis": thesis, "ours": ours, "why": why})
+
+    for eta, th in (("0.33/0.67", [1.10, -1.51]), ("0.20/0.50", [1.51, -1.26])):
+        e = _get(p4, f"fig4-3 eta {eta}", "pendulum")
+        ours = [e["phi_a"], e["phi_b"]] if e and e.get("success") else None
+        add("fig4-3", f"phi_a, phi_b [deg], eta {eta}, 0 -> 60", th, ours, WHY_FOLD)
+    e = _get(p4, "6.1.1")
+    add(
+        "fig6-2",
+        "phi_a, phi_b [deg], 0 -> 50, b_v 0.2",
+        [1.10, -1.10],
+        [e["phi_a"], e["phi_b"]] if e and e.get("success") else None,
+        WHY_FOLD,
+    )
+    add("fig6-2", "final position [deg] (experiment)", 51.0, None, WHY_FOLD)
+    oc = _get(p4, "fig4-1", "ddphi")
+    add(
+        "4.1",
+        "optimal control solve time [ms]",
+        1000.0,
+        oc and oc["solve_ms"],
+        "Pinocchio's analytic derivatives and solve_bvp on 21 nodes",
+    )
+    add(
+        "4.1",
+        "parameterized plan solve time [ms]",
+        450.0,
+        r.get("_sigmoid_ms"),
+        "RK4 shooting with Broyden from the linear model's Jacobian",
+    )
+    f54 = _get(fb, "fig5-4", G612[0])
+    add(
+        "fig5-4",
+        "max tilt [deg], k=12, k1=1.2",
+        1.3,
+        f54 and f54["max_tilt_deg"],
+        "initial tilt (5.14) is 0.78 deg on the identified pendulum; the thesis's peak may "
+        "come from its friction model",
+    )
+    f55s, f55f = (
+        _get(fb, "fig5-5", "k=1, sigmoid tf1=10 s"),
+        _get(fb, "fig5-5", "k=1, fixed reference"),
+    )
+    add(
+        "fig5-5",
+        "max tilt [deg], sigmoid ref / fixed ref (k = 1)",
+        [0.4, 10.0],
+        [f55s and f55s["max_tilt_deg"], f55f and f55f["max_tilt_deg"]],
+        "gains of Fig. 5-5 are not given; near the singular angle the link lags the reference",
+    )
+    for g, t in zip(G612, (6.5, 4.0, 2.5), strict=True):
+        e = _get(fb, "6.1.2", g)
+        add(
+            "fig6-3",
+            f"convergence time [s] ({g})",
+            t,
+            e and e["settle_1deg_s"],
+            "we count within 1 deg; the dead band of stiction plus hose differs ("
+            + WHY_PROTO
+            + ")",
+        )
+    e = _get(fb, "6.1.2", G612[0])
+    add("fig6-3", "max tilt [deg] (k=12, k1=1.2)", 1.3, e and e["max_tilt_deg"], WHY_PROTO)
+    for key, lab in ((TV0, "joint 3 at 0 (thesis setup)"), (TV30, "joint 3 at 30")):
+        e = _get(fb, "6.1.2", key)
+        add(
+            "fig6-5",
+            f"theta2 at 12 s [deg], {lab}",
+            69.7,
+            e and e["theta_at_tf1_deg"],
+            "at joint 3 = 0 our alpha is -7.04 deg: 10 deg is 3 deg from the singular angle"
+            if "0 (" in lab
+            else "the identified model of 6.1.2",
+        )
+        add("fig6-5", f"max tilt [deg], {lab}", 1.1, e and e["max_tilt_deg"], WHY_PROTO)
+    e = _get(p4, "6.2.1 actual system")
+    add(
+        "fig6-8",
+        "final position [deg], 0 -> 90",
+        87.75,
+        e and e["reached_deg"][-1],
+        "ours adds corrections and a feedback stage (the thesis suggests it, 6.2.1)",
+    )
+    for key, fig in (("fig6-9 in-phase", "fig6-9"), ("fig6-9 out-of-phase", "fig6-9")):
+        e = c622.get(key)
+        add(
+            fig,
+            f"final [theta2, theta3] [deg], {key.split()[-1]}",
+            e and e["thesis_final_deg"],
+            e and e["final_deg"],
+            "open loop on our simulated friction and plant error; " + WHY_PROTO,
+        )
+    for fig, th in (
+        ("fig4-8", [-0.05, -0.20, -0.35, 0.44]),
+        ("fig4-9", [-0.39, 0.38, -0.38, 0.32]),
+    ):
+        e = _get(p4, fig, "double_pendulum")
+        ours = [e[k] for k in ("phi_xa", "phi_xb", "phi_ya", "phi_yb")] if e else None
+        add(
+            fig,
+            "phi_xa, phi_xb, phi_ya, phi_yb [deg]",
+            th,
+            ours,
+            "x, y differ by the quarter-turn reference of (3.21); " + WHY_PROTO,
+        )
+    for fig in ("fig5-8", "fig5-9"):
+        e = _get(r.get("intermittent_5_2", {}), fig, "model")
+        add(
+            fig,
+            "landing error after the update [deg] (model)",
+            [0.0, 0.0],
+            e and e["landing_error_deg"],
+            "the thesis shows the landing; ours is computed",
+        )
+    e = _get(lc, "6.1.2_start_inside", "k=12,k1=1.2,k2bar=0.2")
+    add(
+        "fig5-1",
+        "6.1.2 start inside the estimated domain",
+        True,
+        e and e["inside_direct"],
+        "direct level-set estimate; Appendix E's l is about 10x smaller",
+    )
+    return rows
+
+
+def _finite(x) -> bool:
+    if isinstance(x, bool) or x is None or isinstance(x, str):
+        return True
+    if isinstance(x, (int, float)):
+        return math.isfinite(x) or math.isnan(x)  # NaN marks 'never' (e.g. no settling)
+    if isinstance(x, dict):
+        return all(_finite(v) for v in x.values())
+    if isinstance(x, (list, tuple)):
+        return all(_finite(v) for v in x)
+    return True
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "none"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, float)):
+        return "never" if isinstance(v, float) and math.isnan(v) else f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(_fmt(x) for x in v)
+    return str(v)
+
+
+def _diff(a, b):
+    if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
+        return None
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return b - a
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)) and len(a) == len(b):
+        out = [_diff(x, y) for x, y in zip(a, b, strict=True)]
+        return None if any(x is None for x in out) else out
+    return None
+
+
+def comparison_table(comps: list[dict]) -> list[str]:
+    """The comparisons as Markdown table lines."""
+    lines = [
+        "| figure | quantity | thesis | ours | difference | why they differ |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in comps:
+        lines.append(
+            f"| {c['figure']} | {c['quantity']} | {_fmt(c['thesis'])} | {_fmt(c['ours'])} | "
+            f"{_fmt(c['difference'])} | {c['why']} |"
+        )
+    return lines
+
+
+def run_reproduce(analysis_dir, out, quick: bool = False, progress=None) -> dict:
+    """Run every script of ``SCRIPTS`` from ``analysis_dir`` and write the report to ``out``."""
+    analysis_dir, out = Path(analysis_dir), Path(out)
+    if not (analysis_dir / f"{SCRIPTS[0]}.py").exists():
+        raise PinSnakeError(
+            f"the analysis scripts are not in {analysis_dir}: run `pin-snake reproduce` from a "
+            "checkout (they are not part of the installed package)"
+        )
+    say = progress or (lambda s: None)
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict = {}
+    timing: dict = {}
+    t_all = time.perf_counter()
+    for name in SCRIPTS:
+        t0 = time.perf_counter()
+        spec = importlib.util.spec_from_file_location(
+            f"_pin_snake_analysis_{name}", analysis_dir / f"{name}.py"
+        )
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        src = (analysis_dir / f"{name}.py").read_text()
+        argv = (["--out", str(out)] if '"--out"' in src else []) + (["--quick"] if quick else [])
+        with contextlib.redirect_stdout(io.StringIO()):
+            results[name] = mod.main(argv)
+        timing[name] = time.perf_counter() - t0
+        say(f"  {name:<34} {timing[name]:6.1f} s")
+    import numpy as np
+
+    import pin_snake as ps
+
+    sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
+    ms = []
+    for _ in range(5):
+        p = ps.plan_sigmoid(sub, math.radians(20), math.radians(50), 4.0)
+        ms.append(1e3 * p.solve_time)
+    results["_sigmoid_ms"] = float(np.median(ms))
+    figures = {}
+    for fig, (script, keys, png) in FIGURES.items():
+        res = results.get(script, {})
+        nums = res if keys is None else {k: res.get(k) for k in keys}
+        figures[fig] = {
+            "script": f"analysis/{script}.py",
+            "numbers": json.loads(json.dumps(nums, default=float)),
+            "png": str(out / png),
+        }
+    comps = _comparisons(results)
+    for c in comps:
+        c["difference"] = _diff(c["thesis"], c["ours"])
+    report = {
+        "figures": figures,
+        "comparisons": json.loads(json.dumps(comps, default=float)),
+        "quick": quick,
+        "script_seconds": timing,
+        "total_seconds": time.perf_counter() - t_all,
+    }
+    (out / "report.json").write_text(json.dumps(report, indent=1, default=float))
+    lines = [
+        "# pin_snake: the thesis's numbers beside ours",
+        "",
+        f"Generated by `pin-snake reproduce{' --quick' if quick else ''}` in "
+        f"{report['total_seconds']:.0f} s. Every 'ours' is computed by the scripts in "
+        "`analysis/`; 'none' means no converged result (the reason is in the last column).",
+        "",
+        *comparison_table(comps),
+    ]
+    lines += ["", "## Figures", ""]
+    for fig, e in figures.items():
+        lines.append(f"- **{fig}**: `{e['script']}` -> `{Path(e['png']).name}`")
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    report["finite"] = all(_finite(e["numbers"]) for e in figures.values())
+    return report
+
+
+BEGIN, END = "<!-- reproduce-table:begin", "<!-- reproduce-table:end -->"
+
+
+def update_readme(readme, report: dict) -> None:
+    """Replace the table between the README's reproduce-table markers with the report's."""
+    path = Path(readme)
+    text = path.read_text()
+    i, j = text.find(BEGIN), text.find(END)
+    if i < 0 or j < i:
+        raise PinSnakeError(f"{path} has no reproduce-table markers")
+    head = text[: text.index("\n", i) + 1]
+    body = (
+        f"<!-- generated by `pin-snake reproduce{' --quick' if report['quick'] else ''} "
+        f"--readme README.md` in {report['total_seconds']:.0f} s -->\n"
+        + "\n".join(comparison_table(report["comparisons"]))
+        + "\n"
+    )
+    path.write_text(head + body + text[j:])
