@@ -107,9 +107,11 @@ def test_cli_play_and_show(tmp_path, swing, capsys):
 def test_exported_playback_renders_and_moves_in_chromium(tmp_path, hexapod4, swing):
     """Headless Chromium, network cut off: the arm's orange is drawn where the arm is, and the
     animation advances (two screenshots at different times differ)."""
-    if find_browser() is None and os.environ.get("PIN_SNAKE_NO_BROWSER"):
-        pytest.skip("PIN_SNAKE_NO_BROWSER is set and no Chromium is installed")
-    assert find_browser(), "Chromium is needed (.ci/run installs the Debian package)"
+    if find_browser() is None:
+        # CI (.ci/run) installs Chromium and sets PIN_SNAKE_REQUIRE_BROWSER, so it never skips
+        if os.environ.get("PIN_SNAKE_REQUIRE_BROWSER"):
+            pytest.fail("Chromium is required here (apt-get install chromium)")
+        pytest.skip("no Chromium on this machine (Debian: apt-get install chromium)")
     _, res = swing
     html = tmp_path / "swing.html"
     export_html(html, hexapod4, res, fps=20)
