@@ -301,6 +301,14 @@ def quintic_patch(phi_c, w_c, a_c, phi_f, w_f, a_f, dt: float) -> np.ndarray:
     return np.array([phi_c, w_c * dt, 0.5 * a_c * dt**2, a3, a4, a5])
 
 
+def _quintic(c, s: float, dt: float) -> tuple[float, float, float]:
+    """(phi, phi', phi'') of sum c_i s^i at s = t / dt (Horner), derivatives in time."""
+    p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
+    dp = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))
+    ddp = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))
+    return p, dp / dt, ddp / dt**2
+
+
 class QuinticPatch(TiltTrajectory):
     """A tilt segment given by :func:`quintic_patch`, starting at ``t0``."""
 
@@ -315,11 +323,7 @@ class QuinticPatch(TiltTrajectory):
 
     def _scalar(self, t):
         s = min(max((float(t) - self.t0) / self.dt, 0.0), 1.0)
-        c = self.coef
-        p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
-        dp = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))
-        ddp = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))
-        return p, dp / self.dt, ddp / self.dt**2
+        return _quintic(self.coef, s, self.dt)
 
     def evaluate(self, t):
         p, dp, ddp = self._scalar(t)
@@ -359,12 +363,7 @@ class PatchedSigmoidTilt(SigmoidTilt):
         t1 = self.eta1 * self.tf
         if t < 0.0 or t >= t1:
             return 0.0, 0.0, 0.0
-        s = t / t1
-        c = self.offset_coef
-        p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
-        dp = c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))
-        ddp = 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))
-        return p, dp / t1, ddp / t1**2
+        return _quintic(self.offset_coef, t / t1, t1)
 
     def offset_array(self, t: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`offset`: shape (3, len(t))."""
