@@ -507,7 +507,14 @@ def _wingbox(args):
 
 
 def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
-    from .visualize import export_html, find_browser, live, screenshot, snapshot_matplotlib
+    from .visualize import (
+        configuration_at,
+        export_html,
+        find_browser,
+        live,
+        screenshot,
+        snapshot_matplotlib,
+    )
 
     out: dict = {"model": arm.name}
     box = _wingbox(args)
@@ -520,10 +527,7 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
             out["png"] = str(screenshot(html, args.png, at_s=at))
             out["png_renderer"] = "chromium"
         else:
-            qq = q
-            if result is not None:
-                idx = [list(result.names).index(n) for n in arm.joint_names]
-                qq = arm.configuration(dict(zip(arm.joint_names, result.q[-1, idx], strict=True)))
+            qq = q if result is None else configuration_at(arm, result, len(result.t) - 1)
             out["png"] = str(snapshot_matplotlib(args.png, arm, qq, box))
             out["png_renderer"] = "matplotlib"
     if args.open:

@@ -27,15 +27,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from .control import IntermittentController, LyapunovController
-from .deploy import _FeedbackThenReturn
+from .control import IntermittentController
+from .deploy import law_move
 from .errors import RangeError
-from .model import Arm, load
+from .model import load
 from .planning import plan_concurrent
 from .simulate import BrakeEvent, Effects, SimulationResult, Simulator
 from .trajectory import RampHoldTilt
+from .visualize import tip_position
 
 __all__ = ["DemoPhase", "DemoResult", "run_demo", "WORKING", "SECOND"]
 
@@ -69,17 +69,6 @@ class DemoResult:
     result: SimulationResult
     fasteners: dict
     wall_s: float
-
-
-def _tip_point(arm: Arm, q) -> np.ndarray:
-    from .visualize import _Scene
-
-    sc = _Scene.__new__(_Scene)
-    sc.arm = arm
-    j, local = _Scene._tip(sc)
-    d = arm.model.createData()
-    pin.forwardKinematics(arm.model, d, q)
-    return d.oMi[j].act(local)
 
 
 def _concat(parts: list[tuple[float, SimulationResult]]) -> SimulationResult:
@@ -170,32 +159,19 @@ def run_demo(
         cross its singular angle); the correction puts it at 90 deg at the target, where the
         law's gain is largest."""
         w0 = time.perf_counter()
-        locked = {n: v for n, v in q.items() if n != joint}
-        sub = arm.subsystem(free=[joint], locked=locked)
-        pend = sub.pendulum()
         thf = D(target_deg)
-        at = thf if fine else 0.5 * (thf + q[joint])
-        gamma = pend.axis_sign * (at + pend.alpha - math.pi / 2)
-        law = LyapunovController(
-            sub,
+        res = law_move(
+            sim,
+            q,
+            joint,
             thf,
-            k=FINE_GAINS[0] if fine else 6.0,
-            k1=FINE_GAINS[1] if fine else 2.0,
-            k2=FINE_GAINS[2] if fine else 0.2,
-            tf1=None if fine else tf1,
-            theta0=q[joint],
+            gains=FINE_GAINS if fine else (6.0, 2.0, 0.2),
+            axis_at=thf if fine else 0.5 * (thf + q[joint]),
+            t_lock=fine_time if fine else tf1 + settle,
             max_tilt=D(3.0),
-            gamma=gamma,
-        )
-        t_lock = fine_time if fine else tf1 + settle
-        drv = _FeedbackThenReturn(law, t_lock, ramp)
-        horizon = t_lock + ramp + 0.2
-        res = sim.run(
-            arm.configuration(q),
-            [(0.0, horizon, drv)],
-            horizon,
-            released=(joint,),
-            brake_events=[BrakeEvent(joint, "engage", at=t_lock)],
+            tf1=None if fine else tf1,
+            ramp=ramp,
+            log_release=False,
             record_every=10,
         )
         record(name, [joint], [target_deg], res, time.perf_counter() - w0)
@@ -265,13 +241,13 @@ def run_demo(
     seq = ["joint2"] if quick else list(arm.passive_joints[:3])
     for j in seq:
         move("deploy", j, WORKING[j])
-    tip_work = _tip_point(arm, arm.configuration(q))
+    tip_work = tip_position(arm, arm.configuration(q))
     second = SECOND
     concurrent("concurrent joint2+joint3", second)
     for j, tgt in second.items():  # the sequential closed loop compensates (6.2.2)
         if abs(math.degrees(q[j]) - tgt) > tol:
             single(f"correct {j}", j, tgt, fine=True)
-    tip_second = _tip_point(arm, arm.configuration(q))
+    tip_second = tip_position(arm, arm.configuration(q))
     back = ["joint3", "joint2"] if quick else list(reversed(arm.passive_joints[:3]))
     for j in back:
         move("contract", j, 0.0)

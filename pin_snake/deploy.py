@@ -22,7 +22,7 @@ from .planning.axis import AxisPlan, plan_axis
 from .simulate import BrakeEvent, Effects, Measurement, SimulationResult, Simulator
 from .trajectory import _smooth
 
-__all__ = ["AxisDeployment", "deploy_axis"]
+__all__ = ["AxisDeployment", "deploy_axis", "law_move"]
 
 
 class _AxisDriver:
@@ -60,6 +60,60 @@ class _FeedbackThenReturn:
         p, dp, ddp = _smooth(1.0 - (t - self.t_end) / self.ramp)
         x = self.last
         return x * p, -x * dp / self.ramp, x * ddp / self.ramp**2
+
+
+def law_move(
+    sim: Simulator,
+    q: dict[str, float],
+    joint: str,
+    thetaf: float,
+    *,
+    gains: tuple[float, float, float],
+    axis_at: float,
+    t_lock: float,
+    max_tilt: float,
+    tf1: float | None = None,
+    ramp: float = 0.5,
+    log_release: bool = True,
+    record_every: int = 1,
+) -> SimulationResult:
+    """One link moved by the tilt law (5.1), or (5.16) with ``tf1``, on the simulator.
+
+    The tilt axis puts the link's pendulum angle at 90 deg when the joint is at ``axis_at``
+    (where the law's gain sin^2 theta is largest); the brake is released at 0 (a logged event
+    with ``log_release``, else released from the start), engaged at ``t_lock``, and the tilt
+    returns to level over ``ramp``.  ``q`` holds every non-tilt joint's angle; ``gains`` is
+    (k, k1, k2bar [s])."""
+    arm = sim.arm
+    locked = {n: v for n, v in q.items() if n != joint}
+    sub = arm.subsystem(free=[joint], locked=locked)
+    pend = sub.pendulum()
+    gamma = pend.axis_sign * (axis_at + pend.alpha - math.pi / 2)
+    k, k1, k2 = gains
+    law = LyapunovController(
+        sub,
+        thetaf,
+        k=k,
+        k1=k1,
+        k2=k2,
+        tf1=tf1,
+        theta0=q[joint],
+        max_tilt=max_tilt,
+        gamma=gamma,
+    )
+    drv = _FeedbackThenReturn(law, t_lock, ramp)
+    horizon = t_lock + ramp + 0.2
+    events = [BrakeEvent(joint, "engage", at=t_lock)]
+    if log_release:
+        events.insert(0, BrakeEvent(joint, "release", at=0.0))
+    return sim.run(
+        arm.configuration(q),
+        [(0.0, horizon, drv)],
+        horizon,
+        released=() if log_release else (joint,),
+        brake_events=events,
+        record_every=record_every,
+    )
 
 
 @dataclass
@@ -165,20 +219,16 @@ def deploy_axis(
             fraction = min(max(achieved, 0.2), 1.0)
     stages = ["axis"] * len(plans)
     if fine == "feedback" and abs(errors[-1]) >= tol:
-        locked = {n: v for n, v in q.items() if n != joint}
-        sub = arm.subsystem(free=[joint], locked=locked)
-        pend = sub.pendulum()
-        gamma = pend.axis_sign * (thetaf + pend.alpha - math.pi / 2)
-        k, k1, k2 = fine_gains
-        law = LyapunovController(sub, thetaf, k=k, k1=k1, k2=k2, max_tilt=phi_max, gamma=gamma)
-        drv = _FeedbackThenReturn(law, fine_time, ramp)
-        horizon = fine_time + ramp + 0.2
-        events = [
-            BrakeEvent(joint, "release", at=0.0),
-            BrakeEvent(joint, "engage", at=fine_time),
-        ]
-        res = sim.run(
-            arm.configuration(q), [(0.0, horizon, drv)], horizon, released=(), brake_events=events
+        res = law_move(
+            sim,
+            q,
+            joint,
+            thetaf,
+            gains=fine_gains,
+            axis_at=thetaf,
+            t_lock=fine_time,
+            max_tilt=phi_max,
+            ramp=ramp,
         )
         q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
         plans.append(None)

@@ -221,6 +221,41 @@ def _segment_transform(p0, p1, radius_scale: float = 1.0) -> np.ndarray:
     return t
 
 
+def tip_in_link(arm: Arm) -> tuple[int, np.ndarray]:
+    """The end-effector: the far end of the last link's longest visual box, as (joint id,
+    point in that joint's frame)."""
+    j = arm.joint_id(arm.passive_joints[-1])
+    best, far = -1.0, np.zeros(3)
+    for go in arm.visual_model.geometryObjects:
+        if go.parentJoint != j:
+            continue
+        half = getattr(go.geometry, "halfSide", None)
+        if half is None:
+            continue
+        k = int(np.argmax(half))
+        if half[k] > best:
+            best = float(half[k])
+            axis = go.placement.rotation[:, k]
+            c = go.placement.translation
+            ends = [c + axis * half[k], c - axis * half[k]]
+            far = max(ends, key=lambda e: float(np.linalg.norm(e)))
+    return j, far
+
+
+def tip_position(arm: Arm, q) -> np.ndarray:
+    """The end-effector's position [m] in the world at configuration q."""
+    j, local = tip_in_link(arm)
+    d = arm.model.createData()
+    pin.forwardKinematics(arm.model, d, np.asarray(q, float))
+    return d.oMi[j].act(local)
+
+
+def configuration_at(arm: Arm, result: SimulationResult, i: int) -> np.ndarray:
+    """The arm's full configuration at sample i of a simulation result."""
+    names = list(result.names)
+    return arm.configuration({n: float(result.q[i, names.index(n)]) for n in arm.joint_names})
+
+
 class _Scene:
     """The arm, its markers and (for the hexapod) the legs, drawn into one visualizer."""
 
@@ -247,32 +282,14 @@ class _Scene:
         m["gravity"].set_object(mg.Cylinder(1.0, 0.009), _mat(0x1F77B4))
         m["com"].set_object(mg.Sphere(0.018), _mat(0xFFD700))
         m["tip"].set_object(mg.Sphere(0.012), _mat(0x9467BD))
-        self.tip_joint, self.tip_local = self._tip()
+        self.tip_joint, self.tip_local = tip_in_link(arm)
         self.hexapod = hexapod if len(arm.tilt_joints) == 2 else None
         if self.hexapod is not None:
             for i in range(6):
                 m["legs"][str(i)].set_object(mg.Cylinder(1.0, 0.012), _mat(0x555555))
-        self.leg_report: dict = {}
-
-    def _tip(self):
-        """The far end of the last link's longest visual box, in that link's joint frame."""
-        j = self.arm.joint_id(self.arm.passive_joints[-1])
-        best, far = -1.0, np.zeros(3)
-        for go in self.arm.visual_model.geometryObjects:
-            if go.parentJoint != j:
-                continue
-            geom = go.geometry
-            half = getattr(geom, "halfSide", None)
-            if half is None:
-                continue
-            k = int(np.argmax(half))
-            if half[k] > best:
-                best = float(half[k])
-                axis = go.placement.rotation[:, k]
-                c = go.placement.translation
-                ends = [c + axis * half[k], c - axis * half[k]]
-                far = max(ends, key=lambda e: float(np.linalg.norm(e)))
-        return j, far
+            self.leg_base, self.leg_table = self.hexapod.anchors()
+            self.leg_nominal = self.hexapod.nominal()
+        self.leg_lengths = None  # of the last pose (hexapod)
 
     def pose(self, target, q, released=()):
         """Draw configuration q (full) into ``target`` (the visualizer or an animation
@@ -281,8 +298,7 @@ class _Scene:
         self.viz.display(q)
         self.viz.viewer = self.vis
         d, model = self.data, self.model
-        pin.forwardKinematics(model, d, q)
-        pin.centerOfMass(model, d, q, True)
+        pin.centerOfMass(model, d, q, True)  # also the forward kinematics (oMi)
         m = target["markers"]
         for j, jid in self.brakes.items():
             # drawn just above the joint's brake, so the channels do not hide it
@@ -315,8 +331,9 @@ class _Scene:
         tip = d.oMi[self.tip_joint].act(self.tip_local)
         m["tip"].set_transform(mtf.translation_matrix(tip))
         if self.hexapod is not None:
-            b, p = self.hexapod.anchors()
-            top = (rot @ p.T).T
+            b = self.leg_base
+            top = (rot @ self.leg_table.T).T
+            self.leg_lengths = np.linalg.norm(top - b, axis=1)
             for i in range(6):
                 m["legs"][str(i)].set_transform(_segment_transform(b[i], top[i]))
         return tip
@@ -363,7 +380,6 @@ def animate(
     missing = [n for n in arm.joint_names if n not in names]
     if missing:
         raise RangeError(f"the result lacks joints {missing} of {arm.name}")
-    idx = [names.index(n) for n in arm.joint_names]
     t_end = float(result.t[-1])
     n_frames = max(2, int(round(t_end * fps)) + 1)
     times = np.linspace(0.0, t_end, n_frames)
@@ -372,13 +388,12 @@ def animate(
     legs_out = []
     for k, t in enumerate(times):
         i = min(int(np.searchsorted(result.t, t)), len(result.t) - 1)
-        q = arm.configuration(dict(zip(arm.joint_names, result.q[i, idx], strict=True)))
+        q = configuration_at(arm, result, i)
         released = [j for c, j in enumerate(result.passive_joints) if not result.brake[i, c]]
         with anim.at_frame(vis, k) as frame:
             trace.append(scene.pose(frame, q, released))
         if scene.hexapod is not None:
-            rot = scene.data.oMi[arm.joint_id(arm.tilt_joints[-1])].rotation
-            dl = scene.hexapod.leg_lengths(rot) - scene.hexapod.nominal()
+            dl = scene.leg_lengths - scene.leg_nominal
             if np.max(np.abs(dl)) > scene.hexapod.stroke:
                 legs_out.append(float(t))
     pts = np.array(trace).T
@@ -405,8 +420,7 @@ def scene_commands(
     rec = RecordingWindow()
     vis = meshcat.Visualizer(window=rec)
     if result is not None and q is None:
-        idx = [list(result.names).index(n) for n in arm.joint_names]
-        q = arm.configuration(dict(zip(arm.joint_names, result.q[0, idx], strict=True)))
+        q = configuration_at(arm, result, 0)
     scene = build_scene(vis, arm, q, wingbox=wingbox)
     report = {}
     if result is not None:
@@ -541,11 +555,7 @@ def snapshot_matplotlib(png, arm: Arm, q=None, wingbox: WingBox | None = None) -
     d = arm.model.createData()
     pin.forwardKinematics(arm.model, d, q)
     pts = [d.oMi[arm.joint_id(j)].translation for j in arm.passive_joints]
-    scene_tip = _Scene.__new__(_Scene)
-    scene_tip.arm = arm
-    j, local = _Scene._tip(scene_tip)
-    pts.append(d.oMi[j].act(local))
-    pts = np.array(pts)
+    pts = np.array([*pts, tip_position(arm, q)])
     fig = plt.figure(figsize=(6, 4.5))
     ax = fig.add_subplot(projection="3d")
     z0 = _arm_plane_z(arm) - box.skin_below_arm
