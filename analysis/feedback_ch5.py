@@ -1,7 +1,8 @@
 """The tilt law (5.1) and its time-varying reference (5.16) in simulation (5.1.3-5.1.4) and on
 the simulated prototype (6.1.2), our numbers beside the thesis's.
 
-* Fig. 5-4: the modulated pendulum (A = 32.8 s^-2, alpha = -3.22 deg, viscous friction),
+* Fig. 5-4: the modulated pendulum (A = 32.8 s^-2, alpha = 86.78 deg: the thesis's -3.22 deg
+  in the frame of its figures; viscous friction),
   35 -> 50 deg, the three gain sets of 6.1.2: max tilt, settling time, overshoot.
 * Fig. 5-5: sigmoid reference (tf1 = 10 s) against the fixed reference, 10 -> 70 deg: max tilt.
 * 6.1.2 on fixed3 in the simulator (friction, stiction, hose, plant error, encoders): 35 -> 50
@@ -119,7 +120,7 @@ def main(argv: list[str] | None = None) -> dict:
     sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": D(30)})
     sub0 = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.0})
     p30 = sub30.pendulum()
-    pend = ps.ModulatedPendulum(A=32.8, alpha=D(-3.22), inertia=p30.inertia)
+    pend = ps.ModulatedPendulum(A=32.8, alpha=D(86.78), inertia=p30.inertia)
     fx_pend = replace(Effects.ideal(), viscous=0.05)
     out: dict = {"thesis": THESIS}
     t_fb = 15.0 if args.quick else 20.0
@@ -153,6 +154,13 @@ def main(argv: list[str] | None = None) -> dict:
             lab = f"k={k}, " + ("fixed reference" if tf1 is None else f"sigmoid tf1={tf1:g} s")
             out["fig5-5"][lab] = _summary(r, "theta", D(70), tf1)
             axs[0 if tf1 else 1].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
+    # the thesis does not give Fig. 5-5's friction: the sigmoid reference's tilt against it
+    out["fig5-5"]["sigmoid k=5 max tilt vs b_v"] = {}
+    for b_v in (0.0, 0.05, 0.2):
+        c = LyapunovController(pend, D(70), k=5, k1=1.0, k2=0.2, tf1=10.0)
+        fx = replace(Effects.ideal(), viscous=b_v)
+        r = ps.simulate(pend, c, 25.0, theta0=D(10), effects=fx, target=D(70))
+        out["fig5-5"]["sigmoid k=5 max tilt vs b_v"][f"{b_v:g}"] = math.degrees(r.max_tilt)
     axs[0].set_ylabel("phi [deg], sigmoid ref")
     axs[1].set_ylabel("phi [deg], fixed ref")
     axs[1].set_xlabel("t [s]")
@@ -191,8 +199,8 @@ def main(argv: list[str] | None = None) -> dict:
         runs[lab] = (sub30, r)
         axs[0].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
         axs[1].plot(r.t, np.degrees(r.joint("joint2")))
-    # the thesis ran (5.16) with joint 3 at 0; our fixed3 then has alpha = -7.04 deg, so 10 deg
-    # is 3 deg from the singular angle; the identified model (joint 3 at 30) is run beside it
+    # the thesis ran (5.16) with joint 3 at 0 (our fixed3 then has alpha = 82.96 deg); the
+    # identified model (joint 3 at 30, alpha = 86.78 deg) is run beside it
     for sub, j3, style in ((sub0, 0, "k--"), (sub30, 30, "k:")):
         c = LyapunovController(sub, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
         r = ps.simulate(sub, c, t_fb + 5, theta0=D(10), effects=real, target=D(70))

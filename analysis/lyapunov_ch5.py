@@ -24,9 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from pin_snake.analysis import ClosedLoop, region_of_attraction, verify_vdot
+from pin_snake.analysis import (
+    ClosedLoop,
+    region_of_attraction,
+    simulate_closed_loop,
+    verify_vdot,
+)
 
-A, ALPHA = 32.8, math.radians(-3.22)  # the identified fixed3 pendulum (6.1.2)
+A, ALPHA = 32.8, math.radians(86.78)  # the identified fixed3 pendulum (6.1.2), our frame
 GAINS_612 = [(12, 1.2, 0.2), (12, 1.0, 0.4), (12, 0.8, 0.4)]  # k, k1, k2bar [s]
 
 
@@ -150,20 +155,26 @@ def main(argv: list[str] | None = None) -> dict:
         "V_right_of_origin": float(loop.V(0.05, 0.0)),
     }
 
-    # 6.1.2: do the three gain sets start inside the estimated domain?
-    th0, th1 = math.radians(35) + ALPHA, thf + ALPHA
+    # 6.1.2: do the three gain sets start inside the estimated domain?  The move 35 -> 50 deg
+    # in joint readings is 121.78 -> 136.78 deg in pendulum angles (alpha = 86.78 deg); V-dot
+    # <= 0 is checked on Omega at that target too, and the start is simulated on (5.3)
+    th0, th1 = math.radians(35) + ALPHA, math.radians(50) + ALPHA
     out["6.1.2_start_inside"] = {}
     for k, k1, k2bar in GAINS_612:
         lp = ClosedLoop.from_gains(A, k, k1, k2bar, th1)
         r = region_of_attraction(lp, n=n, basin=False)
         v0 = float(lp.V(th0, 0.0))
+        xf, vf = simulate_closed_loop(lp, [th0], [0.0], tau)
         out["6.1.2_start_inside"][f"k={k},k1={k1},k2bar={k2bar}"] = {
             "k2_nondim": lp.k2,
+            "theta_f_pendulum_deg": math.degrees(th1),
             "V_start": v0,
             "level_direct": r.levels["numerical"],
             "level_appendix_e": r.levels.get("appendix_e"),
             "inside_direct": v0 < r.levels["numerical"],
             "inside_appendix_e": v0 < (r.levels.get("appendix_e") or 0.0),
+            "largest_vdot_on_omega": verify_vdot(lp, 121 if args.quick else 361, 61)["max_vdot"],
+            "start_converges": bool(abs(xf[0] - th1) < 1e-2 and abs(vf[0]) < 1e-2),
         }
     print(json.dumps(out, indent=1, default=float))
     return out

@@ -3,13 +3,16 @@
 * Fig. 4-1: optimal control 20 -> 50 deg in 4 s with J0 = int phiddot^2 and J0' = int tau^2
   (fixed3, link 2, joint 3 at 30 deg): max tilt, overshoot, peak and mean torque; and the
   parameterized plan beside it (Fig. 4-4).
-* Fig. 4-5: a sigmoid plan across the sign change of g2 (hexapod4 about gamma = 90 deg,
-  60 -> 130 deg) keeps the tilt's sign; one that does not cross it (40 -> 80 deg) changes sign;
-  the optimal control of both moves, the table constrained to the axis, does the same.
+* Fig. 4-5: a sigmoid plan across the sign change of g2 (fixed3, joint 3 at 30 deg: g2 changes
+  sign at 93.22 deg, "near 90 deg" (4.1.3); 60 -> 130 deg) keeps the tilt's sign; one that
+  does not cross it (40 -> 80 deg) changes sign; the optimal control of both moves does the
+  same.
 * Fig. 4-3: sigmoid 0 -> 60 deg in 4 s, eta = 0.33/0.67 and 0.20/0.50, on the identified
-  pendulum (A = 32.8 s^-2, alpha = -3.22 deg) and on the exact model.
-* 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg; for both
-  setups from the fold, also the optimal control (it converges with a three-lobe tilt).
+  pendulum (A = 32.8 s^-2, alpha = 86.78 deg) and on the exact model.
+* 6.1.1: sigmoid 0 -> 50 deg, eta = 0.33/0.67, b_v = 0.2 N m s, joint 3 at 0 deg, and the plan
+  run open loop on the simulated prototype (friction, stiction, hose, plant error, encoders),
+  the brake locking the link at rest: where it stops (the thesis's experiment: 51 deg); for
+  both setups from the fold, also the optimal control.
 * 6.2.1: arbitrary axis 0 -> 90 deg on hexapod4 (nominal arm).
 * Fig. 4-8 / 4-9: concurrent in-phase (0 -> 60, 80 -> 25 deg) and out-of-phase (0 -> 80,
   0 -> 90 deg), 8 s, on the double pendulum and on the exact hexapod subsystem.
@@ -63,7 +66,7 @@ def main(argv: list[str] | None = None) -> dict:
     fixed3 = ps.load("fixed3")
     sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     sub0 = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.0})
-    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(-3.22))
+    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78))
     out: dict = {"thesis": THESIS}
     r = math.radians
 
@@ -88,13 +91,12 @@ def main(argv: list[str] | None = None) -> dict:
         "optimal_max_tilt_deg": math.degrees(oc["ddphi"].max_tilt),
     }
 
-    # Fig. 4-5: a move across the sign change of g2 (hexapod4 tilted about gamma = 90 deg puts
-    # joint 2's singular angle at about 95 deg): the tilt keeps one sign
-    hsub = ps.load("hexapod4").subsystem(free=["joint2"])
-    across = plan_sigmoid(hsub, r(60), r(130), 4.0, gamma=math.pi / 2)
-    within = plan_sigmoid(hsub, r(40), r(80), 4.0, gamma=math.pi / 2)
+    # Fig. 4-5: a move across the sign change of g2 (fixed3, joint 2's singular angle at
+    # 93.22 deg with joint 3 at 30): the tilt keeps one sign
+    across = plan_sigmoid(sub30, r(60), r(130), 4.0)
+    within = plan_sigmoid(sub30, r(40), r(80), 4.0)
     out["fig4-5"] = {
-        "singular_deg": math.degrees(hsub.singular_angles(math.pi / 2)[0]),
+        "singular_deg": math.degrees(sub30.singular_angles()[0]),
         "across_60_130": {"success": across.success, **_deg(across.params, ("phi_a", "phi_b"))},
         "within_40_80": {"success": within.success, **_deg(within.params, ("phi_a", "phi_b"))},
         "tilt_keeps_sign_across": bool(across.params["phi_a"] * across.params["phi_b"] > 0),
@@ -103,8 +105,8 @@ def main(argv: list[str] | None = None) -> dict:
     # the optimal control of the same two moves (the table constrained to the axis)
     tt = np.linspace(0.0, 4.0, 401)
     for key, a, b in (("across_60_130", 60, 130), ("within_40_80", 40, 80)):
-        o = plan_optimal(hsub, r(a), r(b), 4.0, gamma=math.pi / 2)
-        py = np.array([o.phi(x)[1] for x in tt])
+        o = plan_optimal(sub30, r(a), r(b), 4.0)
+        py = np.array([o.phi(x)[0] for x in tt])
         nz = py[np.abs(py) > 1e-6]
         out["fig4-5"][f"optimal_{key}"] = {
             "success": o.success,
@@ -125,9 +127,11 @@ def main(argv: list[str] | None = None) -> dict:
                 "message": p.message,
                 **_deg(p.params, ("phi_a", "phi_b")),
             }
-        # the same move started 10 deg out of the fold, where the planner converges
-        p = plan_sigmoid(pend, r(10), r(60), 4.0, eta)
-        row["pendulum_from_10deg"] = {"success": p.success, **_deg(p.params, ("phi_a", "phi_b"))}
+            if name == "exact" and p.success:  # it lands on the nominal arm
+                land = ps.simulate(
+                    sub30, p, 4.0, theta0=0.0, effects=ps.Effects.ideal(), servo="ideal"
+                )
+                row[name]["landing_error_deg"] = math.degrees(land.joint("joint2")[-1] - r(60))
         out[key] = row
     p = plan_sigmoid(sub0, 0.0, r(50), 4.0, (0.33, 0.67), friction=0.2)
     out["6.1.1"] = {
@@ -135,8 +139,13 @@ def main(argv: list[str] | None = None) -> dict:
         "message": p.message,
         **_deg(p.params, ("phi_a", "phi_b")),
     }
-    # from the fold, the optimal control does find a tilt: with three lobes (two sign changes)
-    # and amplitudes of several degrees, which the two-parameter sigmoid cannot express
+    if p.success:
+        # the experiment of Fig. 6-2: the plan open loop on the simulated prototype (our
+        # friction, stiction, hose, 5 % plant error, encoders), the brake locking at rest
+        act = ps.simulate(sub0, p, 8.0, theta0=0.0, target=r(50), lock_at_rest=True, lock_after=3.0)
+        out["6.1.1"]["actual_final_deg"] = math.degrees(act.joint("joint2")[-1])
+        out["6.1.1"]["actual_max_tilt_deg"] = math.degrees(act.max_tilt)
+    # from the fold, the optimal control (J0) beside the sigmoid
     tt = np.linspace(0.0, 4.0, 401)
     for key, model, thf, fr in (("fig4-3", sub30, 60, 0.0), ("6.1.1", sub0, 50, 0.2)):
         o = plan_optimal(model, 0.0, r(thf), 4.0, friction=fr)
@@ -181,6 +190,19 @@ def main(argv: list[str] | None = None) -> dict:
                 **_deg(p.params, keys),
                 "max_tilt_deg": math.degrees(p.max_tilt),
             }
+        # started from the thesis's own parameters (our tilt_x, tilt_y are its phi_X, phi_Y),
+        # the solve on (3.22) lands on the same root as ours, or on another
+        th = np.radians([THESIS[fig][k] for k in keys])
+        p = plan_concurrent(h23.double_pendulum(), np.radians(q0), np.radians(qf), 8.0, x0=th)
+        row["double_pendulum_from_thesis_start"] = {
+            "success": p.success,
+            **_deg(p.params, keys),
+            "same_root": bool(
+                p.success
+                and max(abs(p.params[k] - math.radians(row["double_pendulum"][k])) for k in keys)
+                < math.radians(1e-3)
+            ),
+        }
         out[fig] = row
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))

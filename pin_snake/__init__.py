@@ -22,7 +22,7 @@ Quick tour::
     arm = ps.load("fixed3")
     sub = arm.subsystem(free=["joint2"], locked={"joint3": np.deg2rad(30)})
     H, F, G = sub.terms(np.zeros(2), np.zeros(2))
-    pend = sub.pendulum()          # A = 32.8 s^-2, alpha = -3.22 deg
+    pend = sub.pendulum()          # A = 32.8 s^-2, alpha = 86.78 deg
 """
 
 from .approximate import G0, ModulatedDoublePendulum, ModulatedPendulum

@@ -4,14 +4,23 @@ An implementation independent of Pinocchio: the URDF is read with yourdfpy, the 
 composed with numpy (joints not in the 2-DOF system locked at given angles), and the
 closed forms are evaluated.  The tests hold Pinocchio's terms against these.
 
-DH frames (fixed tilt axis along world +x through the pivot):
+DH frames (fixed tilt axis horizontal through the pivot):
 
-* Z0 is the tilt axis (+x).  Frame 1 has Z1 on the joint-2 axis, X1 = +y (horizontal, normal
-  to Z0 and Z1, towards the folded links), Y1 = Z1 x X1 = -x; its origin is the foot of the
-  common normal on Z1, at distance a1 from Z0.
+* Z0 is the tilt axis (-x on pin_snake's arms).  Frame 1 has Z1 on the joint-2 axis,
+  X1 = Z1 x Z0 (horizontal, normal to Z0 and Z1, from Z0 towards Z1: -y on our arms),
+  Y1 = Z1 x X1 (+x, along the folded links); its origin is the foot of the common normal on
+  Z1, at distance a1 from Z0.
 * Frame 2 is frame 1 turned by theta2 about Z1 and moved by d2 along Z1 and a2 along X2; we
   put its origin on the pin of joint 3 at the arm mid-plane, so d2 = arm height and a2 = the
   length of link 2 (joint 3's distance from joint 2).
+
+**The printed frame is a quarter turn from the figures'.**  In (A.1)-(A.7) theta2 = 0 puts link
+2 along X1, normal to the tilt axis, where gravity has no torque on it; the thesis's figures
+(4.1.3: g2 changes sign near 90 deg; Fig. 4-3's 1 deg tilts from the fold) and pin_snake's
+models have the folded link along the tilt axis (DESIGN.md section 2).  So the printed
+theta2 is ours plus ``theta_offset`` (pi/2 on our arms, measured from the URDF), and the
+printed alpha (3.11) is ours minus it: fixed3's alpha = -3.22 deg printed is 86.78 deg here.
+:func:`terms` takes our joint reading and applies the offset.
 * "Link 1" is everything the tilt moves before joint 2; "link 2" everything after it.  Centres
   of mass (x_ci, y_ci, z_ci) are in frame i, moments of inertia are centroidal in axes
   parallel to frame i, and products of inertia are I_xy = +integral of x y dm (the tensor
@@ -47,7 +56,8 @@ __all__ = ["DHArm", "dh_parameters", "terms", "pendulum_parameters"]
 class DHArm:
     """DH parameters and link inertias of the 2-link arm of Appendix A.
 
-    Lengths [m], masses [kg], inertias [kg m^2].
+    Lengths [m], masses [kg], inertias [kg m^2].  ``theta_offset`` [rad] is the printed
+    theta2 at our joint reading 0 (the folded link's angle from X1 about Z1).
     """
 
     a1: float
@@ -68,6 +78,7 @@ class DHArm:
     Ixy2: float
     Ixz2: float
     Iyz2: float
+    theta_offset: float = 0.0
 
 
 def _rot(axis, angle) -> np.ndarray:
@@ -158,8 +169,10 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
         if name not in robot.joint_map:
             raise ModelError(f"Appendix A needs joints 'tilt' and 'joint2'; {urdf} lacks {name!r}")
     tilt = robot.joint_map["tilt"]
-    if not np.allclose(tilt.axis, [1, 0, 0]) or not np.allclose(tilt.origin, np.eye(4)):
-        raise ModelError("Appendix A needs the tilt axis along +x through the origin")
+    z0 = np.asarray(tilt.axis, float)
+    z0 = z0 / np.linalg.norm(z0)
+    if abs(z0[2]) > 1e-12 or not np.allclose(tilt.origin, np.eye(4)):
+        raise ModelError("Appendix A needs a horizontal tilt axis through the origin")
     q = {k: float(v) for k, v in (locked or {}).items()}
     q["tilt"] = 0.0
     q["joint2"] = 0.0
@@ -170,8 +183,9 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
     if not np.allclose(z1, [0, 0, 1], atol=1e-12):
         raise ModelError(f"Appendix A needs joint2's axis along +z at rest, got {z1}")
     p_j2 = t_j2[:3, 3]
-    x1, y1 = np.array([0.0, 1.0, 0.0]), np.array([-1.0, 0.0, 0.0])
-    a1 = float(p_j2[1])
+    x1 = np.cross(z1, z0)
+    y1 = np.cross(z1, x1)
+    a1 = float(p_j2 @ x1)
     o1 = np.array([p_j2[0], p_j2[1], 0.0])
     after = _subtree(robot, "joint2")
     moving = {lk.name for lk in robot.robot.links} - {_root(robot)}
@@ -180,14 +194,20 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
     m2, c2, i2 = _composite(robot, after, place)
     r1 = np.stack([x1, y1, np.array([0.0, 0.0, 1.0])], axis=1)  # frame-1 axes in world
     d1 = r1.T @ (c1 - o1)
-    # frame 2 at theta2 = 0: axes of frame 1, origin on joint 3's pin (a2 along X1, d2 along Z1)
+    # link 2's direction at our theta2 = 0: towards joint 3's pin (a2 along X2, d2 along Z1)
     children = [j for j in robot.robot.joints if j.parent == j2.child and j.type == "revolute"]
-    a2 = float(children[0].origin[1, 3]) if children else 0.0
+    if children:
+        pin3 = (place[j2.child] @ children[0].origin)[:3, 3] - p_j2
+        a2 = float(math.hypot(pin3[0], pin3[1]))
+        offset = math.atan2(float(pin3 @ y1), float(pin3 @ x1))
+    else:
+        a2, offset = 0.0, math.pi / 2
+    r2 = r1 @ _rot([0.0, 0.0, 1.0], offset)[:3, :3]  # frame-2 axes in world at our theta2 = 0
     d2 = float(p_j2[2])
-    o2 = o1 + a2 * x1 + d2 * np.array([0.0, 0.0, 1.0])
-    d2v = r1.T @ (c2 - o2)
+    o2 = o1 + a2 * r2[:, 0] + d2 * np.array([0.0, 0.0, 1.0])
+    d2v = r2.T @ (c2 - o2)
     i1f = r1.T @ i1 @ r1
-    i2f = r1.T @ i2 @ r1
+    i2f = r2.T @ i2 @ r2
     return DHArm(
         a1=a1,
         a2=a2,
@@ -207,6 +227,7 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
         Ixy2=float(-i2f[0, 1]),
         Ixz2=float(-i2f[0, 2]),
         Iyz2=float(-i2f[1, 2]),
+        theta_offset=float(offset),
     )
 
 
@@ -221,11 +242,13 @@ def terms(
 ):
     """H (2x2), F (2,), G (2,) of (A.1)-(A.7) at (phi, theta2, phidot, theta2dot).
 
-    Note that ``xc1`` here is measured from frame 1's origin, so ``xc1 + a1`` of (A.1) is the
-    horizontal distance from the tilt axis only when frame 1's origin is a1 from Z0 along X1;
-    with X1 = +y that is the case by construction (``xc1 + a1`` = world y of the centre of
-    mass, since frame 1's origin is at y = a1).
+    ``th2`` is our joint reading; the closed forms are evaluated at the printed theta2 =
+    ``th2 + p.theta_offset`` (a quarter turn on our arms).  Note that ``xc1`` here is measured
+    from frame 1's origin, so ``xc1 + a1`` of (A.1) is the horizontal distance from the tilt
+    axis only when frame 1's origin is a1 from Z0 along X1; with X1 normal to Z0 that is the
+    case by construction.
     """
+    th2 = th2 + p.theta_offset
     s, c = math.sin(th2), math.cos(th2)
     s2, c2 = math.sin(2 * th2), math.cos(2 * th2)
     xa = p.xc2 + p.a2
@@ -261,8 +284,10 @@ def terms(
 
 
 def pendulum_parameters(p: DHArm, g: float = G0) -> tuple[float, float]:
-    """(A [s^-2], alpha [rad]) of (3.11) from the DH parameters."""
+    """(A [s^-2], alpha [rad]) of (3.11) from the DH parameters, alpha in our frame (the
+    printed atan2(y_c2, x_c2 + a2) plus ``theta_offset``: -3.22 deg printed is 86.78 deg)."""
     xa = p.xc2 + p.a2
     r2 = p.yc2**2 + xa**2
     a = p.M2 * g * math.sqrt(r2) / (p.Izz2 + p.M2 * r2)
-    return a, math.atan2(p.yc2, xa)
+    alpha = math.atan2(p.yc2, xa) + p.theta_offset
+    return a, math.remainder(alpha, 2 * math.pi)

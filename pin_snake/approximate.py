@@ -8,12 +8,14 @@ Angle conventions (DESIGN.md section 2, used across pin_snake):
 
 * ``theta_i`` is the joint reading; the pendulum angle is ``theta = theta_i + alpha``.
 * The tilt axis lies in the plane of the passive links at angle ``gamma`` (``gamma = 0`` is the
-  fixed axis / ``tilt_x``; ``gamma = atan2(phi_y, phi_x)`` for the hexapod (4.17)).  The
-  uphill direction of the tilted plane is the direction at angle ``gamma`` from the links'
-  reference direction, so a point at planar angle ``psi`` and radius ``r`` is raised by
-  ``r sin(phi) cos(psi - gamma)``.  This is the reference of (3.18); (3.21) as printed measures
-  ``gamma`` from a reference a quarter turn away (its ``gamma`` is ours minus pi/2), which is why
-  its potential has ``sin`` where ours has ``cos``.
+  fixed axis at azimuth 0 / ``tilt_x``; ``gamma = atan2(phi_y, phi_x)`` for the hexapod (4.17);
+  ``gamma = -a`` for a fixed axis with the arm turned by the azimuth ``a``).  The uphill
+  direction of the tilted plane is the direction at angle ``gamma`` from the links' reference
+  direction (the model's ``Arm.uphill``: the direction a positive tilt at gamma = 0 raises,
+  normal to the folded links in the frame of the thesis's figures), so a point at planar angle
+  ``psi`` and radius ``r`` is raised by ``r sin(phi) cos(psi - gamma)``.  This is the reference
+  of (3.18) and of (3.21): measured from it the folded link 2 points at -pi/2 (``beta`` of the
+  double pendulum), which turns our ``cos`` terms into (3.21)'s ``sin`` terms.
 """
 
 from __future__ import annotations
@@ -72,6 +74,9 @@ class ModulatedPendulum:
         axis_sign: +1 if the free joint's axis points along link 1's +z, -1 if it points
             down (joint3 of the zigzag arms); ``gamma`` is measured about link 1's +z, so the
             joint sees the tilt axis at ``axis_sign * gamma``.
+        gamma: the tilt axis [rad] that calls use when they give none: 0 for the fixed axis
+            at azimuth 0, ``-a`` for a fixed axis with the arm turned by the azimuth ``a``
+            ((3.18) with gamma = -a).
     """
 
     A: float
@@ -80,6 +85,7 @@ class ModulatedPendulum:
     mass: float | None = None
     radius: float | None = None
     axis_sign: int = 1
+    gamma: float = 0.0
 
     def __post_init__(self) -> None:
         a = _finite("A", self.A)
@@ -90,6 +96,11 @@ class ModulatedPendulum:
             raise RangeError(f"inertia = {self.inertia!r} kg m^2 must be > 0")
         if self.axis_sign not in (-1, 1):
             raise RangeError(f"axis_sign = {self.axis_sign!r} must be +1 or -1")
+        _finite("gamma", self.gamma)
+
+    def resolve_gamma(self, gamma) -> float:
+        """``gamma`` [rad], or the pendulum's own axis (:attr:`gamma`) when None."""
+        return self.gamma if gamma is None else _finite("gamma", gamma)
 
     # (3.10)
     def theta(self, theta_i):
@@ -100,18 +111,19 @@ class ModulatedPendulum:
         """Joint reading theta_i = theta - alpha [rad]."""
         return np.asarray(theta) - self.alpha
 
-    def g(self, theta_i, gamma=0.0):
+    def g(self, theta_i, gamma=None):
         """Gravity modulating coefficient g_i = -A sin(theta_i - gamma + alpha) [s^-2] (3.18)."""
+        gamma = self.resolve_gamma(gamma)
         return -self.A * np.sin(np.asarray(theta_i) - self.axis_sign * gamma + self.alpha)
 
-    def acceleration(self, theta_i, dtheta_i, phi, gamma=0.0, friction: float = 0.0):
+    def acceleration(self, theta_i, dtheta_i, phi, gamma=None, friction: float = 0.0):
         """Free-link acceleration [rad/s^2], (3.9) with the tilt axis at ``gamma`` (3.18).
 
         Args:
             theta_i: joint reading [rad].
             dtheta_i: joint velocity [rad/s].
             phi: tilt [rad].
-            gamma: orientation of the tilt axis [rad].
+            gamma: orientation of the tilt axis [rad] (default :attr:`gamma`).
             friction: viscous friction coefficient b_v [N m s]; needs ``inertia``.
         """
         acc = -self.g(theta_i, gamma) * np.sin(phi)
@@ -123,9 +135,9 @@ class ModulatedPendulum:
             acc = acc - friction / self.inertia * np.asarray(dtheta_i)
         return acc
 
-    def singular_theta(self, gamma: float = 0.0) -> np.ndarray:
+    def singular_theta(self, gamma: float | None = None) -> np.ndarray:
         """Joint readings in [0, pi] where g_i = 0, the tilt axis at ``gamma`` [rad] (3.29)."""
-        base = self.axis_sign * gamma - self.alpha
+        base = self.axis_sign * self.resolve_gamma(gamma) - self.alpha
         cands = np.sort(np.mod(base + math.pi * np.arange(2), 2 * math.pi))
         cands = np.where(cands > 2 * math.pi - 1e-12, 0.0, cands)
         return cands[cands <= math.pi + 1e-12]

@@ -1,7 +1,9 @@
 """Calibration of generated arms against numbers the thesis states.
 
 fixed3 is sized so that, with ``joint3`` locked at 30 deg (the experiment of 6.1.2), link 2's
-modulated pendulum computed from the URDF has A = 32.8 s^-2 and alpha = -3.22 deg.  Two design
+modulated pendulum computed from the URDF has A = 32.8 s^-2 and alpha = 86.78 deg: the
+thesis's alpha = -3.22 deg, in the frame of its figures (the folded arm along the tilt axis;
+DESIGN.md section 2), a quarter turn from its printed (3.10).  Two design
 values are solved for (``scipy.optimize.root``): the lengths of link 2 and link 3 (A is set
 mostly by how far the moving mass reaches, alpha by how far link 3, swung out to 30 deg through
 the open side, pulls the centre of mass against the web side); everything else keeps its
@@ -24,8 +26,8 @@ from .model import load
 
 __all__ = ["FIXED3_TARGET", "CalibrationResult", "pendulum_of", "calibrate_fixed3"]
 
-#: (A [s^-2], alpha [rad], joint3 lock [rad]) of 6.1.2.
-FIXED3_TARGET = (32.8, math.radians(-3.22), math.radians(30.0))
+#: (A [s^-2], alpha [rad], joint3 lock [rad]) of 6.1.2, alpha in the frame of the figures.
+FIXED3_TARGET = (32.8, math.radians(90.0 - 3.22), math.radians(30.0))
 
 
 def pendulum_of(spec: ArmSpec, free: str = "joint2", locked: dict | None = None):
@@ -63,11 +65,12 @@ def calibrate_fixed3(nominal: ArmSpec, target=FIXED3_TARGET) -> CalibrationResul
             p = pendulum_of(spec_of(x), "joint2", locked)
         except PinSnakeError:
             return np.array([1e3, 1e3])
-        return np.array([p.A / a_t - 1.0, (p.alpha - alpha_t) * 10.0])
+        return np.array([p.A / a_t - 1.0, math.remainder(p.alpha - alpha_t, 2 * math.pi) * 10.0])
 
     x0 = np.array([nominal.channels[1].length, nominal.channels[2].length])
     sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
     spec = spec_of(sol.x)
     p = pendulum_of(spec, "joint2", locked)
-    ok = bool(sol.success) and abs(p.A / a_t - 1) < 1e-6 and abs(p.alpha - alpha_t) < 1e-7
+    err = math.remainder(p.alpha - alpha_t, 2 * math.pi)
+    ok = bool(sol.success) and abs(p.A / a_t - 1) < 1e-6 and abs(err) < 1e-7
     return CalibrationResult(spec, p.A, p.alpha, ok, str(sol.message), int(sol.nfev))

@@ -5,7 +5,7 @@
     pin-snake models [--json]
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]
-    pin-snake simulate --A 32.8 --alpha -3.22 --tilt DEG [...]      (the approximate model)
+    pin-snake simulate --A 32.8 --alpha 86.78 --tilt DEG [...]      (the approximate model)
     pin-snake simulate (MODEL | --A --alpha) --controller lyapunov --k K --k1 K1 --k2 S
                        --thetaf DEG [--tf1 S] [--max-tilt DEG] --theta0 DEG [...]
     pin-snake play RESULT.npz [--html OUT.html] [--png OUT.png] [--open]
@@ -32,7 +32,7 @@ from .analysis.controllability import concurrent_singular_set, singular_free_ang
 from .dynamics import modulating_report
 from .errors import PinSnakeError, RangeError
 from .model import DEFAULT_MODEL, EMBEDDED_MODELS, load
-from .simulate import Effects, simulate
+from .simulate import BrakeEvent, Effects, simulate
 from .trajectory import RampHoldTilt
 
 __all__ = ["main", "build_parser"]
@@ -109,6 +109,7 @@ def _single_link(arm, free: str, locked: dict[str, float]) -> dict:
         "joint": free,
         "A": pend.A,
         "alpha_deg": math.degrees(pend.alpha),
+        "gamma_deg": math.degrees(pend.gamma),
         "H22": h22,
         "moving_mass_kg": pend.mass,
         "com_radius_m": pend.radius,
@@ -140,7 +141,7 @@ def cmd_inspect(args) -> int:
     if len(per) == 1:
         out.update({k: v for k, v in per[0].items() if k != "joint"})
     else:
-        for key in ("A", "alpha_deg", "H22", "singular_theta_deg"):
+        for key in ("A", "alpha_deg", "gamma_deg", "H22", "singular_theta_deg"):
             out[key] = [p[key] for p in per]
         out["links"] = per
     if len(free) == 2:
@@ -208,7 +209,9 @@ def cmd_simulate(args) -> int:
 
         effects = replace(effects, viscous=args.viscous)
     theta0 = [math.radians(x) for x in (args.theta0 or [])]
-    gamma = math.radians(args.gamma)
+    # --gamma: the controller's axis relative to the arm (default the model's own), or the
+    # open-loop profile's axis on the table (default 0: tilt_x, or the fixed axis)
+    gamma = None if args.gamma is None else math.radians(args.gamma)
     model = _model_from_args(args)
     if isinstance(model, ModulatedPendulum):
         n_tilt = 1
@@ -252,10 +255,27 @@ def cmd_simulate(args) -> int:
         if args.tilt is None:
             raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
         driver = RampHoldTilt(
-            math.radians(args.tilt), args.ramp, args.hold, gamma=gamma, n_tilt=n_tilt
+            math.radians(args.tilt), args.ramp, args.hold, gamma=gamma or 0.0, n_tilt=n_tilt
         )
         t_final = args.t_final if args.t_final is not None else driver.duration + 1.0
         target = [math.radians(x) for x in args.target] if args.target else None
+    brake_events = []
+    if args.release_after is not None:
+        if isinstance(model, ModulatedPendulum):
+            raise RangeError("--release-after needs an arm: the pendulum has no brake")
+        if not (args.release_after >= 0 and math.isfinite(args.release_after)):
+            raise RangeError(f"--release-after {args.release_after!r} s must be >= 0")
+        brake_events = [
+            ev
+            for j in free
+            for ev in (
+                BrakeEvent(j, "engage", at=0.0),
+                BrakeEvent(j, "release", at=args.release_after),
+            )
+        ]
+    lock_after = args.lock_after if args.lock_after is not None else args.ramp
+    if args.release_after is not None:
+        lock_after = max(lock_after, args.release_after)
     res = simulate(
         model,
         driver,
@@ -266,7 +286,8 @@ def cmd_simulate(args) -> int:
         lam=args.lam,
         servo=args.servo,
         lock_at_rest=args.lock_at_rest,
-        lock_after=args.lock_after if args.lock_after is not None else args.ramp,
+        lock_after=lock_after,
+        brake_events=brake_events,
         target=target,
     )
     summ = res.summary()
@@ -451,7 +472,7 @@ def cmd_plan(args) -> int:
         return 0
     common = dict(
         friction=args.friction,
-        gamma=math.radians(args.gamma),
+        gamma=None if args.gamma is None else math.radians(args.gamma),
         max_tilt=None if args.max_tilt is None else math.radians(args.max_tilt),
     )
     if args.kind == "sigmoid":
@@ -792,9 +813,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--gamma",
         type=float,
-        default=0.0,
+        default=None,
         metavar="DEG",
-        help="tilt axis in link 1's plane (hexapod; fixed axis: 0 or 180)",
+        help="open loop: the table's tilt direction (hexapod, default 0; fixed axis: 0 or "
+        "180); --controller: the axis in the arm's plane (default the model's own: 0, or "
+        "-azimuth for a fixed axis)",
     )
     p.add_argument("--ramp", type=float, default=0.5, metavar="S", help="ramp duration")
     p.add_argument("--hold", type=float, default=4.0, metavar="S", help="hold duration")
@@ -811,6 +834,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lock-at-rest", action="store_true", help="brake at the first zero velocity")
     p.add_argument(
         "--lock-after", type=float, metavar="S", help="arm the lock after (default --ramp)"
+    )
+    p.add_argument(
+        "--release-after",
+        type=float,
+        metavar="S",
+        help="keep the free links braked until S seconds (4.1.4 tilts with the brake on; "
+        "default: released at 0)",
     )
     p.add_argument("--ideal", action="store_true", help="no unmodelled effects")
     p.add_argument("--viscous", type=float, metavar="NMS", help="viscous friction b_v [N m s]")
@@ -852,7 +882,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tf1", type=float, metavar="S", help="sinusoid: end of the first lobe")
     p.add_argument("--tf2", type=float, metavar="S", help="sinusoid: end of the second lobe")
     p.add_argument("--friction", type=float, default=0.0, metavar="NMS", help="b_v [N m s]")
-    p.add_argument("--gamma", type=float, default=0.0, metavar="DEG", help="tilt axis")
+    p.add_argument(
+        "--gamma",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="tilt axis in the arm's plane (default the model's own: 0, or -azimuth for a "
+        "fixed axis, --lock azimuth=DEG)",
+    )
     p.add_argument("--max-tilt", type=float, metavar="DEG", help="bound on max |phi|")
     p.add_argument("--replay", action="store_true", help="replay on the nominal arm")
     p.add_argument("--json", action="store_true", help="print one JSON object")

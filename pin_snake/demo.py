@@ -257,6 +257,6 @@ def run_demo(
         "working_tip_m": tip_work.tolist(),
         "second_tip_m": tip_second.tolist(),
         "note": "end-effector positions in the world frame; the wing-box's inboard rib is at "
-        "x = -0.6 m, the arm plane at z = 0.35 m",
+        "y = +0.6 m, the arm plane at z = 0.35 m",
     }
     return DemoResult(phases, result, fasteners, time.perf_counter() - t_wall)

@@ -44,7 +44,7 @@ def sigmoid_bounds(amplitude: float, segment: float) -> PseudoInputBounds:
     return PseudoInputBounds(a, 1.875 * a / segment, 10 / math.sqrt(3) * a / segment**2)
 
 
-def modulating_report(sub: Subsystem, n: int = 181, gamma: float = 0.0) -> dict:
+def modulating_report(sub: Subsystem, n: int = 181, gamma: float | None = None) -> dict:
     """The modulating coefficients of (3.6) over [0, pi] and the ordering claimed for Fig. 3-2.
 
     Returns ``theta`` [rad], the coefficient arrays (see

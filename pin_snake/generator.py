@@ -2,23 +2,31 @@
 
 The lowest layer of pin_snake: pure geometry and mass properties, no Pinocchio.
 
-Geometry (all at the folded configuration, in the frame of the tilting body, z up):
+Geometry (all at the folded configuration, in the frame of the tilting body, z up). It is the
+frame of the thesis's figures (DESIGN.md section 2): the folded arm lies along the tilt axis,
+so a tilt gives the largest gravity torque at the fold and joint 2's singular angle is near
+90 deg.
 
-* The tilt pivot is the origin.  ``tilt`` (fixed axis) turns about +x; the hexapod table
-  turns about +x (``tilt_x``) and then about its own +y (``tilt_y``).
+* The tilt pivot is the origin.  ``tilt`` (fixed axis) turns about -x, so that a positive tilt
+  swings link 2 open from the fold (the sign of Fig. 4-3's phi_a); the hexapod table turns
+  about +x (``tilt_x``) and then about its own +y (``tilt_y``), the thesis's phi_X and phi_Y.
 * The azimuth axis, the mast (``neck``) and the joint-2 pin are one vertical line at
-  ``(0, mast_offset, .)``; ``mast_offset`` is the Denavit-Hartenberg ``a1`` of Appendix A.
-* Every channel's mid-plane is at height ``arm_height``.  Its web is on the +x side, its open
-  side (the leg tips) faces -x, and every pin is at ``x = 0``, ``pin_inset`` inside the leg
+  ``(0, -mast_offset, .)``; ``mast_offset`` is the Denavit-Hartenberg ``a1`` of Appendix A,
+  the links open towards the tilt axis.
+* Every channel's mid-plane is at height ``arm_height``.  Its web is on the -y side, its open
+  side (the leg tips) faces +y, and every pin is at ``y = 0``, ``pin_inset`` inside the leg
   tips, so each link swings out through the open side of the one it is nested in.
-* Link 1 extends along +y from the joint-2 pin.  Link 2 is nested in it, pinned at the same
-  end and extending along +y; link 3 is pinned at the far end of link 2 and folds back (-y),
-  link 4 at the far end of link 3 extends along +y again: a zigzag.  Consecutive passive
+* Link 1 extends along +x from the joint-2 pin.  Link 2 is nested in it, pinned at the same
+  end and extending along +x; link 3 is pinned at the far end of link 2 and folds back (-x),
+  link 4 at the far end of link 3 extends along +x again: a zigzag.  Consecutive passive
   joints turn in opposite senses (axes +z, -z, +z, ...), the convention of (3.20), where the
   absolute angle of link 3 is theta2 - theta3.  theta_i = 0 is folded, theta_i = pi extended.
 * Each passive joint carries its brake, encoder and bearing as one coaxial cylinder on the
   parent link spanning the parent's flanges (the pin unit).  An optional payload box sits in
   the open channel of the last link.
+
+The thesis's printed (3.10)/(A.7) use a frame a quarter turn away from its figures: their
+theta_2 is ours plus 90 deg (:mod:`pin_snake.appendix_a`).
 
 Every primitive (box or cylinder) is both a visual and a collision shape, and each link's
 inertial element is the exact composite of its primitives (parallel-axis theorem), so no
@@ -117,7 +125,7 @@ class Payload:
 
     Attributes:
         mass: [kg].
-        size: box size (x, y, z) [m].
+        size: box size (x along the link, y across it, z) [m], in the link's frame.
         position: distance of the box centre from the last link's proximal pin along the
             link [m].
     """
@@ -133,8 +141,8 @@ class ArmSpec:
 
     Attributes:
         name: robot name.
-        tilt: ``"fixed"`` (one joint ``tilt`` about +x) or ``"hexapod"`` (``tilt_x``,
-            ``tilt_y``).
+        tilt: ``"fixed"`` (one joint ``tilt`` about -x) or ``"hexapod"`` (``tilt_x``,
+            ``tilt_y`` about +x, +y).
         channels: link 1 .. link n.
         joints: hardware of joint 2 .. joint n.
         density: density of the channels [kg/m^3].
@@ -142,8 +150,8 @@ class ArmSpec:
         end_margin: how far each channel extends past its pins [m].
         clearance: minimum gap between a channel and the one it nests in [m].
         arm_height: height of the channels' mid-plane above the tilt pivot [m].
-        mast_offset: horizontal offset (along +y) of the azimuth/joint-2 axis from the tilt
-            axis [m] (DH a1 of Appendix A).
+        mast_offset: horizontal offset (along -y, away from the side the links open to) of
+            the azimuth/joint-2 axis from the tilt axis [m] (DH a1 of Appendix A).
         mast_radius: radius of the solid mast (neck) [m].
         mast_density: density of the mast [kg/m^3].
         mast_bottom: height of the mast's foot (the azimuth joint) above the pivot [m].
@@ -354,35 +362,51 @@ def combine(prims: list[Primitive]) -> MassProperties:
 
 
 def _channel_direction(index: int) -> float:
-    """+1 if link ``index`` extends along +y from its proximal pin, -1 if it folds back."""
+    """+1 if link ``index`` extends along +x from its proximal pin, -1 if it folds back."""
     return 1.0 if index in (1, 2) or index % 2 == 0 else -1.0
+
+
+def _across(u: float, v: float, z: float) -> tuple[float, float, float]:
+    """Link-frame point of a channel point ``u`` across the channel (towards the web, from the
+    pin), ``v`` along the link: the web is on -y and the links extend along x."""
+    return (v, -u, z)
 
 
 def _channel_boxes(spec: ArmSpec, index: int) -> list[Primitive]:
     c = spec.channels[index - 1]
     e, m, t = spec.pin_inset, spec.end_margin, c.wall
     d = _channel_direction(index)
-    y_lo, y_hi = -m, c.length + m
-    span = y_hi - y_lo
-    yc = d * (y_lo + y_hi) / 2
+    v_lo, v_hi = -m, c.length + m
+    span = v_hi - v_lo
+    vc = d * (v_lo + v_hi) / 2
     mat = "channel"
-    web_x = c.leg - e - t / 2
+    web_u = c.leg - e - t / 2
     flange_len = c.leg - t
-    flange_x = -e + flange_len / 2
+    flange_u = -e + flange_len / 2
     dens = spec.density
     web = Primitive(
-        f"link{index}_web", "box", (t, span, c.web), (web_x, yc, 0.0), dens * t * span * c.web, mat
+        f"link{index}_web",
+        "box",
+        (span, t, c.web),
+        _across(web_u, vc, 0.0),
+        dens * t * span * c.web,
+        mat,
     )
     fz = c.web / 2 - t / 2
     fl_mass = dens * flange_len * span * t
     top = Primitive(
-        f"link{index}_flange_top", "box", (flange_len, span, t), (flange_x, yc, fz), fl_mass, mat
+        f"link{index}_flange_top",
+        "box",
+        (span, flange_len, t),
+        _across(flange_u, vc, fz),
+        fl_mass,
+        mat,
     )
     bot = Primitive(
         f"link{index}_flange_bottom",
         "box",
-        (flange_len, span, t),
-        (flange_x, yc, -fz),
+        (span, flange_len, t),
+        _across(flange_u, vc, -fz),
         fl_mass,
         mat,
     )
@@ -422,13 +446,13 @@ def link_primitives(spec: ArmSpec) -> dict[str, list[Primitive]]:
         if i < spec.n_links:
             # pin unit of joint i+1, carried by link i at its distal pin
             hw = spec.joints[i - 1]
-            y = _distal_pin_y(spec, i)
+            x = _distal_pin_x(spec, i)
             prims.append(
                 Primitive(
                     f"joint{i + 1}_unit",
                     "cylinder",
                     (hw.radius, spec.channels[i - 1].web),
-                    (0.0, y, 0.0),
+                    (x, 0.0, 0.0),
                     hw.mass,
                     "hardware",
                 )
@@ -436,13 +460,13 @@ def link_primitives(spec: ArmSpec) -> dict[str, list[Primitive]]:
         if i == spec.n_links and spec.payload is not None:
             p = spec.payload
             c = spec.channels[i - 1]
-            x = -spec.pin_inset + (c.leg - c.wall) / 2
+            u = -spec.pin_inset + (c.leg - c.wall) / 2
             prims.append(
                 Primitive(
                     "payload",
                     "box",
                     tuple(p.size),
-                    (x, _channel_direction(i) * p.position, 0.0),
+                    _across(u, _channel_direction(i) * p.position, 0.0),
                     p.mass,
                     "payload",
                 )
@@ -451,8 +475,8 @@ def link_primitives(spec: ArmSpec) -> dict[str, list[Primitive]]:
     return out
 
 
-def _distal_pin_y(spec: ArmSpec, index: int) -> float:
-    """y of the pin of joint index+1 in link ``index``'s frame (link 1: the joint-2 pin is at 0)."""
+def _distal_pin_x(spec: ArmSpec, index: int) -> float:
+    """x of the pin of joint index+1 in link ``index``'s frame (link 1: the joint-2 pin is at 0)."""
     if index == 1:
         return 0.0
     return _channel_direction(index) * spec.channels[index - 1].length
@@ -561,7 +585,9 @@ def build_urdf(spec: ArmSpec) -> str:
     parts.append('  <link name="base"/>')
     if spec.tilt == "fixed":
         parts.append(
-            _joint_xml("tilt", "revolute", "base", "table", (0, 0, 0), (1, 0, 0), (-tl, tl, *drive))
+            _joint_xml(
+                "tilt", "revolute", "base", "table", (0, 0, 0), (-1, 0, 0), (-tl, tl, *drive)
+            )
         )
     else:
         parts.append(
@@ -582,7 +608,7 @@ def build_urdf(spec: ArmSpec) -> str:
             "revolute",
             "table",
             "neck",
-            (0, spec.mast_offset, spec.mast_bottom),
+            (0, -spec.mast_offset, spec.mast_bottom),
             (0, 0, 1),
             (-math.pi, math.pi, *drive),
         )
@@ -605,7 +631,7 @@ def build_urdf(spec: ArmSpec) -> str:
                     "revolute",
                     f"link{i}",
                     f"link{j}",
-                    (0, _distal_pin_y(spec, i), 0),
+                    (_distal_pin_x(spec, i), 0, 0),
                     (0, 0, axis_sign),
                     (0.0, math.pi, hw.brake_rating, spec.passive_velocity),
                 )
@@ -630,10 +656,10 @@ def write_model(spec: ArmSpec, folder: str | Path) -> tuple[Path, Path]:
 # --------------------------------------------------------------------------------------
 def _link_frames_folded(spec: ArmSpec) -> dict[str, np.ndarray]:
     """Origins of the link frames in the table frame at the folded configuration."""
-    o = {"neck": np.array([0.0, spec.mast_offset, spec.mast_bottom])}
-    o["link1"] = np.array([0.0, spec.mast_offset, spec.arm_height])
+    o = {"neck": np.array([0.0, -spec.mast_offset, spec.mast_bottom])}
+    o["link1"] = np.array([0.0, -spec.mast_offset, spec.arm_height])
     for i in range(2, spec.n_links + 1):
-        o[f"link{i}"] = o[f"link{i - 1}"] + [0.0, _distal_pin_y(spec, i - 1), 0.0]
+        o[f"link{i}"] = o[f"link{i - 1}"] + [_distal_pin_x(spec, i - 1), 0.0, 0.0]
     return o
 
 
@@ -649,16 +675,16 @@ def folded_footprint(spec: ArmSpec) -> np.ndarray:
 
 
 def porthole_margin(spec: ArmSpec, axes: tuple[float, float] = PORTHOLE_AXES) -> float:
-    """Largest value of (x/b)^2 + (y/a)^2 over the folded footprint centred in the porthole.
+    """Largest value of (x/a)^2 + (y/b)^2 over the folded footprint centred in the porthole.
 
-    The porthole's major axis is along the folded links (y). A value <= 1 means the folded
+    The porthole's major axis is along the folded links (x). A value <= 1 means the folded
     arm passes; the footprint is centred on its bounding box.
     """
     pts = folded_footprint(spec)
     c = (pts.max(axis=0) + pts.min(axis=0)) / 2
     a, b = axes[0] / 2, axes[1] / 2
     d = pts - c
-    return float(np.max((d[:, 0] / b) ** 2 + (d[:, 1] / a) ** 2))
+    return float(np.max((d[:, 0] / a) ** 2 + (d[:, 1] / b) ** 2))
 
 
 def deployed_reach(spec: ArmSpec) -> float:

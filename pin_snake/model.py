@@ -112,6 +112,11 @@ class Arm:
         tilt_joints: ``("tilt",)`` or ``("tilt_x", "tilt_y")``.
         azimuth: the azimuth joint's name.
         passive_joints: ``("joint2", ..., "jointn")``.
+        uphill: unit vector in link 1's frame (azimuth 0, the folded arm) of the direction a
+            small positive tilt of the first tilt joint raises: the reference from which gamma
+            (:func:`tilt_from_gravity`) and the pendulum angles (``alpha``) are measured.  With
+            the folded arm along the tilt axis (the frame of the thesis's figures) it is normal
+            to the folded links.
     """
 
     name: str
@@ -124,6 +129,7 @@ class Arm:
     tilt_joints: tuple[str, ...]
     azimuth: str
     passive_joints: tuple[str, ...]
+    uphill: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]), repr=False)
 
     @property
     def n_links(self) -> int:
@@ -273,7 +279,9 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
             raise ModelError(
                 f"URDF {path}: joint {model.names[j]!r} is not a revolute joint with limits"
             )
+    uphill = _uphill(model, tilt[0], str(path))
     return Arm(
+        uphill=uphill,
         name=model.name,
         source=str(path),
         urdf=text,
@@ -287,16 +295,43 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
     )
 
 
-def tilt_from_gravity(gravity_local: np.ndarray) -> tuple[float, float]:
+def _uphill(model: pin.Model, tilt: str, path: str) -> np.ndarray:
+    """Unit direction in link 1's frame (all joints at 0) that a positive ``tilt`` raises."""
+    data = model.createData()
+    q = pin.neutral(model)
+    jid = model.getJointId(tilt)
+    fid = model.getFrameId("link1")
+    if fid >= model.nframes:
+        raise ModelError(f"URDF {path} has no link 'link1'")
+    eps = 1e-4
+    q[model.joints[jid].idx_q] = eps
+    pin.framesForwardKinematics(model, data, q)
+    down = data.oMf[fid].rotation.T @ np.array([0.0, 0.0, -1.0])
+    planar = np.array([-down[0], -down[1], 0.0])
+    n = float(np.linalg.norm(planar))
+    if not n > 0.5 * eps:
+        raise ModelError(
+            f"URDF {path}: a tilt of joint {tilt!r} does not tilt link 1's plane "
+            f"(its axis must be horizontal)"
+        )
+    return planar / n
+
+
+def tilt_from_gravity(gravity_local: np.ndarray, reference=(0.0, 1.0, 0.0)) -> tuple[float, float]:
     """Exact tilt (phi, gamma) [rad] from gravity expressed in the link-1 frame.
 
     ``phi`` >= 0 is the angle between the link-1 z axis and the vertical, ``gamma`` the
     orientation of the tilt axis in link 1's x-y plane, so that a point at planar angle psi
-    (from link 1's +y, about +z) and radius r is raised by r sin(phi) cos(psi - gamma).
+    (from ``reference``, about +z; :attr:`Arm.uphill`) and radius r is raised by
+    r sin(phi) cos(psi - gamma).
     """
     gx, gy, gz = gravity_local
     phi = math.atan2(math.hypot(gx, gy), -gz)
-    gamma = math.atan2(gx, -gy) if (gx or gy) else 0.0
+    if not (gx or gy):
+        return phi, 0.0
+    rx, ry = float(reference[0]), float(reference[1])
+    ux, uy = -gx, -gy  # the uphill direction
+    gamma = math.atan2(rx * uy - ry * ux, rx * ux + ry * uy)
     return phi, gamma
 
 
@@ -551,23 +586,52 @@ class Subsystem:
     def tilt_state(self, q) -> tuple[float, float]:
         """Exact (phi, gamma) [rad] of link 1 (see :func:`tilt_from_gravity`)."""
         r = self.link1_rotation(q)
-        return tilt_from_gravity(r.T @ np.array([0.0, 0.0, -1.0]))
+        return tilt_from_gravity(r.T @ np.array([0.0, 0.0, -1.0]), self.arm.uphill)
 
-    def tilt_direction(self, gamma: float = 0.0) -> np.ndarray:
+    @property
+    def azimuth_angle(self) -> float:
+        """The locked azimuth [rad] (0 if the azimuth moves)."""
+        return float(self.locked.get(self.arm.azimuth, 0.0))
+
+    @property
+    def gamma(self) -> float:
+        """The subsystem's own tilt axis relative to the arm [rad], used when a call gives none.
+
+        Fixed axis: ``-azimuth``, the only axis there is ((3.18) with gamma = -a for the arm
+        turned by the azimuth a).  Hexapod: 0 (the table tilts about the axis that is
+        ``tilt_x`` at azimuth 0, turned with the arm).
+        """
+        if self.n_tilt == 1:
+            return float(math.remainder(-self.azimuth_angle, 2 * math.pi))
+        return 0.0
+
+    def resolve_gamma(self, gamma: float | None) -> float:
+        """``gamma`` [rad], or the subsystem's own axis (:attr:`gamma`) when None."""
+        if gamma is None:
+            return self.gamma
+        g = float(gamma)
+        if not math.isfinite(g):
+            raise RangeError(f"gamma = {gamma!r} must be finite")
+        return g
+
+    def tilt_direction(self, gamma: float | None = None) -> np.ndarray:
         """Unit tilt-joint velocity that tilts link 1 about the axis at ``gamma``, at phi = 0.
 
-        Fixed axis: only gamma = 0 (or pi) is reachable; returns [1] (or [-1]).
+        Fixed axis: only gamma = -azimuth (or that plus pi) is reachable; returns [1] (or [-1]).
         Hexapod: [cos(gamma'), sin(gamma')] with gamma' = gamma + the locked azimuth.
+        ``gamma`` None: the subsystem's own axis (:attr:`gamma`).
         """
-        az = self.locked.get(self.arm.azimuth, 0.0)
+        gamma = self.resolve_gamma(gamma)
+        az = self.azimuth_angle
         g_table = gamma + az
         if self.n_tilt == 1:
             c = math.cos(g_table)
             if abs(abs(c) - 1) > 1e-9:
                 raise RangeError(
                     f"the fixed tilt axis cannot be turned to gamma = "
-                    f"{math.degrees(gamma):.4g} deg "
-                    f"(azimuth locked at {math.degrees(az):.4g} deg): only the table x axis tilts"
+                    f"{math.degrees(gamma):.4g} deg: with the azimuth locked at "
+                    f"{math.degrees(az):.4g} deg it tilts about gamma = "
+                    f"{math.degrees(self.gamma):.4g} deg (or that + 180 deg)"
                 )
             return np.array([math.copysign(1.0, c)])
         return np.array([math.cos(g_table), math.sin(g_table)])
@@ -580,10 +644,10 @@ class Subsystem:
             )
         return self.n_tilt
 
-    def modulating_coefficients(self, theta, gamma: float = 0.0) -> dict[str, np.ndarray]:
+    def modulating_coefficients(self, theta, gamma: float | None = None) -> dict[str, np.ndarray]:
         """The modulating coefficients of (3.6) over free-joint readings ``theta`` [rad].
 
-        With the tilt about the axis at ``gamma`` (fixed axis: 0): H12/H22 (inertial,
+        With the tilt about the axis at ``gamma`` (default the subsystem's own): H12/H22 (inertial,
         dimensionless), f2/H22 (centrifugal, dimensionless; F2 = f2 phidot^2, (3.3)),
         g2/H22 (gravity [1/m]; G2 = g2 g sin(phi), (3.4)) and g*g2/H22 [s^-2].
         """
@@ -610,8 +674,10 @@ class Subsystem:
         """The modulated pendulum (3.9)-(3.11), (3.18) of the single free link.
 
         A = M g r / H_ii and alpha from the centre of mass of everything the free joint moves
-        (mass M at distance r from its axis), angles measured from link 1's +y about the
-        joint's own axis; H_ii from ``crba``.
+        (mass M at distance r from its axis), angles measured from link 1's uphill direction
+        (:attr:`Arm.uphill`) about the joint's own axis; H_ii from ``crba``.  The pendulum's
+        ``gamma`` is the subsystem's own axis (:attr:`gamma`, -azimuth), so that a fixed axis
+        at any azimuth is (3.18) with gamma = -a.
         """
         k = self._single_free()
         j = k + 1  # joint id in the reduced model
@@ -623,7 +689,7 @@ class Subsystem:
         oj = data.oMi[j]
         com = oj.act(data.com[j])
         axis = _joint_axis(self.model, data, q, j)
-        ref = self.link1_rotation(q) @ np.array([0.0, 1.0, 0.0])
+        ref = self.link1_rotation(q) @ self.arm.uphill
         r, alpha = _planar_angle(com - oj.translation, axis, ref)
         h = self.mass_matrix(q)[k, k]
         z1 = self.link1_rotation(q)[:, 2]
@@ -635,9 +701,10 @@ class Subsystem:
             mass=m,
             radius=float(r),
             axis_sign=sign,
+            gamma=self.gamma,
         )
 
-    def singular_angles(self, gamma: float = 0.0) -> np.ndarray:
+    def singular_angles(self, gamma: float | None = None) -> np.ndarray:
         """Free-joint readings in [0, pi] where g_i = 0, tilt axis at ``gamma`` [rad] (3.29)."""
         return self.pendulum().singular_theta(gamma)
 
@@ -651,5 +718,5 @@ class Subsystem:
             )
         ja, jb = self.n_tilt + 1, self.n_tilt + 2
         q = np.zeros(self.nq)
-        ref = self.link1_rotation(q) @ np.array([0.0, 1.0, 0.0])
+        ref = self.link1_rotation(q) @ self.arm.uphill
         return double_pendulum_from_pinocchio(self.model, ja, jb, q, reference=ref)

@@ -66,9 +66,13 @@ FIGURES = {
 G612 = ["k=12, k1=1.2, k2=0.2 s", "k=12, k1=1.0, k2=0.4 s", "k=12, k1=0.8, k2=0.4 s"]
 TV0 = "(5.16) 10 -> 70, joint3 = 0, k=5, k1=1, k2=0.2 s, tf1=12 s"
 TV30 = "(5.16) 10 -> 70, joint3 = 30, k=5, k1=1, k2=0.2 s, tf1=12 s"
-WHY_FOLD = (
-    "with theta = 0 folded and alpha = -3.22 deg the fold is 3.22 deg from the singular angle; "
-    "the thesis's small tilts fit a reference a quarter turn away (README)"
+WHY_PEND = (
+    "the identified pendulum (3.9), A = 32.8 s^-2, alpha = 86.78 deg (the thesis's -3.22 deg in "
+    "the frame of its figures); the thesis gives no solver tolerance"
+)
+WHY_EXACT = (
+    "the exact fixed3 (inertial and centrifugal coupling; the tilt's inertial coupling first "
+    "presses the link into its fold stop)"
 )
 WHY_PROTO = "our prototype's dimensions and friction are our choices; the thesis's are unpublished"
 
@@ -91,18 +95,27 @@ def _comparisons(r: dict) -> list[dict]:
         rows.append({"figure": fig, "quantity": what, "thesis": thesis, "ours": ours, "why": why})
 
     for eta, th in (("0.33/0.67", [1.10, -1.51]), ("0.20/0.50", [1.51, -1.26])):
-        e = _get(p4, f"fig4-3 eta {eta}", "pendulum")
-        ours = [e["phi_a"], e["phi_b"]] if e and e.get("success") else None
-        add("fig4-3", f"phi_a, phi_b [deg], eta {eta}, 0 -> 60", th, ours, WHY_FOLD)
+        for model, why in (("pendulum", WHY_PEND), ("exact", WHY_EXACT)):
+            e = _get(p4, f"fig4-3 eta {eta}", model)
+            ours = [e["phi_a"], e["phi_b"]] if e and e.get("success") else None
+            add("fig4-3", f"phi_a, phi_b [deg], eta {eta}, 0 -> 60, {model}", th, ours, why)
     e = _get(p4, "6.1.1")
     add(
         "fig6-2",
         "phi_a, phi_b [deg], 0 -> 50, b_v 0.2",
         [1.10, -1.10],
         [e["phi_a"], e["phi_b"]] if e and e.get("success") else None,
-        WHY_FOLD,
+        "the exact fixed3 with joint 3 at 0 (A = 32.9 s^-2, alpha = 82.96 deg), b_v = 0.2 "
+        "N m s in the plan; " + WHY_PROTO,
     )
-    add("fig6-2", "final position [deg] (experiment)", 51.0, None, WHY_FOLD)
+    add(
+        "fig6-2",
+        "final position [deg] (experiment; ours: the plan open loop on the simulated arm)",
+        51.0,
+        e and e.get("actual_final_deg"),
+        "our simulated friction (b_v 0.2 planned, Coulomb, stiction, hose) and 5 % plant "
+        "error; " + WHY_PROTO,
+    )
     oc = _get(p4, "fig4-1", "ddphi")
     add(
         "4.1",
@@ -124,19 +137,31 @@ def _comparisons(r: dict) -> list[dict]:
         "max tilt [deg], k=12, k1=1.2",
         1.3,
         f54 and f54["max_tilt_deg"],
-        "initial tilt (5.14) is 0.78 deg on the identified pendulum; the thesis's peak may "
-        "come from its friction model",
+        "the peak is the initial tilt (5.14), "
+        + (f"{f54['initial_tilt_deg']:.3g} deg" if f54 else "not computed")
+        + " on the identified pendulum (alpha = 86.78 deg; -3.22 deg would give 0.78 deg)",
     )
     f55s, f55f = (
-        _get(fb, "fig5-5", "k=1, sigmoid tf1=10 s"),
-        _get(fb, "fig5-5", "k=1, fixed reference"),
+        _get(fb, "fig5-5", "k=5, sigmoid tf1=10 s"),
+        _get(fb, "fig5-5", "k=5, fixed reference"),
     )
+    sweep = _get(fb, "fig5-5", "sigmoid k=5 max tilt vs b_v") or {}
     add(
         "fig5-5",
-        "max tilt [deg], sigmoid ref / fixed ref (k = 1)",
+        "max tilt [deg], sigmoid ref / fixed ref (k = 5)",
         [0.4, 10.0],
         [f55s and f55s["max_tilt_deg"], f55f and f55f["max_tilt_deg"]],
-        "gains of Fig. 5-5 are not given; near the singular angle the link lags the reference",
+        "Fig. 5-5's gains and friction are not given: k = 5 is 6.1.2's for (5.16); the "
+        "sigmoid reference's tilt grows with friction"
+        + (
+            " (b_v "
+            + " / ".join(sweep)
+            + " N m s: "
+            + " / ".join(f"{v:.2f}" for v in sweep.values())
+            + " deg)"
+            if sweep
+            else ""
+        ),
     )
     for g, t in zip(G612, (6.5, 4.0, 2.5), strict=True):
         e = _get(fb, "6.1.2", g)
@@ -158,9 +183,11 @@ def _comparisons(r: dict) -> list[dict]:
             f"theta2 at 12 s [deg], {lab}",
             69.7,
             e and e["theta_at_tf1_deg"],
-            "at joint 3 = 0 our alpha is -7.04 deg: 10 deg is 3 deg from the singular angle"
+            "joint 3 at 0 (our alpha 82.96 deg): the link lags the reference against our "
+            "friction, stiction and hose; " + WHY_PROTO
             if "0 (" in lab
-            else "the identified model of 6.1.2",
+            else "the identified model of 6.1.2; the link lags the reference against our "
+            "friction, stiction and hose",
         )
         add("fig6-5", f"max tilt [deg], {lab}", 1.1, e and e["max_tilt_deg"], WHY_PROTO)
     e = _get(p4, "6.2.1 actual system")
@@ -186,12 +213,22 @@ def _comparisons(r: dict) -> list[dict]:
     ):
         e = _get(p4, fig, "double_pendulum")
         ours = [e[k] for k in ("phi_xa", "phi_xb", "phi_ya", "phi_yb")] if e else None
+        same = _get(p4, fig, "double_pendulum_from_thesis_start", "same_root")
         add(
             fig,
             "phi_xa, phi_xb, phi_ya, phi_yb [deg]",
             th,
             ours,
-            "x, y differ by the quarter-turn reference of (3.21); " + WHY_PROTO,
+            "on (3.22); our tilt_x, tilt_y are the thesis's phi_X, phi_Y term by term"
+            + (
+                "; started from the thesis's values the solve lands on ours (one root)"
+                if same
+                else "; started from the thesis's values the solve finds another root"
+                if same is False
+                else ""
+            )
+            + "; "
+            + WHY_PROTO,
         )
     for fig in ("fig5-8", "fig5-9"):
         e = _get(r.get("intermittent_5_2", {}), fig, "model")
@@ -202,14 +239,18 @@ def _comparisons(r: dict) -> list[dict]:
             e and e["landing_error_deg"],
             "the thesis shows the landing; ours is computed",
         )
-    e = _get(lc, "6.1.2_start_inside", "k=12,k1=1.2,k2bar=0.2")
-    add(
-        "fig5-1",
-        "6.1.2 start inside the estimated domain",
-        True,
-        e and e["inside_direct"],
-        "direct level-set estimate; Appendix E's l is about 10x smaller",
-    )
+    for key, e in (_get(lc, "6.1.2_start_inside") or {}).items():
+        margin = e["V_start"] / e["level_direct"] - 1 if e["level_direct"] else None
+        add(
+            "fig5-1",
+            f"6.1.2 start inside the estimated domain ({key})",
+            True,
+            e["inside_direct"],
+            "direct level-set estimate (Appendix E's l is about 10x smaller); pendulum angles "
+            "121.78 -> 136.78 deg; V(start) "
+            + (f"{100 * margin:+.1f} % from the level" if margin is not None else "n/a")
+            + ("; the start converges on (5.3)" if e.get("start_converges") else ""),
+        )
     return rows
 
 

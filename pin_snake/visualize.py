@@ -2,13 +2,19 @@
 
 * :class:`WingBox`: the parametric wing-box of 2.1 (Fig. 2-1): lower skin with the elliptical
   access porthole (0.46 m x 0.25 m), upper skin, front and rear spars, two ribs; the skins are
-  semi-transparent.  Spanwise is world x, chordwise y (the arm unfolds along +y).
+  semi-transparent.  It is laid out in the models' world frame (the thesis's figure frame):
+  the folded arm lies along +x from the mast, the links swing out towards +y.  Chordwise is
+  world x (front spar behind the mast, rear spar ahead of the folded arm; the porthole's major
+  axis runs along the folded arm), spanwise is world y (the inboard rib on +y, where the links
+  swing out to, the outboard rib on -y).
 * :class:`Hexapod`: a Stewart platform under hexapod4's table (six legs, base and table anchor
   circles) with its inverse kinematics: leg lengths from the table's tilt, and the frames where
   a leg leaves its stroke.  The geometry is ours (the thesis gives none): base circle radius
   0.30 m at 0.45 m below the tilt pivot, table anchors on a 0.20 m circle at the pivot, anchor
-  pairs 20 deg apart, stroke +-50 mm about the level-table length (the table's +-15 deg
-  tilt range needs +-46 mm).
+  pairs 20 deg apart, stroke +-50 mm about the level-table length (a 15 deg tilt of the
+  table needs 46.1 mm about x, 47.1 mm about y, at most 48.3 mm about any axis).  Its anchors
+  are fixed in the table's frame, whose tilt axes (``tilt_x`` about x, ``tilt_y`` about y) do
+  not depend on where the arm points, so it is drawn the same whatever the arm's layout.
 * :func:`build_scene`, :func:`animate`: the arm from its Pinocchio visual model
   (``pinocchio.visualize.MeshcatVisualizer``), brakes drawn locked (red) or released (green),
   the tilt axis and the in-plane gravity direction as arrows, the moving body's centre of mass,
@@ -54,14 +60,27 @@ RED, GREEN, GREY = 0xD62728, 0x2CA02C, 0x9AA5B1
 
 @dataclass(frozen=True)
 class WingBox:
-    """A wing-box bay around the arm (2.1).  Lengths in metres.
+    """A wing-box bay around the arm (2.1), in the world frame of the arm models.  Lengths in
+    metres.
+
+    The models' frame is the thesis's figure frame: folded, the arm lies along +x (the tilt
+    axis) from the mast, and its links swing out towards +y.  The bay is laid out around it.
+    The porthole is centred on the tilt pivot (x = y = 0) with its major axis along x, the
+    folded arm's direction (the folded links, about 0.4 m long from the mast, overhang its far
+    end by some 0.16 m; centred on them it would contain them, see
+    :func:`pin_snake.generator.porthole_margin`).  Chordwise is world x: the front spar at
+    ``x = front_spar_x`` (behind the mast), the rear spar ``spar_spacing`` further along +x.
+    Spanwise is world y: the inboard rib at ``y = +rib_spacing / 2`` (the side the links swing
+    out to; the demo's fasteners are on its flange), the outboard rib at
+    ``y = -rib_spacing / 2``.
 
     Attributes:
-        rib_spacing: distance between the two ribs (0.9-1.2 m), spanwise (x).
-        spar_spacing: distance between front and rear spar (0.9-3 m), chordwise (y).
+        rib_spacing: distance between the two ribs (0.9-1.2 m), spanwise (y).
+        spar_spacing: distance between front and rear spar (0.9-3 m), chordwise (x).
         height: skin to skin (0.2-0.9 m).
-        porthole: (length along y, width along x) of the elliptical access hole, 0.46 x 0.25.
-        front_spar_y: chordwise position of the front spar (the porthole is at y = 0).
+        porthole: (length along x, width along y) of the elliptical access hole, 0.46 x 0.25.
+        front_spar_x: chordwise position of the front spar (the porthole is at x = 0).  This
+            was ``front_spar_y`` when the arm was laid out along y.
         skin_below_arm: how far the lower skin lies below the arm's plane.
     """
 
@@ -69,7 +88,7 @@ class WingBox:
     spar_spacing: float = 1.5
     height: float = 0.5
     porthole: tuple[float, float] = (0.46, 0.25)
-    front_spar_y: float = -0.35
+    front_spar_x: float = -0.35
     skin_below_arm: float = 0.13
 
     def __post_init__(self) -> None:
@@ -84,10 +103,32 @@ class WingBox:
         a, b = self.porthole
         if not (0 < b <= a < self.spar_spacing and b < self.rib_spacing):
             raise RangeError(f"WingBox.porthole = {self.porthole!r} m does not fit the bay")
-        if not (-self.spar_spacing < self.front_spar_y < -a / 2):
+        if not (-self.spar_spacing < self.front_spar_x < -a / 2):
             raise RangeError(
-                f"WingBox.front_spar_y = {self.front_spar_y!r} m must leave room for the porthole"
+                f"WingBox.front_spar_x = {self.front_spar_x!r} m must leave room for the porthole"
             )
+
+    @property
+    def chord(self) -> tuple[float, float]:
+        """World x of the front and the rear spar."""
+        return self.front_spar_x, self.front_spar_x + self.spar_spacing
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """World y of the outboard and the inboard rib."""
+        return -self.rib_spacing / 2, self.rib_spacing / 2
+
+    def in_porthole(self, points) -> np.ndarray:
+        """Whether each point's (x, y) lies inside the porthole's ellipse (N x 2 or N x 3)."""
+        p = np.atleast_2d(np.asarray(points, float))
+        a, b = self.porthole[0] / 2, self.porthole[1] / 2
+        return (p[:, 0] / a) ** 2 + (p[:, 1] / b) ** 2 < 1.0
+
+    def in_bay(self, points) -> np.ndarray:
+        """Whether each point's (x, y) lies between the spars and between the ribs."""
+        p = np.atleast_2d(np.asarray(points, float))
+        (x0, x1), (y0, y1) = self.chord, self.span
+        return (x0 < p[:, 0]) & (p[:, 0] < x1) & (y0 < p[:, 1]) & (p[:, 1] < y1)
 
 
 @dataclass(frozen=True)
@@ -145,16 +186,17 @@ def _mat(color: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
 
 
 def _skin_with_hole(box: WingBox, z: float, n: int = 64) -> mg.TriangularMeshGeometry:
-    """The lower skin: a rectangle with the elliptical porthole, triangulated ray by ray."""
-    a, b = box.porthole[0] / 2, box.porthole[1] / 2  # semi-axes along y and x
-    x0, x1 = -box.rib_spacing / 2, box.rib_spacing / 2
-    y0, y1 = box.front_spar_y, box.front_spar_y + box.spar_spacing
+    """The lower skin: the bay's rectangle with the elliptical porthole (major axis along x),
+    triangulated ray by ray from the porthole's centre; counter-clockwise seen from above, so
+    every face's normal is +z."""
+    a, b = box.porthole[0] / 2, box.porthole[1] / 2  # semi-axes along x and y
+    (x0, x1), (y0, y1) = box.chord, box.span
     verts, faces = [], []
     for k in range(n):
         t = 2 * math.pi * k / n
-        d = np.array([math.sin(t), math.cos(t)])  # (x, y) direction
-        inner = np.array([b * d[0], a * d[1]])
-        # the ray from the porthole's centre to the rectangle
+        d = np.array([math.cos(t), math.sin(t)])  # (x, y) direction, counter-clockwise
+        inner = d / math.hypot(d[0] / a, d[1] / b)  # where the ray leaves the porthole
+        # ... and where it meets the rectangle
         s = min(
             (x1 if d[0] > 0 else x0) / d[0] if abs(d[0]) > 1e-12 else math.inf,
             (y1 if d[1] > 0 else y0) / d[1] if abs(d[1]) > 1e-12 else math.inf,
@@ -167,13 +209,13 @@ def _skin_with_hole(box: WingBox, z: float, n: int = 64) -> mg.TriangularMeshGeo
     corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
     base = len(verts)
     verts += [[c[0], c[1], z] for c in corners]
-    # fill the corner gaps between consecutive rays with the rectangle's corners
+    # a rectangle's corner strictly between two consecutive rays fills the wedge they leave
     for k in range(n):
         o0, o1 = 2 * k + 1, (2 * k + 3) % (2 * n)
         p0, p1 = np.array(verts[o0][:2]), np.array(verts[o1][:2])
         for ci, c in enumerate(corners):
             c = np.array(c)
-            if p0[0] * c[1] - p0[1] * c[0] > 0 and c[0] * p1[1] - c[1] * p1[0] > 0:
+            if p0[0] * c[1] - p0[1] * c[0] > 1e-12 and c[0] * p1[1] - c[1] * p1[0] > 1e-12:
                 faces.append([o0, base + ci, o1])
     return mg.TriangularMeshGeometry(np.array(verts), np.array(faces))
 
@@ -185,20 +227,23 @@ def _arm_plane_z(arm: Arm) -> float:
 
 
 def _wingbox(vis, box: WingBox, z_arm: float) -> None:
+    """The bay in world coordinates: spars across x (chordwise), ribs across y (spanwise)."""
     z0 = z_arm - box.skin_below_arm
     z1 = z0 + box.height
-    sx, sy = box.rib_spacing, box.spar_spacing
-    yc = box.front_spar_y + sy / 2
+    zm = (z0 + z1) / 2
+    (x0, x1), (y0, y1) = box.chord, box.span
+    xc, yc = (x0 + x1) / 2, (y0 + y1) / 2
+    chord, span = box.spar_spacing, box.rib_spacing
     w = vis["wingbox"]
     w["lower_skin"].set_object(_skin_with_hole(box, z0), _mat(GREY, 0.35))
-    w["upper_skin"].set_object(mg.Box([sx, sy, 0.004]), _mat(GREY, 0.15))
-    w["upper_skin"].set_transform(mtf.translation_matrix([0, yc, z1]))
-    for name, y in (("front_spar", box.front_spar_y), ("rear_spar", box.front_spar_y + sy)):
-        w[name].set_object(mg.Box([sx, 0.006, box.height]), _mat(0x6C7A89, 0.35))
-        w[name].set_transform(mtf.translation_matrix([0, y, (z0 + z1) / 2]))
-    for name, x in (("rib_inboard", -sx / 2), ("rib_outboard", sx / 2)):
-        w[name].set_object(mg.Box([0.006, sy, box.height]), _mat(0x8E9AAF, 0.3))
-        w[name].set_transform(mtf.translation_matrix([x, yc, (z0 + z1) / 2]))
+    w["upper_skin"].set_object(mg.Box([chord, span, 0.004]), _mat(GREY, 0.15))
+    w["upper_skin"].set_transform(mtf.translation_matrix([xc, yc, z1]))
+    for name, x in (("front_spar", x0), ("rear_spar", x1)):
+        w[name].set_object(mg.Box([0.006, span, box.height]), _mat(0x6C7A89, 0.35))
+        w[name].set_transform(mtf.translation_matrix([x, yc, zm]))
+    for name, y in (("rib_inboard", y1), ("rib_outboard", y0)):
+        w[name].set_object(mg.Box([chord, 0.006, box.height]), _mat(0x8E9AAF, 0.3))
+        w[name].set_transform(mtf.translation_matrix([xc, y, zm]))
 
 
 def _segment_transform(p0, p1, radius_scale: float = 1.0) -> np.ndarray:
@@ -358,10 +403,14 @@ def build_scene(
     )
     q = pin.neutral(arm.model) if q is None else np.asarray(q, float)
     scene.pose(vis, q)
+    # the camera looks at a point 0.25 m along the folded arm, from behind the mast (-x) and
+    # the outboard side (-y), above the bay: its frame is turned by -90 deg about z, so that
+    # the position below, in meshcat's y-up frame "rotated" ((x, y, z) there is (x, -z, y) in
+    # the camera's frame), is the offset (-1.0, -0.9, 0.75) m in the world
     vis["/Cameras/default"].set_transform(
-        mtf.translation_matrix([0.0, 0.25, scene.z_arm]) @ mtf.rotation_matrix(0.0, [0, 0, 1])
+        mtf.translation_matrix([0.25, 0.0, scene.z_arm])
+        @ mtf.rotation_matrix(-math.pi / 2, [0, 0, 1])
     )
-    # the camera frame "rotated" is y-up: (x, y, z) there is (x, -z, y) in the world
     vis["/Cameras/default/rotated/<object>"].set_property("position", [0.9, 0.75, 1.0])
     vis["/Grid"].set_property("visible", False)
     vis["/Axes"].set_property("visible", False)
@@ -584,7 +633,9 @@ def screenshot(
 
 def snapshot_matplotlib(png, arm: Arm, q=None, wingbox: WingBox | None = None) -> Path:
     """A PNG of configuration q without a browser: the links as segments between their joints
-    and tips, the wing-box's outline, in 3D (matplotlib)."""
+    and tips, the wing-box's outline (skins, the spars' and ribs' edges, the porthole), in 3D
+    (matplotlib), to scale, seen from behind the mast and the outboard side like the meshcat
+    camera."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -596,17 +647,31 @@ def snapshot_matplotlib(png, arm: Arm, q=None, wingbox: WingBox | None = None) -
     pin.forwardKinematics(arm.model, d, q)
     pts = [d.oMi[arm.joint_id(j)].translation for j in arm.passive_joints]
     pts = np.array([*pts, tip_position(arm, q)])
+    # the mast: the tilt pivot, the foot of the joint-2 axis (the azimuth joint), joint 2
+    foot = d.oMi[int(arm.model.parents[arm.joint_id(arm.passive_joints[0])])].translation
+    mast = np.array([np.zeros(3), foot, pts[0]])
     fig = plt.figure(figsize=(6, 4.5))
     ax = fig.add_subplot(projection="3d")
     z0 = _arm_plane_z(arm) - box.skin_below_arm
-    x0, x1 = -box.rib_spacing / 2, box.rib_spacing / 2
-    y0, y1 = box.front_spar_y, box.front_spar_y + box.spar_spacing
-    for z in (z0, z0 + box.height):
+    z1 = z0 + box.height
+    (x0, x1), (y0, y1) = box.chord, box.span
+    for z in (z0, z1):
         ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], [z] * 5, color="0.6", lw=0.8)
+    for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
+        ax.plot([x, x], [y, y], [z0, z1], color="0.6", lw=0.8)
+    ym, xm = (y0 + y1) / 2, (x0 + x1) / 2
+    ax.text(x0, ym, z1, "front spar", color="0.4", fontsize=7)
+    ax.text(xm, y1, z1, "inboard rib", color="0.4", fontsize=7)
     t = np.linspace(0, 2 * np.pi, 60)
-    ax.plot(box.porthole[1] / 2 * np.sin(t), box.porthole[0] / 2 * np.cos(t), z0, color="k")
+    ax.plot(box.porthole[0] / 2 * np.cos(t), box.porthole[1] / 2 * np.sin(t), z0, color="k")
     ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color=(0.95, 0.55, 0.1), lw=4)
-    ax.plot([0, pts[0, 0]], [0, pts[0, 1]], [0, pts[0, 2]], color="0.4", lw=3)
+    ax.plot(mast[:, 0], mast[:, 1], mast[:, 2], color="0.4", lw=3)
+    zlo = min(0.0, z0)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_zlim(zlo, z1)
+    ax.set_box_aspect((x1 - x0, y1 - y0, z1 - zlo))
+    ax.view_init(elev=30, azim=-150)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")

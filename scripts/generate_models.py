@@ -4,8 +4,9 @@ The nominal design values below are ours: the thesis does not publish the protot
 dimensions.  They are chosen so that the folded arm passes the 0.46 m x 0.25 m porthole, the
 deployed arm reaches a rib 0.6 m away (half of the widest 1.2 m bay, so with the azimuth it
 reaches across any bay), and, for fixed3, so that link 2's modulated pendulum matches the
-identified model of 6.1.2 (A = 32.8 s^-2, alpha = -3.22 deg with joint 3 at 30 deg); the
-calibration solves the lengths of links 2 and 3 for that.
+identified model of 6.1.2 (A = 32.8 s^-2, alpha = 86.78 deg with joint 3 at 30 deg: the
+thesis's -3.22 deg in the frame of its figures, where the folded arm lies along the tilt axis);
+the calibration solves the lengths of links 2 and 3 for that.
 
     python scripts/generate_models.py            # calibrate fixed3, write both models
     python scripts/generate_models.py --check    # exit 1 if the committed files differ
@@ -60,14 +61,17 @@ def nominal_fixed3() -> ArmSpec:
         mast_radius=0.02,
         mast_density=2700.0,
         mast_bottom=0.05,
-        base=BaseBody(size=(0.16, 0.20, 0.05), center=(0.0, 0.04, 0.025), mass=4.0),
+        base=BaseBody(size=(0.20, 0.16, 0.05), center=(0.0, -0.04, 0.025), mass=4.0),
         payload=None,
         tilt_limit=math.radians(15.0),
         notes={
             "source": "pin_snake scripts/generate_models.py; thesis Ch. 6.1",
             "brakes": "pneumatic, on joints 2 and 3; ratings are ours (not published)",
             "calibrated": "channels[1].length and channels[2].length, for A = 32.8 s^-2 and "
-            "alpha = -3.22 deg of link 2 with joint3 at 30 deg (6.1.2)",
+            "alpha = 86.78 deg (the thesis's -3.22 deg in the frame of its figures) of link 2 "
+            "with joint3 at 30 deg (6.1.2)",
+            "frame": "folded arm along the tilt axis (+x); tilt about -x, so a positive tilt "
+            "swings link 2 open from the fold",
             "pivot": "tilt pivot 0.30 m below the arm plane; lower skin 0.20 m above the pivot",
         },
     )
@@ -99,12 +103,14 @@ def nominal_hexapod4() -> ArmSpec:
         mast_density=2700.0,
         mast_bottom=0.06,
         base=BaseBody(size=(0.50, 0.50, 0.04), center=(0.0, 0.0, -0.02), mass=18.0),
-        payload=Payload(mass=1.5, size=(0.05, 0.08, 0.05), position=0.20),
+        payload=Payload(mass=1.5, size=(0.08, 0.05, 0.05), position=0.20),
         tilt_limit=math.radians(15.0),
         notes={
             "source": "pin_snake scripts/generate_models.py; thesis Ch. 6.2",
             "brakes": "electromagnetic, rated 50, 20, 12 N m on joints 2, 3, 4 (6.2)",
             "table": "hexapod top plate 0.5 x 0.5 x 0.04 m, 18 kg, tilting about its top centre",
+            "frame": "folded arm along the table's X axis; tilt_x, tilt_y are the thesis's "
+            "phi_X, phi_Y",
             "neck": "solid aluminium rod (the thesis's neck is a hollow tube)",
             "payload": "1.5 kg tool box in link 4 (the 18 kg goal of 2.2 is not the prototype's)",
         },

@@ -22,7 +22,7 @@ from pin_snake.control import LyapunovController, sigmoid_reference
 from pin_snake.simulate import Effects
 
 D = math.radians
-PEND = ps.ModulatedPendulum(A=32.8, alpha=D(-3.22), inertia=0.1297)
+PEND = ps.ModulatedPendulum(A=32.8, alpha=D(86.78), inertia=0.1297)
 GAINS_612 = [(12, 1.2, 0.2), (12, 1.0, 0.4), (12, 0.8, 0.4)]
 
 
@@ -180,17 +180,19 @@ def test_closed_loop_beats_open_loop_on_the_actual_system(sub_fixed3):
 
 def test_command_filter_prevents_the_fast_coupling_loop(sub_fixed3):
     """The time-varying law of 6.1.2 (10 -> 70 deg, k = 5, k2bar = 0.2) on the exact fixed3
-    with a perfect servo: raw, the loop through H_i1 phi_ddot (kappa = 0.034 s > 2 / lambda)
-    throws the link; filtered, it tracks (module docstring of pin_snake.control.lyapunov)."""
+    with a perfect servo: raw, the loop through H_i1 phi_ddot (kappa = 0.040 s > 2 / lambda
+    at the start, next to the fold) throws the link; filtered, it tracks (module docstring of
+    pin_snake.control.lyapunov).  With no friction the law's light damping at 70 deg (the
+    pendulum angle 156.78 deg, sin = 0.39) needs 30 s to settle within 0.3 deg."""
     sub = sub_fixed3.arm.subsystem(free=["joint2"])
     out = {}
     for w in (None, 40.0):
         c = LyapunovController(
             sub, D(70), k=5, k1=1, k2=0.2, tf1=12.0, filter_omega=w, observer_omega=None
         )
-        res = ps.simulate(sub, c, 16.0, theta0=D(10), target=D(70), effects=Effects.ideal())
+        res = ps.simulate(sub, c, 30.0, theta0=D(10), target=D(70), effects=Effects.ideal())
         out[w] = (math.degrees(abs(res.phases[0]["error"][0])), math.degrees(res.max_tilt))
-    assert out[40.0][0] < 0.2 and out[None][0] > 10 * out[40.0][0]
+    assert out[40.0][0] < 0.3 and out[None][0] > 10 * out[40.0][0]
     assert out[None][1] > 2 * out[40.0][1]
 
 

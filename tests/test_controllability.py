@@ -16,8 +16,8 @@ from .conftest import REPO, perturbed_urdf
 
 def test_linear_rank_drops_only_where_g_vanishes(sub_fixed3):
     th_star = C.singular_free_angles(sub_fixed3)
-    # one singular angle in [0, 180] deg; it is -alpha = 3.22 deg
-    np.testing.assert_allclose(np.degrees(th_star), [3.22], atol=1e-9)
+    # one singular angle in [0, 180] deg; it is 180 deg - alpha = 93.22 deg
+    np.testing.assert_allclose(np.degrees(th_star), [93.22], atol=1e-9)
     np.testing.assert_allclose(th_star, sub_fixed3.singular_angles(), atol=1e-12)
     grid = np.linspace(0, math.pi, 181)
     lc = C.linear_controllability(sub_fixed3, grid)

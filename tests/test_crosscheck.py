@@ -134,12 +134,16 @@ def test_double_pendulum_matches_hexapod4_free_block(hexapod4):
 
 
 def test_printed_h23_lacks_izz3(hexapod4):
-    """(3.22) prints H23 = m3 r3 (l2 cos(theta3 - alpha3) - r3); Pinocchio says -Izz3 more."""
+    """(3.22) prints H23 = m3 r3 (l2 cos(theta3 - alpha3) - r3); Pinocchio says -Izz3 more.
+
+    The thesis measures alpha3 from link 2 (beta = 0); ours are measured from the uphill
+    reference, normal to the folded links, so its alpha3 is ours minus beta."""
     sub = hexapod4.subsystem(free=["joint2", "joint3"])
     dp = sub.double_pendulum()
+    assert math.isclose(dp.beta, -math.pi / 2, abs_tol=1e-12)
     qf = np.array([0.3, 1.2])
     h = sub.mass_matrix(np.r_[0, 0, qf])
-    printed = dp.m3 * dp.r3 * (dp.l2 * math.cos(qf[1] - dp.alpha3) - dp.r3)
+    printed = dp.m3 * dp.r3 * (dp.l2 * math.cos(qf[1] - (dp.alpha3 - dp.beta)) - dp.r3)
     np.testing.assert_allclose(h[2, 3], printed - dp.I3, rtol=1e-12)
     assert abs(h[2, 3] - printed) > 0.1 * abs(h[2, 3])
 

@@ -12,7 +12,7 @@ from pin_snake.planning import PlanningError, plan_sigmoid, plan_sinusoid
 from pin_snake.simulate import Effects
 from pin_snake.trajectory import QuinticPatch, SigmoidTilt, SinusoidTilt, quintic_patch
 
-PEND = ps.ModulatedPendulum(A=32.8, alpha=math.radians(-3.22))
+PEND = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78))
 
 
 def _jumps(traj, t):
@@ -95,18 +95,18 @@ def test_planner_bad_input(bad, match):
 
 
 def test_failed_plan_says_so_and_strict_raises():
-    # from the folded position of this model (3.22 deg below the singular angle), two
-    # sigmoid parameters cannot reach 60 deg with small tilts
-    p = plan_sigmoid(PEND, 0.0, math.radians(60), 4.0)
+    # from 0.22 deg below the singular angle (93.22 deg) gravity has almost no torque on the
+    # link: two sigmoid parameters cannot take it to 150 deg
+    p = plan_sigmoid(PEND, math.radians(93.0), math.radians(150), 4.0)
     assert not p.success and p.status == 1
     assert "did not converge" in p.message
     with pytest.raises(PlanningError, match="did not converge"):
-        plan_sigmoid(PEND, 0.0, math.radians(60), 4.0, strict=True)
+        plan_sigmoid(PEND, math.radians(93.0), math.radians(150), 4.0, strict=True)
     ok = plan_sigmoid(PEND, math.radians(20), math.radians(50), 4.0, max_tilt=math.radians(0.5))
     assert not ok.success and ok.status == 2 and "exceeds the bound 0.5 deg" in ok.message
 
 
-@pytest.mark.parametrize("th0,thf", [(20, 50), (35, 50), (60, 120), (100, 40)])
+@pytest.mark.parametrize("th0,thf", [(0, 60), (20, 50), (35, 50), (60, 120), (140, 100)])
 def test_pendulum_plan_meets_its_boundary_conditions(th0, thf):
     p = plan_sigmoid(PEND, math.radians(th0), math.radians(thf), 4.0)
     assert p.success, p.message
@@ -355,14 +355,15 @@ def test_optimal_control_bad_input(hexapod4, sub30):
         plan_optimal(sub30, 0.3, 0.9, 4.0, cost="energy")
 
 
-def test_tilt_keeps_its_sign_across_the_sign_change_of_g2(hexapod4):
-    """4.1.3 / Fig. 4-5: where g2/H22 changes sign during the motion the tilt does not change
-    sign; where it does not, the tilt changes sign once."""
-    sub = hexapod4.subsystem(free=["joint2"])
-    star = sub.singular_angles(math.pi / 2)[0]
-    assert math.radians(60) < star < math.radians(130)
-    across = plan_sigmoid(sub, math.radians(60), math.radians(130), 4.0, gamma=math.pi / 2)
-    within = plan_sigmoid(sub, math.radians(40), math.radians(80), 4.0, gamma=math.pi / 2)
+def test_tilt_keeps_its_sign_across_the_sign_change_of_g2(sub30):
+    """4.1.3 / Fig. 4-5 on fixed3: g2/H22 changes sign at 93.22 deg ("near 90 deg"); where it
+    changes sign during the motion the tilt does not; where it does not, the tilt changes sign
+    once."""
+    sub = sub30
+    star = sub.singular_angles()[0]
+    assert star == pytest.approx(math.radians(93.22), abs=1e-9)
+    across = plan_sigmoid(sub, math.radians(60), math.radians(130), 4.0)
+    within = plan_sigmoid(sub, math.radians(40), math.radians(80), 4.0)
     assert across.success and within.success
     assert across.params["phi_a"] * across.params["phi_b"] > 0
     assert within.params["phi_a"] * within.params["phi_b"] < 0
@@ -371,20 +372,22 @@ def test_tilt_keeps_its_sign_across_the_sign_change_of_g2(hexapod4):
 
 
 def test_optimal_control_across_the_sign_change_keeps_one_sign(hexapod4):
-    """Fig. 4-5's comparison for the optimal control: hexapod4 tilted about gamma = 90 deg has
-    joint 2's singular angle at 95.3 deg; the J0 tilt for 60 -> 130 deg keeps one sign, the one
-    for 40 -> 80 deg changes sign; both land on the nominal arm, the table along the axis."""
+    """Fig. 4-5's comparison for the optimal control: hexapod4 tilted about gamma = 0 (the
+    table's X axis, along the folded arm) has joint 2's singular angle at 95.3 deg; the J0 tilt
+    for 60 -> 130 deg keeps one sign, the one for 40 -> 80 deg changes sign; both land on the
+    nominal arm, the table along the axis."""
     from pin_snake.planning import plan_optimal
 
     sub = hexapod4.subsystem(free=["joint2"])
+    assert sub.singular_angles(0.0)[0] == pytest.approx(math.radians(95.28), abs=1e-3)
     t = np.linspace(0.0, 4.0, 201)
     signs = {}
     for a, b in ((60, 130), (40, 80)):
-        o = plan_optimal(sub, math.radians(a), math.radians(b), 4.0, gamma=math.pi / 2)
+        o = plan_optimal(sub, math.radians(a), math.radians(b), 4.0, gamma=0.0)
         assert o.success, o.message
         ph = np.array([o.phi(x) for x in t])
-        assert np.max(np.abs(ph[:, 0])) < 1e-12  # phi_x = 0: the axis is the table's y
-        py = ph[:, 1][np.abs(ph[:, 1]) > 1e-6]
+        assert np.max(np.abs(ph[:, 1])) < 1e-12  # phi_y = 0: the axis is the table's X
+        py = ph[:, 0][np.abs(ph[:, 0]) > 1e-6]
         signs[(a, b)] = int(np.sum(np.diff(np.sign(py)) != 0))
         res = ps.simulate(
             sub, o, 4.0, theta0=math.radians(a), effects=Effects.ideal(), target=math.radians(b)
@@ -430,3 +433,51 @@ def test_concurrent_out_of_phase_fig_4_9_by_continuation(hexa23):
     assert np.max(np.abs(p.residual)) < 1e-8
     ex = plan_concurrent(hexa23, q0, qf, 8.0)
     assert ex.status == 2 and "joint range" in ex.message  # dips 0.02 deg below the fold
+
+
+@pytest.mark.parametrize(
+    "eta,expected",
+    [((0.33, 0.67), (1.100, -1.561)), ((0.20, 0.50), (1.518, -1.316))],
+)
+def test_fig4_3_from_the_fold_in_the_frame_of_the_figures(sub30, eta, expected):
+    """Fig. 4-3 (0 -> 60 deg in 4 s) on the identified pendulum in the figures' frame
+    (A = 32.8 s^-2, alpha = 86.78 deg): phi_a, phi_b = 1.100, -1.561 deg and 1.518, -1.316 deg
+    (thesis 1.1, -1.51 and 1.51, -1.26); on the exact fixed3 it converges too, with tilts of
+    the same size and sign.  There the tilt's inertial coupling first presses the link into
+    its fold stop; the plan holds it there until gravity pulls it out, and an independent
+    replay (the release located by brentq, then DOP853) and the simulator land within
+    0.001 deg."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    p = plan_sigmoid(PEND, 0.0, math.radians(60), 4.0, eta)
+    assert p.success, p.message
+    got = (math.degrees(p.params["phi_a"]), math.degrees(p.params["phi_b"]))
+    np.testing.assert_allclose(got, expected, atol=5e-4)
+    e = plan_sigmoid(sub30, 0.0, math.radians(60), 4.0, eta)
+    assert e.success, e.message
+    ge = np.degrees([e.params["phi_a"], e.params["phi_b"]])
+    assert ge[0] > 0 > ge[1] and np.all(np.abs(ge - got) < 0.5)
+    assert e.theta.min() == 0.0  # held on the stop, never below it
+
+    def acc(t, th, dth):
+        q, dq = np.r_[e.phi(t)[0], th], np.r_[e.dphi(t)[0], dth]
+        return sub30.free_acceleration(q, dq, e.ddphi(t))[0]
+
+    ts = np.linspace(0.0, 2.0, 401)
+    held = np.array([acc(t, 0.0, 0.0) for t in ts])
+    assert held[1] < 0  # pressed into the stop at first
+    k = int(np.argmax(held[1:] > 0)) + 1
+    t_release = brentq(lambda t: acc(t, 0.0, 0.0), ts[k - 1], ts[k], xtol=1e-13)
+    sol = solve_ivp(
+        lambda t, y: [y[1], acc(t, y[0], y[1])],
+        (t_release, 4.0),
+        [0.0, 0.0],
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    assert abs(sol.y[0, -1] - math.radians(60)) < math.radians(1e-3)
+    assert abs(sol.y[1, -1]) < math.radians(1e-3)
+    res = ps.simulate(sub30, e, 4.0, theta0=0.0, effects=Effects.ideal(), servo="ideal")
+    assert abs(res.joint("joint2")[-1] - math.radians(60)) < math.radians(1e-3)

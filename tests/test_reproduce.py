@@ -50,3 +50,11 @@ def test_reproduce_quick_writes_every_figure(tmp_path, capsys):
     md = (out / "report.md").read_text()
     rows = re.findall(r"^\| (?:fig\d-\d|4\.1) ", md, re.M)
     assert len(rows) == len(comps)
+    # the frame of the figures (issue 11): no row blames the quarter turn, and the moves from
+    # the fold (Fig. 4-3, 6.1.1) have numbers of ours beside the thesis's
+    assert not [c for c in comps if "quarter" in c["why"]]
+    for c in comps:
+        if c["figure"] in ("fig4-3", "fig6-2", "fig4-8", "fig4-9", "fig5-4", "fig5-5"):
+            assert c["ours"] is not None and c["difference"] is not None, c
+    fig43 = [c for c in comps if c["figure"] == "fig4-3" and c["quantity"].endswith("pendulum")]
+    assert [round(x, 2) for x in fig43[0]["ours"]] == [1.10, -1.56]

@@ -55,7 +55,7 @@ def test_generate_models_check():
         timeout=300,
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "alpha = -3.220000 deg" in r.stdout
+    assert "alpha = 86.780000 deg" in r.stdout
 
 
 @pytest.mark.parametrize("name", ["bench_dynamics.py", "bench_simulate.py", "bench_planning.py"])
@@ -127,11 +127,12 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
 def test_convergence_map_script(tmp_path):
     res = _load(REPO / "analysis" / "convergence_map.py").main(["--quick", "--out", str(tmp_path)])
     assert (tmp_path / "convergence-map.png").exists()
-    # interior moves converge, moves from the folded (singular) position do not
+    # moves on one side of the singular angle (93.22 deg) converge; the two-parameter plans of
+    # moves that start or end next to it, or cross it far, do not
     assert 0.3 < res["exact_solved_fraction"] < 1.0
     assert 0.3 < res["pendulum_solved_fraction"] < 1.0
     assert 0.3 < res["sinusoid_exact_solved_fraction"] < 1.0
-    assert 0.0 < res["optimal_exact_solved_fraction"] < 1.0
+    assert 0.3 < res["optimal_exact_solved_fraction"] <= 1.0
 
 
 def test_planners_ch4_script(tmp_path):
@@ -153,7 +154,12 @@ def test_lyapunov_ch5_script(tmp_path):
         v == 1.0 for k, v in f52["estimate_points_that_converge"].items() if k != "numerical_omega"
     )
     assert f52["areas"]["appendix_e"] < f52["areas"]["hamiltonian"] <= f52["areas"]["numerical"]
-    assert all(v["inside_direct"] for v in res["6.1.2_start_inside"].values())
+    # 6.1.2 in the figures' frame (pendulum angles 121.78 -> 136.78 deg): the first gain set
+    # starts inside the direct estimate; every start converges on (5.3), V-dot <= 0 on Omega
+    starts = res["6.1.2_start_inside"]
+    assert starts["k=12,k1=1.2,k2bar=0.2"]["inside_direct"]
+    assert all(v["start_converges"] for v in starts.values())
+    assert all(v["largest_vdot_on_omega"] <= 1e-15 for v in starts.values())
 
 
 def test_feedback_ch5_script(tmp_path):

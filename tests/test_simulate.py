@@ -61,10 +61,11 @@ def _energy(arm: ps.Arm, res: SimulationResult, plant=None):
 
 def test_energy_conserved_with_tilt_held_and_lost_with_friction(hexapod4):
     """Tilt held constant, no friction: one free link conserves energy to 1e-6 over 10 s;
-    with viscous friction the energy decreases monotonically.  hexapod4 tilted about y puts
-    the link's stable equilibrium near 95 deg, so its swing stays clear of the end stops."""
-    phi = np.array([0.0, math.radians(-2.0)])
-    locked = {"joint3": 0.5, "tilt_x": 0.0, "tilt_y": phi[1]}
+    with viscous friction the energy decreases monotonically.  hexapod4 tilted about its X
+    axis (along the folded arm) puts the link's stable equilibrium near 95 deg, so its swing
+    stays clear of the end stops."""
+    phi = np.array([math.radians(-2.0), 0.0])
+    locked = {"joint3": 0.5, "tilt_x": phi[0], "tilt_y": 0.0}
     res = simulate(
         hexapod4,
         Hold(phi),
@@ -99,7 +100,9 @@ def test_energy_conserved_with_tilt_held_and_lost_with_friction(hexapod4):
 
 
 def test_servo_tracks_and_locked_joints_stay(hexapod4):
-    traj = RampHoldTilt(math.radians(1.5), 1.0, 1.0, gamma=0.6, n_tilt=2)
+    # the table tilts about an axis that swings link 2 away from its stops (an end-stop impact
+    # is an impulse the servo would feel)
+    traj = RampHoldTilt(math.radians(1.5), 1.0, 1.0, gamma=-1.0, n_tilt=2)
     res = simulate(
         hexapod4.subsystem(free=["joint2"], locked={"joint3": 0.4, "joint4": 0.9}),
         traj,
@@ -113,6 +116,7 @@ def test_servo_tracks_and_locked_joints_stay(hexapod4):
     assert np.all(res.joint("joint4") == 0.9)
     assert np.all(res.joint("azimuth") == 0.0)
     assert np.ptp(res.joint("joint2")) > 1e-3
+    assert not [e for e in res.events if e["kind"] == "end_stop"]
 
 
 def _reference(sub: ps.Subsystem, traj, t_final, theta0, lam=100.0, dt=1e-3):
@@ -156,9 +160,9 @@ def test_agrees_with_independent_solve_ivp(fixed3):
 def test_brake_locks_at_zero_velocity_located_in_time(hexapod4):
     """The lock of 4.1.4: the brake engages where the velocity crosses zero, located to 1e-6 s
     against an independent event search (solve_ivp on the free row of (3.14), tilt held)."""
-    phi = np.array([0.0, math.radians(-1.5)])
+    phi = np.array([math.radians(-1.5), 0.0])
     th0 = math.radians(60)
-    locked = {"joint3": 0.5, "tilt_x": 0.0, "tilt_y": phi[1]}
+    locked = {"joint3": 0.5, "tilt_x": phi[0], "tilt_y": 0.0}
     res = simulate(
         hexapod4,
         Hold(phi),
@@ -271,27 +275,29 @@ def test_brake_slips_above_its_rating(weak_brakes):
 
 
 def test_stiction_holds_a_link_below_breakaway(fixed3):
-    """Gravity torque M g r sin(phi) < stiction: the released link does not move at all."""
+    """Gravity torque M g r |sin(theta)| sin(phi) < stiction: the released link does not move
+    at all (at 10 deg, 83 deg from the singular angle, gravity acts almost in full)."""
     fx = replace(IDEAL, coulomb=0.04, stiction=0.05)
     traj = RampHoldTilt(math.radians(0.5), 1.0, 2.0)
     res = simulate(
         fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5}),
         traj,
         4.0,
-        theta0=math.radians(90),
+        theta0=math.radians(10),
         effects=fx,
     )
     pend = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5}).pendulum()
-    torque = pend.mass * 9.81 * pend.radius * math.sin(math.radians(0.5))
+    lever = abs(math.sin(math.radians(10) + pend.alpha))
+    torque = pend.mass * 9.81 * pend.radius * lever * math.sin(math.radians(0.5))
     assert torque < 0.05
-    assert np.all(res.joint("joint2") == math.radians(90))
+    assert np.all(res.joint("joint2") == math.radians(10))
     assert not [e for e in res.events if e["kind"] == "slip"]
     # and above breakaway it moves
     res2 = simulate(
         fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5}),
         RampHoldTilt(math.radians(2.0), 1.0, 2.0),
         4.0,
-        theta0=math.radians(90),
+        theta0=math.radians(10),
         effects=fx,
     )
     assert [e for e in res2.events if e["kind"] == "slip"]

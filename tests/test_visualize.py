@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import itertools
 import json
 import math
 import os
@@ -29,12 +30,77 @@ D = math.radians
 ORANGE = np.array([242, 140, 25])  # the URDF's channel colour (0.95, 0.55, 0.1)
 
 
+def link_vertices(arm, q) -> np.ndarray:
+    """World points of the links' visual shapes at q (box corners, cylinder rims), N x 3, from
+    Pinocchio's forward kinematics: the arm as the scene draws it."""
+    import pinocchio as pin
+
+    d, gd = arm.model.createData(), pin.GeometryData(arm.visual_model)
+    pin.forwardKinematics(arm.model, d, np.asarray(q, float))
+    pin.updateGeometryPlacements(arm.model, d, arm.visual_model, gd)
+    out = []
+    for k, go in enumerate(arm.visual_model.geometryObjects):
+        if not go.name.startswith("link"):
+            continue
+        g = go.geometry
+        if hasattr(g, "halfSide"):
+            local = [np.array(s) * g.halfSide for s in itertools.product((-1, 1), repeat=3)]
+        else:
+            t = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+            local = [
+                np.array([g.radius * math.cos(a), g.radius * math.sin(a), z * g.halfLength])
+                for a in t
+                for z in (-1, 1)
+            ]
+        out += [gd.oMg[k].act(loc) for loc in local]
+    return np.array(out)
+
+
+def drawn_wingbox(arm):
+    """The wing-box as recorded in the scene's meshcat commands, in the world (each part's
+    transform composed with its parents'): for each part its extent along world (x, y, z) and
+    its position; the lower skin's vertices and faces, and the porthole's rim (the skin's
+    vertices nearer than 0.3 m to the pivot; the spars and ribs are further)."""
+    cmds, _ = scene_commands(arm)
+    frames, geos = {}, {}
+    for c in cmds:
+        path = c.get("path", "")
+        if c["type"] == "set_transform":
+            frames[path] = np.array(c["matrix"], float).reshape(4, 4).T  # column-major
+        elif c["type"] == "set_object" and path.startswith("/meshcat/wingbox/"):
+            geos[path] = c["object"]["geometries"][0]
+
+    def world(path):
+        t, parts = np.eye(4), path.strip("/").split("/")
+        for k in range(1, len(parts) + 1):
+            t = t @ frames.get("/" + "/".join(parts[:k]), np.eye(4))
+        return t
+
+    out = {}
+    for path, geo in geos.items():
+        t = world(path)
+        part = out[path.rsplit("/", 1)[1]] = {"pos": t[:3, 3]}
+        if geo["type"] == "BoxGeometry":
+            size = np.array([geo["width"], geo["height"], geo["depth"]])
+            part["size"] = np.abs(t[:3, :3]) @ size
+        else:
+            attr = geo["data"]
+            v = np.frombuffer(attr["attributes"]["position"]["array"].data, "<f4")
+            v = v.reshape(-1, 3).astype(float) @ t[:3, :3].T + t[:3, 3]
+            part["verts"] = v
+            part["faces"] = np.frombuffer(attr["index"]["array"].data, "<u4").reshape(-1, 3)
+            part["rim"] = v[np.hypot(v[:, 0], v[:, 1]) < 0.3]
+    return out
+
+
 @pytest.fixture(scope="module")
 def swing(tmp_path_factory, hexapod4):
-    """A short swing of hexapod4's link 2 (30 -> 90 deg), saved as a result file."""
+    """A short swing of hexapod4's link 2 (30 -> 90 deg), saved as a result file.  The tilt
+    axis is across the folded arm (gamma = 90 deg: tilt_y at azimuth 0); about the folded arm's
+    own axis (gamma = 0, tilt_x) joint 2's singular angle is near 90 deg, where it would end."""
     sub = hexapod4.subsystem(free=["joint2"])
-    plan = ps.plan_sigmoid(sub, D(30), D(90), 2.5)
-    assert plan.success
+    plan = ps.plan_sigmoid(sub, D(30), D(90), 2.5, gamma=D(90))
+    assert plan.success, plan.message
     res = ps.simulate(sub, plan, 2.5, theta0=D(30), effects=Effects.ideal())
     path = tmp_path_factory.mktemp("play") / "swing.npz"
     res.save(path)
@@ -46,6 +112,8 @@ def test_wingbox_and_hexapod_geometry():
         WingBox(rib_spacing=2.0)
     with pytest.raises(ps.RangeError, match="height"):
         WingBox(height=0.1)
+    with pytest.raises(ps.RangeError, match="front_spar_x"):
+        WingBox(front_spar_x=-0.2)  # the front spar would cut the porthole (semi-axis 0.23)
     hx = Hexapod()
     nominal = hx.nominal()
     assert np.allclose(nominal, nominal[0])  # symmetric legs at a level table
@@ -56,6 +124,105 @@ def test_wingbox_and_hexapod_geometry():
     big = hx.leg_lengths(pin.exp3(np.array([D(15.0), 0.0, 0.0])))
     assert np.max(np.abs(big - nominal)) < hx.stroke  # the stroke covers the +-15 deg range
     assert np.max(np.abs(big - nominal)) > Hexapod(stroke=0.03).stroke  # a shorter one not
+
+
+def test_wingbox_is_drawn_in_the_arms_frame(hexapod4):
+    """The bay as drawn, in the models' frame (folded arm along +x, links swinging out to +y):
+    the porthole's major axis along x, the spars across x (front behind the mast, rear ahead
+    of the folded arm), the ribs across y (inboard on +y)."""
+    box = WingBox()
+    assert box.chord == pytest.approx((-0.35, 1.15)) and box.span == pytest.approx((-0.6, 0.6))
+    w = drawn_wingbox(hexapod4)
+    for name, x in (("front_spar", -0.35), ("rear_spar", 1.15)):
+        assert w[name]["pos"][:2] == pytest.approx([x, 0.0])
+        assert w[name]["size"][:2] == pytest.approx([0.006, 1.2])  # thin in x, spanning y
+    for name, y in (("rib_inboard", 0.6), ("rib_outboard", -0.6)):
+        assert w[name]["pos"][:2] == pytest.approx([0.4, y])
+        assert w[name]["size"][:2] == pytest.approx([1.5, 0.006])  # thin in y, spanning x
+    assert w["upper_skin"]["size"][:2] == pytest.approx([1.5, 1.2])
+    assert w["upper_skin"]["pos"][:2] == pytest.approx([0.4, 0.0])
+    # the lower skin: the bay's rectangle minus the porthole, 0.46 m along x by 0.25 m along y
+    skin = w["lower_skin"]
+    v, rim = skin["verts"], skin["rim"]
+    assert len(rim) >= 32
+    assert np.allclose((rim[:, 0] / 0.23) ** 2 + (rim[:, 1] / 0.125) ** 2, 1.0, atol=1e-5)
+    assert np.abs(rim[:, 0]).max() == pytest.approx(0.23, abs=1e-4)
+    assert np.abs(rim[:, 1]).max() == pytest.approx(0.125, abs=1e-4)
+    assert v[:, 0].min() == pytest.approx(-0.35) and v[:, 0].max() == pytest.approx(1.15)
+    assert np.abs(v[:, 1]).max() == pytest.approx(0.6)
+    tri = v[skin["faces"]]
+    normal_z = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])[:, 2]
+    assert np.all(normal_z > 0)  # no face folded over another
+    assert not box.in_porthole(tri.mean(axis=1)).any()  # nothing covers the porthole
+    r = rim[np.argsort(np.arctan2(rim[:, 1], rim[:, 0]))]
+    hole = 0.5 * abs(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(r[:, 1], np.roll(r[:, 0], -1)))
+    assert normal_z.sum() / 2 == pytest.approx(1.5 * 1.2 - hole, rel=1e-5)  # corners filled
+
+
+@pytest.mark.parametrize("model", ["fixed3", "hexapod4"])
+def test_folded_arm_lies_along_the_porthole(model, hexapod4):
+    """Folded, the arm lies over the porthole along its major axis: its links stay inside the
+    porthole's width, and the porthole, slid along its axis onto the footprint, contains it
+    (the arm passes through it lengthwise).  The mast (joint 2's pin) is in the porthole."""
+    import pinocchio as pin
+
+    arm = ps.load(model)
+    rim = drawn_wingbox(hexapod4)["lower_skin"]["rim"]  # the porthole as drawn
+    a, b = np.abs(rim[:, 0]).max(), np.abs(rim[:, 1]).max()  # its semi-axes along x and y
+
+    q = pin.neutral(arm.model)
+    pts = link_vertices(arm, q)
+    assert np.all(np.abs(pts[:, 1]) < b)  # inside the porthole's width, all along
+    c = (pts.max(axis=0) + pts.min(axis=0)) / 2
+    assert np.max(((pts[:, 0] - c[0]) / a) ** 2 + ((pts[:, 1] - c[1]) / b) ** 2) < 1.0
+    assert np.ptp(pts[:, 0]) > 3 * np.ptp(pts[:, 1])  # and it is long in x
+    d = arm.model.createData()
+    pin.forwardKinematics(arm.model, d, q)
+    pin2 = d.oMi[arm.joint_id(arm.passive_joints[0])].translation
+    assert (pin2[0] / a) ** 2 + (pin2[1] / b) ** 2 < 1.0
+
+
+def test_deployed_arm_reaches_inside_the_bay(hexapod4):
+    """Deployed, the links swing out towards +y, the inboard rib: the demo's working
+    configuration puts the end-effector at the inboard rib, the concurrent phase's second
+    fastener keeps every link between the spars and the ribs."""
+    from pin_snake.demo import SECOND, WORKING
+    from pin_snake.visualize import tip_position
+
+    box = WingBox()
+    w = drawn_wingbox(hexapod4)
+    y_inboard = w["rib_inboard"]["pos"][1]
+    x_front, x_rear = w["front_spar"]["pos"][0], w["rear_spar"]["pos"][0]
+    work = hexapod4.configuration({k: D(v) for k, v in WORKING.items()})
+    tip = tip_position(hexapod4, work)
+    assert box.in_bay(tip[None])[0] and x_front < tip[0] < x_rear
+    assert 0 < y_inboard - tip[1] < 0.05  # at the inboard rib's flange
+    second = hexapod4.configuration({k: D(v) for k, v in {**WORKING, **SECOND}.items()})
+    pts = link_vertices(hexapod4, second)
+    assert box.in_bay(pts).all()
+    assert pts[:, 1].max() > 0.5 and pts[:, 1].min() > -0.1  # swung out to +y only
+
+
+def test_matplotlib_sketch_in_the_arms_frame(tmp_path, monkeypatch, hexapod4):
+    """The browser-free sketch draws the same bay: the porthole's major axis along x, the
+    folded arm along it, the outline between the spars (x) and the ribs (y)."""
+    import matplotlib.pyplot as plt
+
+    figs = []
+    with monkeypatch.context() as m:
+        m.setattr(plt, "close", figs.append)  # keep the figure to look at its lines
+        snapshot_matplotlib(tmp_path / "folded.png", hexapod4)
+    lines = [np.array(ln.get_data_3d()) for ln in figs[0].axes[0].lines]
+    porthole = next(xyz for xyz in lines if xyz.shape[1] == 60)
+    assert np.ptp(porthole[0]) == pytest.approx(0.46, abs=1e-3)
+    assert np.ptp(porthole[1]) == pytest.approx(0.25, abs=1e-3)
+    outline = np.hstack([xyz for xyz in lines if xyz.shape[1] == 5])
+    assert outline[0].min() == pytest.approx(-0.35) and outline[0].max() == pytest.approx(1.15)
+    assert outline[1].min() == pytest.approx(-0.6) and outline[1].max() == pytest.approx(0.6)
+    arm = next(ln for ln in figs[0].axes[0].lines if ln.get_marker() == "o")
+    x, y, _ = np.array(arm.get_data_3d())
+    assert np.ptp(x) > 0.3 and np.all(np.abs(y) < 0.125)
+    plt.close(figs[0])
 
 
 def test_export_is_self_contained_and_ordered(tmp_path, hexapod4, swing):

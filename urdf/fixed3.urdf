@@ -11,29 +11,29 @@
     <parent link="base"/>
     <child link="table"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
+    <axis xyz="-1 0 0"/>
     <limit lower="-0.261799387799" upper="0.261799387799" effort="64" velocity="3.14159265359"/>
   </joint>
   <link name="table">
     <inertial>
-      <origin xyz="0 0.04 0.025" rpy="0 0 0"/>
+      <origin xyz="0 -0.04 0.025" rpy="0 0 0"/>
       <mass value="4"/>
-      <inertia ixx="0.0141666666667" ixy="0" ixz="0" iyy="0.00936666666667" iyz="0" izz="0.0218666666667"/>
+      <inertia ixx="0.00936666666667" ixy="0" ixz="0" iyy="0.0141666666667" iyz="0" izz="0.0218666666667"/>
     </inertial>
     <visual name="table_body">
-      <origin xyz="0 0.04 0.025" rpy="0 0 0"/>
-      <geometry><box size="0.16 0.2 0.05"/></geometry>
+      <origin xyz="0 -0.04 0.025" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.16 0.05"/></geometry>
       <material name="base"/>
     </visual>
     <collision name="table_body">
-      <origin xyz="0 0.04 0.025" rpy="0 0 0"/>
-      <geometry><box size="0.16 0.2 0.05"/></geometry>
+      <origin xyz="0 -0.04 0.025" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.16 0.05"/></geometry>
     </collision>
   </link>
   <joint name="azimuth" type="revolute">
     <parent link="table"/>
     <child link="neck"/>
-    <origin xyz="0 0.04 0.05" rpy="0 0 0"/>
+    <origin xyz="0 -0.04 0.05" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-3.14159265359" upper="3.14159265359" effort="64" velocity="3.14159265359"/>
   </joint>
@@ -60,36 +60,36 @@
   </joint>
   <link name="link1">
     <inertial>
-      <origin xyz="0.0333138600603 0.133621526615 0" rpy="0 0 0"/>
+      <origin xyz="0.133621526615 -0.0333138600603 0" rpy="0 0 0"/>
       <mass value="1.866875"/>
-      <inertia ixx="0.0336789692516" ixy="-0.0030398897305" ixz="0" iyy="0.00447087526429" iyz="0" izz="0.0327010299325"/>
+      <inertia ixx="0.00447087526429" ixy="0.0030398897305" ixz="0" iyy="0.0336789692516" iyz="0" izz="0.0327010299325"/>
     </inertial>
     <visual name="link1_web">
-      <origin xyz="0.0695 0.1825 0" rpy="0 0 0"/>
-      <geometry><box size="0.005 0.405 0.1"/></geometry>
+      <origin xyz="0.1825 -0.0695 0" rpy="0 0 0"/>
+      <geometry><box size="0.405 0.005 0.1"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link1_web">
-      <origin xyz="0.0695 0.1825 0" rpy="0 0 0"/>
-      <geometry><box size="0.005 0.405 0.1"/></geometry>
+      <origin xyz="0.1825 -0.0695 0" rpy="0 0 0"/>
+      <geometry><box size="0.405 0.005 0.1"/></geometry>
     </collision>
     <visual name="link1_flange_top">
-      <origin xyz="0.0295 0.1825 0.0475" rpy="0 0 0"/>
-      <geometry><box size="0.075 0.405 0.005"/></geometry>
+      <origin xyz="0.1825 -0.0295 0.0475" rpy="0 0 0"/>
+      <geometry><box size="0.405 0.075 0.005"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link1_flange_top">
-      <origin xyz="0.0295 0.1825 0.0475" rpy="0 0 0"/>
-      <geometry><box size="0.075 0.405 0.005"/></geometry>
+      <origin xyz="0.1825 -0.0295 0.0475" rpy="0 0 0"/>
+      <geometry><box size="0.405 0.075 0.005"/></geometry>
     </collision>
     <visual name="link1_flange_bottom">
-      <origin xyz="0.0295 0.1825 -0.0475" rpy="0 0 0"/>
-      <geometry><box size="0.075 0.405 0.005"/></geometry>
+      <origin xyz="0.1825 -0.0295 -0.0475" rpy="0 0 0"/>
+      <geometry><box size="0.405 0.075 0.005"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link1_flange_bottom">
-      <origin xyz="0.0295 0.1825 -0.0475" rpy="0 0 0"/>
-      <geometry><box size="0.075 0.405 0.005"/></geometry>
+      <origin xyz="0.1825 -0.0295 -0.0475" rpy="0 0 0"/>
+      <geometry><box size="0.405 0.075 0.005"/></geometry>
     </collision>
     <visual name="joint2_unit">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -110,86 +110,86 @@
   </joint>
   <link name="link2">
     <inertial>
-      <origin xyz="0.0273259436657 0.23513436982 0" rpy="0 0 0"/>
-      <mass value="1.39272686533"/>
-      <inertia ixx="0.0236801394953" ixy="0.00214838527563" ixz="0" iyy="0.00253250220521" iyz="0" izz="0.0232515266004"/>
+      <origin xyz="0.23513436982 -0.0273259436657 0" rpy="0 0 0"/>
+      <mass value="1.39272686532"/>
+      <inertia ixx="0.00253250220521" ixy="-0.00214838527563" ixz="0" iyy="0.0236801394952" iyz="0" izz="0.0232515266004"/>
     </inertial>
     <visual name="link2_web">
-      <origin xyz="0.062 0.178683447056 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.397366894113 0.086"/></geometry>
+      <origin xyz="0.178683447056 -0.062 0" rpy="0 0 0"/>
+      <geometry><box size="0.397366894113 0.004 0.086"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link2_web">
-      <origin xyz="0.062 0.178683447056 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.397366894113 0.086"/></geometry>
+      <origin xyz="0.178683447056 -0.062 0" rpy="0 0 0"/>
+      <geometry><box size="0.397366894113 0.004 0.086"/></geometry>
     </collision>
     <visual name="link2_flange_top">
-      <origin xyz="0.026 0.178683447056 0.041" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.397366894113 0.004"/></geometry>
+      <origin xyz="0.178683447056 -0.026 0.041" rpy="0 0 0"/>
+      <geometry><box size="0.397366894113 0.068 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link2_flange_top">
-      <origin xyz="0.026 0.178683447056 0.041" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.397366894113 0.004"/></geometry>
+      <origin xyz="0.178683447056 -0.026 0.041" rpy="0 0 0"/>
+      <geometry><box size="0.397366894113 0.068 0.004"/></geometry>
     </collision>
     <visual name="link2_flange_bottom">
-      <origin xyz="0.026 0.178683447056 -0.041" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.397366894113 0.004"/></geometry>
+      <origin xyz="0.178683447056 -0.026 -0.041" rpy="0 0 0"/>
+      <geometry><box size="0.397366894113 0.068 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link2_flange_bottom">
-      <origin xyz="0.026 0.178683447056 -0.041" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.397366894113 0.004"/></geometry>
+      <origin xyz="0.178683447056 -0.026 -0.041" rpy="0 0 0"/>
+      <geometry><box size="0.397366894113 0.068 0.004"/></geometry>
     </collision>
     <visual name="joint3_unit">
-      <origin xyz="0 0.357366894113 0" rpy="0 0 0"/>
+      <origin xyz="0.357366894113 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.022" length="0.086"/></geometry>
       <material name="hardware"/>
     </visual>
     <collision name="joint3_unit">
-      <origin xyz="0 0.357366894113 0" rpy="0 0 0"/>
+      <origin xyz="0.357366894113 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.022" length="0.086"/></geometry>
     </collision>
   </link>
   <joint name="joint3" type="revolute">
     <parent link="link2"/>
     <child link="link3"/>
-    <origin xyz="0 0.357366894113 0" rpy="0 0 0"/>
+    <origin xyz="0.357366894113 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
     <limit lower="0" upper="3.14159265359" effort="10" velocity="6"/>
   </joint>
   <link name="link3">
     <inertial>
-      <origin xyz="0.0345816326531 -0.121087447004 0" rpy="0 0 0"/>
-      <mass value="0.447980861729"/>
-      <inertia ixx="0.00340125878536" ixy="0" ixz="0" iyy="0.000623203152508" iyz="0" izz="0.00316684981417"/>
+      <origin xyz="-0.121087447004 -0.0345816326531 0" rpy="0 0 0"/>
+      <mass value="0.447980861728"/>
+      <inertia ixx="0.000623203152507" ixy="0" ixz="0" iyy="0.00340125878535" iyz="0" izz="0.00316684981415"/>
     </inertial>
     <visual name="link3_web">
-      <origin xyz="0.0545 -0.121087447004 0" rpy="0 0 0"/>
-      <geometry><box size="0.003 0.282174894009 0.074"/></geometry>
+      <origin xyz="-0.121087447004 -0.0545 0" rpy="0 0 0"/>
+      <geometry><box size="0.282174894009 0.003 0.074"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link3_web">
-      <origin xyz="0.0545 -0.121087447004 0" rpy="0 0 0"/>
-      <geometry><box size="0.003 0.282174894009 0.074"/></geometry>
+      <origin xyz="-0.121087447004 -0.0545 0" rpy="0 0 0"/>
+      <geometry><box size="0.282174894009 0.003 0.074"/></geometry>
     </collision>
     <visual name="link3_flange_top">
-      <origin xyz="0.0225 -0.121087447004 0.0355" rpy="0 0 0"/>
-      <geometry><box size="0.061 0.282174894009 0.003"/></geometry>
+      <origin xyz="-0.121087447004 -0.0225 0.0355" rpy="0 0 0"/>
+      <geometry><box size="0.282174894009 0.061 0.003"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link3_flange_top">
-      <origin xyz="0.0225 -0.121087447004 0.0355" rpy="0 0 0"/>
-      <geometry><box size="0.061 0.282174894009 0.003"/></geometry>
+      <origin xyz="-0.121087447004 -0.0225 0.0355" rpy="0 0 0"/>
+      <geometry><box size="0.282174894009 0.061 0.003"/></geometry>
     </collision>
     <visual name="link3_flange_bottom">
-      <origin xyz="0.0225 -0.121087447004 -0.0355" rpy="0 0 0"/>
-      <geometry><box size="0.061 0.282174894009 0.003"/></geometry>
+      <origin xyz="-0.121087447004 -0.0225 -0.0355" rpy="0 0 0"/>
+      <geometry><box size="0.282174894009 0.061 0.003"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link3_flange_bottom">
-      <origin xyz="0.0225 -0.121087447004 -0.0355" rpy="0 0 0"/>
-      <geometry><box size="0.061 0.282174894009 0.003"/></geometry>
+      <origin xyz="-0.121087447004 -0.0225 -0.0355" rpy="0 0 0"/>
+      <geometry><box size="0.282174894009 0.061 0.003"/></geometry>
     </collision>
   </link>
 </robot>

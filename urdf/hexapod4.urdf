@@ -68,36 +68,36 @@
   </joint>
   <link name="link1">
     <inertial>
-      <origin xyz="0.0220164644714 0.0926516464471 0" rpy="0 0 0"/>
+      <origin xyz="0.0926516464471 -0.0220164644714 0" rpy="0 0 0"/>
       <mass value="2.885"/>
-      <inertia ixx="0.0483059253213" ixy="-0.00554814904679" ixz="0" iyy="0.0075908046346" iyz="0" izz="0.0462113091226"/>
+      <inertia ixx="0.0075908046346" ixy="0.00554814904679" ixz="0" iyy="0.0483059253213" iyz="0" izz="0.0462113091226"/>
     </inertial>
     <visual name="link1_web">
-      <origin xyz="0.0675 0.18 0" rpy="0 0 0"/>
-      <geometry><box size="0.005 0.4 0.115"/></geometry>
+      <origin xyz="0.18 -0.0675 0" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.005 0.115"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link1_web">
-      <origin xyz="0.0675 0.18 0" rpy="0 0 0"/>
-      <geometry><box size="0.005 0.4 0.115"/></geometry>
+      <origin xyz="0.18 -0.0675 0" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.005 0.115"/></geometry>
     </collision>
     <visual name="link1_flange_top">
-      <origin xyz="0.025 0.18 0.055" rpy="0 0 0"/>
-      <geometry><box size="0.08 0.4 0.005"/></geometry>
+      <origin xyz="0.18 -0.025 0.055" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.08 0.005"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link1_flange_top">
-      <origin xyz="0.025 0.18 0.055" rpy="0 0 0"/>
-      <geometry><box size="0.08 0.4 0.005"/></geometry>
+      <origin xyz="0.18 -0.025 0.055" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.08 0.005"/></geometry>
     </collision>
     <visual name="link1_flange_bottom">
-      <origin xyz="0.025 0.18 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.08 0.4 0.005"/></geometry>
+      <origin xyz="0.18 -0.025 -0.055" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.08 0.005"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link1_flange_bottom">
-      <origin xyz="0.025 0.18 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.08 0.4 0.005"/></geometry>
+      <origin xyz="0.18 -0.025 -0.055" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.08 0.005"/></geometry>
     </collision>
     <visual name="joint2_unit">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -118,145 +118,145 @@
   </joint>
   <link name="link2">
     <inertial>
-      <origin xyz="0.0208016853473 0.260994845783 0" rpy="0 0 0"/>
+      <origin xyz="0.260994845783 -0.0208016853473 0" rpy="0 0 0"/>
       <mass value="1.95568"/>
-      <inertia ixx="0.0327973051614" ixy="0.00329498695901" ixz="0" iyy="0.00415158621898" iyz="0" izz="0.0317013539137"/>
+      <inertia ixx="0.00415158621898" ixy="-0.00329498695901" ixz="0" iyy="0.0327973051614" iyz="0" izz="0.0317013539137"/>
     </inertial>
     <visual name="link2_web">
-      <origin xyz="0.061 0.18 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.4 0.101"/></geometry>
+      <origin xyz="0.18 -0.061 0" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.004 0.101"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link2_web">
-      <origin xyz="0.061 0.18 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.4 0.101"/></geometry>
+      <origin xyz="0.18 -0.061 0" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.004 0.101"/></geometry>
     </collision>
     <visual name="link2_flange_top">
-      <origin xyz="0.022 0.18 0.0485" rpy="0 0 0"/>
-      <geometry><box size="0.074 0.4 0.004"/></geometry>
+      <origin xyz="0.18 -0.022 0.0485" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.074 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link2_flange_top">
-      <origin xyz="0.022 0.18 0.0485" rpy="0 0 0"/>
-      <geometry><box size="0.074 0.4 0.004"/></geometry>
+      <origin xyz="0.18 -0.022 0.0485" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.074 0.004"/></geometry>
     </collision>
     <visual name="link2_flange_bottom">
-      <origin xyz="0.022 0.18 -0.0485" rpy="0 0 0"/>
-      <geometry><box size="0.074 0.4 0.004"/></geometry>
+      <origin xyz="0.18 -0.022 -0.0485" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.074 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link2_flange_bottom">
-      <origin xyz="0.022 0.18 -0.0485" rpy="0 0 0"/>
-      <geometry><box size="0.074 0.4 0.004"/></geometry>
+      <origin xyz="0.18 -0.022 -0.0485" rpy="0 0 0"/>
+      <geometry><box size="0.4 0.074 0.004"/></geometry>
     </collision>
     <visual name="joint3_unit">
-      <origin xyz="0 0.36 0" rpy="0 0 0"/>
+      <origin xyz="0.36 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.026" length="0.101"/></geometry>
       <material name="hardware"/>
     </visual>
     <collision name="joint3_unit">
-      <origin xyz="0 0.36 0" rpy="0 0 0"/>
+      <origin xyz="0.36 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.026" length="0.101"/></geometry>
     </collision>
   </link>
   <joint name="joint3" type="revolute">
     <parent link="link2"/>
     <child link="link3"/>
-    <origin xyz="0 0.36 0" rpy="0 0 0"/>
+    <origin xyz="0.36 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
     <limit lower="0" upper="3.14159265359" effort="20" velocity="6"/>
   </joint>
   <link name="link3">
     <inertial>
-      <origin xyz="0.0193568093119 -0.219738103389 0" rpy="0 0 0"/>
+      <origin xyz="-0.219738103389 -0.0193568093119 0" rpy="0 0 0"/>
       <mass value="1.4605"/>
-      <inertia ixx="0.0188442183329" ixy="-0.00183018632044" ixz="0" iyy="0.00248233360786" iyz="0" izz="0.0182186349241"/>
+      <inertia ixx="0.00248233360786" ixy="0.00183018632044" ixz="0" iyy="0.0188442183329" iyz="0" izz="0.0182186349241"/>
     </inertial>
     <visual name="link3_web">
-      <origin xyz="0.055 -0.155 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.35 0.089"/></geometry>
+      <origin xyz="-0.155 -0.055 0" rpy="0 0 0"/>
+      <geometry><box size="0.35 0.004 0.089"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link3_web">
-      <origin xyz="0.055 -0.155 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.35 0.089"/></geometry>
+      <origin xyz="-0.155 -0.055 0" rpy="0 0 0"/>
+      <geometry><box size="0.35 0.004 0.089"/></geometry>
     </collision>
     <visual name="link3_flange_top">
-      <origin xyz="0.019 -0.155 0.0425" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.35 0.004"/></geometry>
+      <origin xyz="-0.155 -0.019 0.0425" rpy="0 0 0"/>
+      <geometry><box size="0.35 0.068 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link3_flange_top">
-      <origin xyz="0.019 -0.155 0.0425" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.35 0.004"/></geometry>
+      <origin xyz="-0.155 -0.019 0.0425" rpy="0 0 0"/>
+      <geometry><box size="0.35 0.068 0.004"/></geometry>
     </collision>
     <visual name="link3_flange_bottom">
-      <origin xyz="0.019 -0.155 -0.0425" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.35 0.004"/></geometry>
+      <origin xyz="-0.155 -0.019 -0.0425" rpy="0 0 0"/>
+      <geometry><box size="0.35 0.068 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link3_flange_bottom">
-      <origin xyz="0.019 -0.155 -0.0425" rpy="0 0 0"/>
-      <geometry><box size="0.068 0.35 0.004"/></geometry>
+      <origin xyz="-0.155 -0.019 -0.0425" rpy="0 0 0"/>
+      <geometry><box size="0.35 0.068 0.004"/></geometry>
     </collision>
     <visual name="joint4_unit">
-      <origin xyz="0 -0.31 0" rpy="0 0 0"/>
+      <origin xyz="-0.31 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.022" length="0.089"/></geometry>
       <material name="hardware"/>
     </visual>
     <collision name="joint4_unit">
-      <origin xyz="0 -0.31 0" rpy="0 0 0"/>
+      <origin xyz="-0.31 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.022" length="0.089"/></geometry>
     </collision>
   </link>
   <joint name="joint4" type="revolute">
     <parent link="link3"/>
     <child link="link4"/>
-    <origin xyz="0 -0.31 0" rpy="0 0 0"/>
+    <origin xyz="-0.31 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="3.14159265359" effort="12" velocity="6"/>
   </joint>
   <link name="link4">
     <inertial>
-      <origin xyz="0.019827020695 0.178809058961 0" rpy="0 0 0"/>
+      <origin xyz="0.178809058961 -0.019827020695 0" rpy="0 0 0"/>
       <mass value="2.15124"/>
-      <inertia ixx="0.00888089315906" ixy="0.000401837172979" ixz="0" iyy="0.00165325058094" iyz="0" izz="0.00859105504"/>
+      <inertia ixx="0.00165325058094" ixy="-0.000401837172979" ixz="0" iyy="0.00888089315906" iyz="0" izz="0.00859105504"/>
     </inertial>
     <visual name="link4_web">
-      <origin xyz="0.049 0.13 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.3 0.077"/></geometry>
+      <origin xyz="0.13 -0.049 0" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.004 0.077"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link4_web">
-      <origin xyz="0.049 0.13 0" rpy="0 0 0"/>
-      <geometry><box size="0.004 0.3 0.077"/></geometry>
+      <origin xyz="0.13 -0.049 0" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.004 0.077"/></geometry>
     </collision>
     <visual name="link4_flange_top">
-      <origin xyz="0.016 0.13 0.0365" rpy="0 0 0"/>
-      <geometry><box size="0.062 0.3 0.004"/></geometry>
+      <origin xyz="0.13 -0.016 0.0365" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.062 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link4_flange_top">
-      <origin xyz="0.016 0.13 0.0365" rpy="0 0 0"/>
-      <geometry><box size="0.062 0.3 0.004"/></geometry>
+      <origin xyz="0.13 -0.016 0.0365" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.062 0.004"/></geometry>
     </collision>
     <visual name="link4_flange_bottom">
-      <origin xyz="0.016 0.13 -0.0365" rpy="0 0 0"/>
-      <geometry><box size="0.062 0.3 0.004"/></geometry>
+      <origin xyz="0.13 -0.016 -0.0365" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.062 0.004"/></geometry>
       <material name="channel"/>
     </visual>
     <collision name="link4_flange_bottom">
-      <origin xyz="0.016 0.13 -0.0365" rpy="0 0 0"/>
-      <geometry><box size="0.062 0.3 0.004"/></geometry>
+      <origin xyz="0.13 -0.016 -0.0365" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.062 0.004"/></geometry>
     </collision>
     <visual name="payload">
-      <origin xyz="0.016 0.2 0" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.08 0.05"/></geometry>
+      <origin xyz="0.2 -0.016 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.05 0.05"/></geometry>
       <material name="payload"/>
     </visual>
     <collision name="payload">
-      <origin xyz="0.016 0.2 0" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.08 0.05"/></geometry>
+      <origin xyz="0.2 -0.016 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.05 0.05"/></geometry>
     </collision>
   </link>
 </robot>

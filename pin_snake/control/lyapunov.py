@@ -19,8 +19,10 @@ c = k2bar cos(psi) sin(theta) / k, so a servo that follows phi_d with bandwidth 
 a fast loop theta_dot -> phi_d -> phi_ddot -> theta_ddot.  With kappa = (H_i1 / H_ii) c its
 characteristic polynomial is s^2 + (2 - kappa lambda) lambda s + lambda^2: unstable when
 kappa lambda > 2.  With the servo's lambda = 100 1/s that is kappa > 0.02 s, which 6.1.2's gains
-reach (fixed3, k = 5, k2bar = 0.2 at 70 deg: kappa = 0.034; hexapod4 k = 12, k2bar = 0.3 at
-67 deg: 0.025), and the link is then thrown by tilt accelerations of tens of rad/s^2.  The
+reach near the fold, where the folded arm lies along the tilt axis and H_i1 is largest
+(fixed3 with joint 3 at 0, k = 5, k2bar = 0.2: kappa = 0.040 s at 10 deg, 0.008 s at 70 deg;
+hexapod4 about gamma = 0, k = 12, k2bar = 0.3: 0.031 s at the fold, 0.007 s at 67 deg), and
+the link is then thrown by tilt accelerations of tens of rad/s^2.  The
 controller therefore passes phi_d through a critically damped second-order filter of natural
 frequency ``filter_omega`` (40 rad/s by default: stable up to kappa = 0.05 s, and its phase
 lag at the closed loop's 1-2 rad/s is a few degrees, which the lightly damped gains of 6.1.2
@@ -66,7 +68,8 @@ class LyapunovController:
         theta0: start of the reference [rad]; default: the first measured angle.
         max_tilt: bound on |phi| [rad] (wing-box clearance); the command is clipped to it and
             the time the bound is active is recorded.
-        gamma: tilt axis for the hexapod [rad] (0 for the fixed axis).
+        gamma: tilt axis [rad] (default the model's own: 0 for the hexapod, -azimuth for a
+            fixed axis).
         filter_omega: natural frequency [rad/s] of the command filter (module docstring);
             None: return the raw law's phi_d; ``"auto"``: 40 rad/s on an exact subsystem, None
             on the pendulum (which has no inertial coupling, and whose tilt is the input).
@@ -95,17 +98,19 @@ class LyapunovController:
         tf1: float | None = None,
         theta0: float | None = None,
         max_tilt: float | None = None,
-        gamma: float = 0.0,
+        gamma: float | None = None,
         filter_omega: float | str | None = "auto",
         observer_omega: float | str | None = "auto",
     ):
         if isinstance(model, ModulatedPendulum):
             self.pendulum = model
             self.joint = "theta"
+            gamma = model.resolve_gamma(gamma)
             self.direction = np.array([1.0])
         elif isinstance(model, Subsystem):
             self.pendulum = model.pendulum()
             self.joint = model.free_joints[0]
+            gamma = model.resolve_gamma(gamma)
             self.direction = model.tilt_direction(gamma)
         else:
             raise RangeError(

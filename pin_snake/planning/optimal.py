@@ -67,7 +67,7 @@ class _OCP:
     (phi_x, phi_y) = phi u, and the reduced Lagrangian system has M' = J^T M J and bias
     J^T n (J maps (phi_dot, theta_dot) to the joint rates), input tau along u."""
 
-    def __init__(self, sub: Subsystem, cost: str, friction: float, gamma: float = 0.0):
+    def __init__(self, sub: Subsystem, cost: str, friction: float, gamma: float | None = None):
         if sub.n_tilt not in (1, 2) or len(sub.free_joints) != 1:
             raise RangeError(
                 "the optimal-control planner takes a subsystem with one free joint; "
@@ -80,9 +80,7 @@ class _OCP:
         self.cost = cost
         self.b = float(friction)
         self.nt = sub.n_tilt
-        if self.nt == 1 and gamma:
-            sub.tilt_direction(gamma)  # raises for an unreachable axis
-        u = sub.tilt_direction(gamma)
+        u = sub.tilt_direction(gamma)  # raises for an axis a fixed tilt cannot reach
         self.jac = np.zeros((self.nt + 1, 2))
         self.jac[: self.nt, 0] = u
         self.jac[self.nt, 1] = 1.0
@@ -173,7 +171,7 @@ class _PendulumOCP:
         if friction and pend.inertia is None:
             raise RangeError(f"friction {friction} N m s needs the pendulum's inertia")
         self.A = float(pend.A)
-        self.off = float(pend.alpha)
+        self.off = float(pend.alpha - pend.axis_sign * pend.gamma)
         self.c = float(friction / pend.inertia) if friction else 0.0
 
     def rhs(self, x, lam):
@@ -204,7 +202,7 @@ def plan_optimal(
     max_nodes: int = 2000,
     max_tilt: float | None = None,
     strict: bool = False,
-    gamma: float = 0.0,
+    gamma: float | None = None,
 ) -> Plan:
     """Optimal tilt (4.1.1) taking the free link from theta0 to thetaf at rest in tf.
 
@@ -226,10 +224,15 @@ def plan_optimal(
     if not (tf > 0 and math.isfinite(tf)):
         raise RangeError(f"tf = {tf!r} s must be > 0")
     if isinstance(sub, ModulatedPendulum):
-        if gamma:
-            raise RangeError("on the pendulum the axis is fixed: gamma must be 0")
+        gamma = sub.resolve_gamma(gamma)
+        if abs(math.remainder(gamma - sub.gamma, 2 * math.pi)) > 1e-12:
+            raise RangeError(
+                f"on the pendulum the axis is its own: gamma = {gamma!r} rad, the pendulum's "
+                f"is {sub.gamma!r} rad"
+            )
         ocp = _PendulumOCP(sub, cost, friction)
     elif isinstance(sub, Subsystem):
+        gamma = sub.resolve_gamma(gamma)
         ocp = _OCP(sub, cost, friction, gamma)
     else:
         raise RangeError(

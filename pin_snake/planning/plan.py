@@ -84,7 +84,7 @@ class Plan:
             "model": self.model,
         }
         for k, v in self.params.items():
-            if k.startswith("phi") or k.startswith("theta"):
+            if k.startswith(("phi", "theta", "gamma")) and isinstance(v, float):
                 out[f"{k}_deg"] = math.degrees(v)
             else:
                 out[k] = v

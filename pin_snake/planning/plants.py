@@ -2,7 +2,8 @@
 ddphi) -> theta_ddot`` with the tilt as pseudo-input (3.6), (3.9), floats in, float out.
 
 ``PendulumPlant`` wraps the modulated pendulum (3.9); ``ExactPlant`` an exact subsystem with one
-free joint, the tilt along the axis at ``gamma`` (hexapod) or the fixed axis.  Both may add the
+free joint, the tilt along the axis at ``gamma`` (hexapod) or the fixed axis (at any azimuth a:
+gamma = -a, the default).  Both may add the
 viscous friction b_v [N m s] of 6.1.1.
 """
 
@@ -23,7 +24,7 @@ __all__ = ["PendulumPlant", "ExactPlant", "planning_plant"]
 class PendulumPlant:
     """theta_ddot = A sin(theta + alpha - gamma) sin(phi) - b/I theta_dot (3.9), (3.18)."""
 
-    def __init__(self, pend: ModulatedPendulum, friction: float = 0.0, gamma: float = 0.0):
+    def __init__(self, pend: ModulatedPendulum, friction: float = 0.0, gamma: float | None = None):
         if friction and pend.inertia is None:
             raise RangeError(
                 f"friction {friction} N m s needs the pendulum's inertia: "
@@ -31,6 +32,7 @@ class PendulumPlant:
             )
         self.pend = pend
         self.A = float(pend.A)
+        self.gamma = gamma = pend.resolve_gamma(gamma)
         self.offset = float(pend.alpha - pend.axis_sign * gamma)
         self.c = float(friction / pend.inertia) if friction else 0.0
         self.n_tilt = 1
@@ -78,7 +80,7 @@ class PendulumPlant:
 class ExactPlant:
     """(3.6), (3.14) on an exact subsystem with one free joint (Pinocchio)."""
 
-    def __init__(self, sub: Subsystem, friction: float = 0.0, gamma: float = 0.0):
+    def __init__(self, sub: Subsystem, friction: float = 0.0, gamma: float | None = None):
         if len(sub.free_joints) != 1:
             raise RangeError(
                 "a single-link planner needs one free joint; the subsystem frees "
@@ -88,6 +90,7 @@ class ExactPlant:
         self.model = sub.model
         self.data = sub.model.createData()
         self.nt = sub.n_tilt
+        self.gamma = gamma = sub.resolve_gamma(gamma)
         self.u = sub.tilt_direction(gamma)
         self.n_tilt = self.nt
         self.direction = None if self.nt == 1 else self.u.copy()
@@ -100,6 +103,8 @@ class ExactPlant:
         self.offset = float(p.alpha - p.axis_sign * gamma)
         self.A = float(p.A)
         self.describe = f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)"
+        #: the free joint's end stops [rad] (the shooting holds the link on them)
+        self.stops = sub.arm.limits(sub.free_joints[0])
         self.default_steps = 60
 
     def accel(self, th, dth, phi, dphi, ddphi):
@@ -119,7 +124,7 @@ class ExactPlant:
         return math.sin(th + self.offset)
 
 
-def planning_plant(model, friction: float = 0.0, gamma: float = 0.0):
+def planning_plant(model, friction: float = 0.0, gamma: float | None = None):
     """The planning plant of a ModulatedPendulum or a one-free-joint Subsystem."""
     if isinstance(model, ModulatedPendulum):
         return PendulumPlant(model, friction, gamma)

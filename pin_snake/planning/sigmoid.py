@@ -56,6 +56,15 @@ def shoot(plant, params, grid, table, theta0, keep=False):
 
     ``table`` holds the basis at the grid points and midpoints (:func:`_tabulate`).  Fixed-step
     RK4.  Returns (theta(tf), theta_dot(tf)) and, with ``keep``, the arrays over ``grid``.
+
+    On an exact plant the joint's end stops act as on the arm: a link at rest on its stop whose
+    acceleration pushes into it stays there (at the fold, the tilt's inertial coupling
+    H_i1 phi'' presses the link into its stop before gravity, growing with sin(phi), pulls it
+    out), and a link that reaches a stop is stopped there (a plastic impact; the planner
+    rejects a plan whose link strikes a stop, see :func:`_solve`).  The release is located
+    inside its step (the root of the quadratic through the held link's acceleration at the
+    step's ends and midpoint), and the rest of the step is one RK4 step from rest, the tilt
+    interpolated quadratically from the table.
     """
     pa, pb = float(params[0]), float(params[1])
     if hasattr(plant, "shoot"):  # the pendulum: phi alone matters, the loop is inlined
@@ -68,6 +77,7 @@ def shoot(plant, params, grid, table, theta0, keep=False):
         (pa * a + pb * b, pa * da + pb * db, pa * dda + pb * ddb)
         for a, da, dda, b, db, ddb in table
     ]
+    lo, hi = getattr(plant, "stops", (-math.inf, math.inf))
     th, dth = theta0, 0.0
     ths, dths = ([th], [dth]) if keep else (None, None)
     t0 = grid[0]
@@ -77,6 +87,20 @@ def shoot(plant, params, grid, table, theta0, keep=False):
         f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
         hh = 0.5 * h
         k1 = acc(th, dth, f0[0], f0[1], f0[2])
+        side = -1.0 if th <= lo else (1.0 if th >= hi else 0.0)
+        if side and dth * side >= 0.0 and k1 * side >= 0.0:
+            # resting on the stop, pressed into it: held, or released inside this step
+            am = acc(th, 0.0, fm[0], fm[1], fm[2]) * side
+            a1 = acc(th, 0.0, f1[0], f1[1], f1[2]) * side
+            if am >= 0.0 and a1 >= 0.0:
+                dth = 0.0
+            else:
+                th, dth = _release(acc, th, f0, fm, f1, k1 * side, am, a1, h)
+            t0 = t1
+            if keep:
+                ths.append(th)
+                dths.append(dth)
+            continue
         v2 = dth + hh * k1
         k2 = acc(th + hh * dth, v2, fm[0], fm[1], fm[2])
         v3 = dth + hh * k2
@@ -85,6 +109,8 @@ def shoot(plant, params, grid, table, theta0, keep=False):
         k4 = acc(th + h * v3, v4, f1[0], f1[1], f1[2])
         th = th + h / 6.0 * (dth + 2 * v2 + 2 * v3 + v4)
         dth = dth + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if th < lo or th > hi:  # reached a stop: stopped there
+            th, dth = (lo if th < lo else hi), 0.0
         t0 = t1
         if keep:
             ths.append(th)
@@ -92,6 +118,57 @@ def shoot(plant, params, grid, table, theta0, keep=False):
     if keep:
         return (th, dth), np.array(ths), np.array(dths)
     return th, dth
+
+
+def _release(acc, th, f0, fm, f1, a0, am, a1, h):
+    """(theta, theta_dot) at the step's end for a link held on its stop at ``th`` until its
+    acceleration (a0, am, a1 at 0, h/2, h, signed so that >= 0 presses into the stop) turns,
+    then free: one RK4 step from rest over the remainder, the tilt interpolated."""
+    # quadratic a(s) = a0 + b s + c s^2 on s in [0, 1]; first root where it turns negative
+    c = 2.0 * (a1 - 2.0 * am + a0)
+    b = a1 - a0 - c
+    roots = np.roots([c, b, a0]) if abs(c) > 1e-300 else np.array([-a0 / b]) if b else []
+    s0 = min(
+        (
+            float(r.real)
+            for r in np.atleast_1d(roots)
+            if abs(r.imag) < 1e-12 and 0.0 <= r.real <= 1.0
+        ),
+        default=0.0,
+    )
+
+    def at(s):  # tilt (phi, dphi, ddphi) at fraction s of the step, quadratic through 0, 1/2, 1
+        w0 = 2.0 * (s - 0.5) * (s - 1.0)
+        wm = -4.0 * s * (s - 1.0)
+        w1 = 2.0 * s * (s - 0.5)
+        return [w0 * x0 + wm * xm + w1 * x1 for x0, xm, x1 in zip(f0, fm, f1, strict=True)]
+
+    hr = (1.0 - s0) * h
+    g0, gm, g1 = at(s0), at(0.5 * (1.0 + s0)), at(1.0)
+    hh = 0.5 * hr
+    k1 = acc(th, 0.0, *g0)
+    v2 = hh * k1
+    k2 = acc(th, v2, *gm)
+    v3 = hh * k2
+    k3 = acc(th + hh * v2, v3, *gm)
+    v4 = hr * k3
+    k4 = acc(th + hr * v3, v4, *g1)
+    return (
+        th + hr / 6.0 * (2 * v2 + 2 * v3 + v4),
+        hr / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4),
+    )
+
+
+#: Speed [rad/s] above which a planned link reaching its end stop is a strike, not a landing.
+STRIKE_SPEED = 0.01
+
+
+def _strike_speed(plant, ths, dths) -> float:
+    """Largest speed [rad/s] at which the shot link reached one of its end stops (0 if none)."""
+    lo, hi = getattr(plant, "stops", (-math.inf, math.inf))
+    at = (ths <= lo) | (ths >= hi)
+    hits = np.flatnonzero(at[1:] & ~at[:-1]) + 1
+    return float(np.max(np.abs(dths[hits - 1]))) if hits.size else 0.0
 
 
 def _linear_guess(plant, traj_of, grid, theta0, thetaf):
@@ -209,6 +286,13 @@ def _solve(
                 f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g})"
             ),
         )
+    elif _strike_speed(plant, ths, dths) > STRIKE_SPEED:
+        status, message = (
+            2,
+            f"the planned link strikes its end stop at "
+            f"{math.degrees(_strike_speed(plant, ths, dths)):.3g} deg/s (more than "
+            f"{math.degrees(STRIKE_SPEED):.3g} deg/s)",
+        )
     elif ths.min() < -1e-9 or ths.max() > math.pi + 1e-9:
         ext = ths.min() if ths.min() < -1e-9 else ths.max()
         status, message = (
@@ -249,7 +333,7 @@ def plan_sigmoid(
     eta=(0.33, 0.67),
     *,
     friction: float = 0.0,
-    gamma: float = 0.0,
+    gamma: float | None = None,
     max_tilt: float | None = None,
     n_steps: int | None = None,
     tol: float = 1e-9,
@@ -263,7 +347,7 @@ def plan_sigmoid(
         theta0, thetaf: joint readings [rad] in [0, pi].
         tf: duration [s]; eta: (eta1, eta2), 0 < eta1 < eta2 < 1.
         friction: viscous b_v in the planning model [N m s] (6.1.1 uses 0.2).
-        gamma: tilt axis (hexapod) [rad].
+        gamma: tilt axis [rad] (default the model's own: 0, or -azimuth on a fixed axis).
         max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
         n_steps: RK4 steps of the shooting integration (default 40 on the pendulum, 60 on the
             exact model: the parameters then agree with 2000 steps to about 1e-5 deg).
@@ -291,7 +375,7 @@ def plan_sigmoid(
             "tf": probe.tf,
             "theta0": th0,
             "thetaf": thf,
-            "gamma": float(gamma),
+            "gamma": float(plant.gamma),
             "friction": float(friction),
         }
 
@@ -307,7 +391,7 @@ def plan_sinusoid(
     tf2: float,
     *,
     friction: float = 0.0,
-    gamma: float = 0.0,
+    gamma: float | None = None,
     max_tilt: float | None = None,
     n_steps: int | None = None,
     tol: float = 1e-9,
@@ -334,7 +418,7 @@ def plan_sinusoid(
             "tf2": probe.tf2,
             "theta0": th0,
             "thetaf": thf,
-            "gamma": float(gamma),
+            "gamma": float(plant.gamma),
             "friction": float(friction),
         }
 
