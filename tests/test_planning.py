@@ -481,3 +481,22 @@ def test_fig4_3_from_the_fold_in_the_frame_of_the_figures(sub30, eta, expected):
     assert abs(sol.y[1, -1]) < math.radians(1e-3)
     res = ps.simulate(sub30, e, 4.0, theta0=0.0, effects=Effects.ideal(), servo="ideal")
     assert abs(res.joint("joint2")[-1] - math.radians(60)) < math.radians(1e-3)
+
+
+def test_move_into_the_fold_is_the_way_out_reversed(sub30):
+    """4.1.2's retraction: into the fold stop the linear guess only finds plans that strike it
+    (the residuals vanish on the stop), so the planner seeds with the reversed way out; without
+    friction it is exactly phi'(t) = phi(tf - t), and the link lands on its stop softly."""
+    out = plan_sigmoid(sub30, 0.0, math.radians(60), 4.0)
+    back = plan_sigmoid(sub30, math.radians(60), 0.0, 4.0)
+    assert out.success and back.success, back.message
+    np.testing.assert_allclose(
+        [back.params["phi_a"], back.params["phi_b"]],
+        [out.params["phi_b"], out.params["phi_a"]],
+        atol=1e-9,
+    )
+    res = ps.simulate(
+        sub30, back, 4.0, theta0=math.radians(60), effects=Effects.ideal(), servo="ideal"
+    )
+    assert abs(res.joint("joint2")[-1]) < math.radians(1e-3)
+    assert all(e["energy_lost"] < 1e-6 for e in res.events if e["kind"] == "end_stop")

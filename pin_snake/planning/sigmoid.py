@@ -362,6 +362,14 @@ def plan_sigmoid(
         raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
     e1, e2 = probe.eta1, probe.eta2
     direction = plant.direction
+    stops = getattr(plant, "stops", None)
+    if x0 is None and stops is not None and thf in stops and th0 not in stops:
+        # into an end stop the residuals vanish once the link is stopped there, so the linear
+        # guess finds plans that strike it; the way in is the time reverse of the way out
+        # (4.1.2: phi'(t) = phi(tf - t); exact without friction, a seed with it)
+        out = plan_sigmoid(plant, thf, th0, tf, (1.0 - e2, 1.0 - e1), n_steps=n_steps, tol=tol)
+        if out.success:
+            x0 = (out.params["phi_b"], out.params["phi_a"])
 
     def traj_of(x):
         return SigmoidTilt(x[0], x[1], probe.tf, e1, e2, direction)
