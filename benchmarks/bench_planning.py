@@ -7,7 +7,10 @@ tilt primitive; measured in one run, best of 5:
 * baseline 1: shooting with ``solve_ivp`` (RK45, rtol 1e-9) and ``fsolve``;
 * baseline 2: ``solve_bvp`` with (phi_a, phi_b) as unknown parameters.
 
-Targets (issue): pendulum <= 1 ms, exact <= 10 ms (the thesis: about 450 ms).  Also timed:
+Targets (issue 4): pendulum <= 1 ms, exact <= 10 ms (the thesis: about 450 ms), for the solve.
+Since issue 12 a plan is certified by an independent DOP853 replay before it may succeed; the
+table gives the solve (``plan.solve_time``) and the certified plan's wall time (solve +
+replay) separately, and the ratios against the scipy baselines for the certified plan.  Also timed:
 the optimal control (4.1.1, J0, same move; target 100 ms, the thesis: about 1000 ms) and the
 concurrent plan (4.2) on the exact hexapod subsystem, (30, 60) -> (90, 100) deg in 8 s (target
 50 ms).
@@ -100,11 +103,15 @@ def main(argv=None) -> dict:
     )
     for name, t, ts, tb, plan, ps_, pb in rows:
         target = 1.0 if name == "pendulum" else 10.0
-        met = "met" if 1e3 * t <= target else "NOT met"
+        solve = plan.solve_time
+        met = "met" if 1e3 * solve <= target else "NOT met"
         print(
             f"{name:<10}{1e3 * t:>11.2f} ms{1e3 * ts:>15.2f} ms{1e3 * tb:>9.2f} ms"
-            f"{ts / t:>12.1f}x{tb / t:>10.1f}x  <= {target:g} ms: {met}"
+            f"{ts / t:>12.1f}x{tb / t:>10.1f}x  solve {1e3 * solve:.2f} ms <= {target:g} ms: "
+            f"{met}; replay {1e3 * plan.replay_time:.2f} ms"
         )
+        out[name]["solve_ms"] = 1e3 * solve
+        out[name]["replay_ms"] = 1e3 * plan.replay_time
         print(
             f"{'':<10}phi_a, phi_b [deg]: ours {math.degrees(plan.params['phi_a']):.5f}, "
             f"{math.degrees(plan.params['phi_b']):.5f}; shooting {math.degrees(ps_[0]):.5f}, "

@@ -254,6 +254,16 @@ def cmd_simulate(args) -> int:
                 raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
         if args.tilt is None:
             raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
+        if isinstance(model, ModulatedPendulum):
+            limit = 90.0
+        else:
+            limit = min(
+                math.degrees(min(abs(x) for x in model.arm.limits(j))) for j in model.tilt_joints
+            )
+        if not abs(args.tilt) <= limit:
+            raise RangeError(
+                f"--tilt {args.tilt:g} deg is beyond the tilt joint's limit +-{limit:.4g} deg"
+            )
         driver = RampHoldTilt(
             math.radians(args.tilt), args.ramp, args.hold, gamma=gamma or 0.0, n_tilt=n_tilt
         )
@@ -369,8 +379,15 @@ def cmd_simulate(args) -> int:
     for key in ("out", "csv"):
         if key in out:
             lines.append(f"  wrote {out[key]}\n")
+    faults = [e for e in res.events if e["kind"] == "fault"]
+    if faults:
+        out["fault"] = faults[0]
+        lines.append(
+            f"  FAULT at {faults[0]['t']:.3f} s: {faults[0]['reason']}; the arm went to its safe "
+            "state (brakes engaged, tilt levelled)\n"
+        )
     _emit(out, args.json, "".join(lines))
-    return 0
+    return 1 if faults else 0
 
 
 def _model_from_args(args):
@@ -922,12 +939,74 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", help="the arm (default: the one named in the result)")
     _add_visual_args(p)
     p.set_defaults(func=cmd_play)
+    p = sp.add_parser(
+        "generate",
+        help="a nested-channel arm's URDF from its parameter file (see urdf/hexapod4.json)",
+    )
+    p.add_argument("--spec", required=True, type=Path, metavar="SPEC.json", help="parameters")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="replace existing files in --out")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_generate)
     p = sp.add_parser("show", help="a model at rest in the wing-box (HTML, PNG or live)")
     p.add_argument("model", nargs="?", default=DEFAULT_MODEL, help="embedded model or URDF")
     p.add_argument("--lock", nargs="+", metavar="J=DEG", help="joint angles to show")
     _add_visual_args(p)
     p.set_defaults(func=cmd_show)
     return parser
+
+
+def cmd_generate(args) -> int:
+    """Validate the spec, check it loads, then write <name>.json and <name>.urdf to --out."""
+    import tempfile
+
+    from .errors import GeometryError
+    from .generator import ArmSpec, build_urdf, deployed_reach, porthole_margin, write_model
+
+    try:
+        text = args.spec.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise GeometryError(f"cannot read the spec {args.spec}: {exc}") from exc
+    try:
+        raw = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise GeometryError(f"the spec {args.spec} is not JSON: {exc}") from exc
+    try:
+        spec = ArmSpec.from_dict(raw)
+    except PinSnakeError as exc:
+        raise GeometryError(f"the spec {args.spec}: {exc}") from exc
+    except KeyError as exc:
+        raise GeometryError(f"the spec {args.spec} lacks the field {exc}") from exc
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise GeometryError(f"the spec {args.spec} is not an arm's parameter file: {exc}") from exc
+    with tempfile.TemporaryDirectory() as tmp:  # it must load before anything is written
+        probe = Path(tmp) / f"{spec.name}.urdf"
+        probe.write_text(build_urdf(spec))
+        load(probe)
+    out = args.out
+    if out.exists() and not out.is_dir():
+        raise GeometryError(f"--out {out} exists and is not a folder")
+    targets = [out / f"{spec.name}.json", out / f"{spec.name}.urdf"]
+    present = [str(t) for t in targets if t.exists()]
+    if present and not args.force:
+        raise GeometryError(f"{', '.join(present)} exist; --force replaces them")
+    try:
+        written = write_model(spec, out)
+    except OSError as exc:
+        raise GeometryError(f"cannot write to --out {out}: {exc}") from exc
+    result = {
+        "name": spec.name,
+        "porthole_fit": porthole_margin(spec),
+        "reach_m": deployed_reach(spec),
+        "written": [str(p) for p in written],
+    }
+    _emit(
+        result,
+        args.json,
+        f"{spec.name}: porthole fit {result['porthole_fit']:.3f} (<= 1 passes), reach "
+        f"{result['reach_m']:.3f} m\n" + "".join(f"wrote {p}\n" for p in written),
+    )
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

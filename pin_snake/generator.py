@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -211,6 +212,52 @@ class ArmSpec:
 
     def validate(self) -> None:
         """Raise :class:`GeometryError` if the channels do not nest or a size is not positive."""
+        if not (
+            isinstance(self.name, str) and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", self.name)
+        ):
+            raise GeometryError(
+                f"name = {self.name!r} must be a plain identifier (letters, digits, '_' or '-'; "
+                "it names the output files)"
+            )
+        for key, low, strict in (
+            ("density", 0.0, True),
+            ("pin_inset", 0.0, False),
+            ("end_margin", 0.0, False),
+            ("clearance", 0.0, False),
+            ("arm_height", 0.0, True),
+            ("mast_offset", 0.0, False),
+            ("mast_radius", 0.0, True),
+            ("mast_density", 0.0, True),
+            ("mast_bottom", 0.0, False),
+            ("drive_effort", 0.0, True),
+            ("drive_velocity", 0.0, True),
+            ("passive_velocity", 0.0, True),
+        ):
+            v = getattr(self, key)
+            ok = (
+                isinstance(v, (int, float))
+                and math.isfinite(v)
+                and (v > low if strict else v >= low)
+            )
+            if not ok:
+                raise GeometryError(
+                    f"{key} = {v!r} must be {'>' if strict else '>='} {low:g} and finite"
+                )
+        b = self.base
+        if not (len(b.size) == 3 and all(math.isfinite(x) and x > 0 for x in b.size)):
+            raise GeometryError(f"base.size = {b.size!r} m must be three positive sizes")
+        if not (len(b.center) == 3 and all(math.isfinite(x) for x in b.center)):
+            raise GeometryError(f"base.center = {b.center!r} m must be three finite numbers")
+        if not (math.isfinite(b.mass) and b.mass > 0):
+            raise GeometryError(f"base.mass = {b.mass!r} kg must be > 0")
+        if self.payload is not None:
+            p = self.payload
+            if not (len(p.size) == 3 and all(math.isfinite(x) and x > 0 for x in p.size)):
+                raise GeometryError(f"payload.size = {p.size!r} m must be three positive sizes")
+            if not (math.isfinite(p.position) and p.position >= 0):
+                raise GeometryError(f"payload.position = {p.position!r} m must be >= 0")
+            if not math.isfinite(p.mass):
+                raise GeometryError(f"payload.mass = {p.mass!r} kg must be finite")
         for i, c in enumerate(self.channels, start=1):
             for key in ("length", "web", "leg", "wall"):
                 v = getattr(c, key)

@@ -173,6 +173,21 @@ class Effects:
         )
 
 
+#: the control period's range [s]
+DT_RANGE = (1e-5, 0.05)
+#: the most control periods one run may take (about 2.8 h at 1 kHz; the record holds them all)
+MAX_TICKS = 10_000_000
+
+
+def _check_ticks(t_final: float, dt: float) -> None:
+    n = t_final / dt
+    if n > MAX_TICKS:
+        raise RangeError(
+            f"t_final = {t_final:g} s at dt = {dt:g} s is {n:.3g} control periods; one run takes "
+            f"at most {MAX_TICKS:.0e} (split the run, or raise dt)"
+        )
+
+
 @dataclass(frozen=True)
 class BrakeEvent:
     """Engage or release a passive joint's brake at a time or on a condition.
@@ -608,6 +623,11 @@ class Simulator:
         self.servo_mode = servo
         if not (dt > 0 and math.isfinite(dt)):
             raise RangeError(f"dt = {dt!r} s must be > 0")
+        if not DT_RANGE[0] <= dt <= DT_RANGE[1]:
+            raise RangeError(
+                f"dt = {dt!r} s: the control period must be in [{DT_RANGE[0]:g}, "
+                f"{DT_RANGE[1]:g}] s (the servo of (D.1) runs at 1 kHz; dt = 1e-3 by default)"
+            )
         if not (lam > 0 and math.isfinite(lam)):
             raise RangeError(f"lam = {lam!r} 1/s must be > 0")
         if int(substeps) != substeps or substeps < 1:
@@ -666,6 +686,7 @@ class _Run:
     def __init__(self, sim: Simulator, q0, segments, t_final, released, brake_events, record_every):
         if not (t_final > 0 and math.isfinite(t_final)):
             raise RangeError(f"t_final = {t_final!r} s must be > 0")
+        _check_ticks(t_final, sim.dt)
         self.sim = sim
         names, passive = sim.names, sim.passive
         for j in (*released, *(b.joint for b in brake_events)):
@@ -692,6 +713,8 @@ class _Run:
         self.events: list[dict] = []
         self.pending = sorted([b for b in brake_events if b.at is not None], key=lambda b: b.at)
         self.conditional = [[b, False] for b in brake_events if b.when is not None]
+        self.fault: tuple[float, np.ndarray] | None = None  # (time, tilt then) once faulted
+        self.at_tilt_limit = False
         self.record_every = int(record_every)
         e = sim.effects
         self.n_ticks = int(math.ceil(self.t_final / sim.dt - 1e-9))
@@ -873,13 +896,71 @@ class _Run:
 
     def command(self, t: float, meas: Measurement):
         c = self._command(t, meas)
+        # the tilt joints' range (URDF) is hardware: a command beyond it is held at the limit
+        nt = self.sim.n_tilt
+        lo, hi = self.sim.lower[:nt], self.sim.upper[:nt]
+        out = (c[0] < lo) | (c[0] > hi)
+        if out.any():
+            c = (
+                np.clip(c[0], lo, hi),
+                np.where(out, 0.0, c[1]),
+                np.where(out, 0.0, c[2]),
+            )
+            if not self.at_tilt_limit:
+                self.events.append(
+                    {
+                        "t": t,
+                        "kind": "tilt_limit_start",
+                        "joint": ",".join(n for n, o in zip(self.sim.tilt, out, strict=True) if o),
+                        "limit_deg": [math.degrees(x) for x in hi],
+                    }
+                )
+            self.at_tilt_limit = True
+        elif self.at_tilt_limit:
+            self.events.append({"t": t, "kind": "tilt_limit_end", "joint": ",".join(self.sim.tilt)})
+            self.at_tilt_limit = False
         self.cmd = c
         return c
+
+    #: the safe state levels the tilt over this time [s] (a quintic from the tilt at the fault)
+    SAFE_RAMP = 0.5
+
+    def _safe_command(self, t: float):
+        """Level tilt, reached by a quintic from the tilt at the fault (the safe state)."""
+        t0, phi0 = self.fault
+        r = self.SAFE_RAMP
+        s = min(max((t - t0) / r, 0.0), 1.0)
+        p = s * s * s * (10 + s * (-15 + 6 * s))
+        dp = 30 * s * s * (1 - s) ** 2
+        ddp = 60 * s * (1 - s) * (1 - 2 * s)
+        return (phi0 * (1.0 - p), -phi0 * dp / r, -phi0 * ddp / (r * r))
+
+    def enter_safe_state(self, t: float, reason: str) -> None:
+        """A non-finite or failed command: engage every brake, level the tilt, record it."""
+        if self.fault is not None:
+            return
+        nt = self.sim.n_tilt
+        self.fault = (t, self.q[:nt].copy())
+        self.events.append(
+            {
+                "t": t,
+                "kind": "fault",
+                "reason": reason,
+                "action": "brakes engaged, tilt levelled over "
+                f"{self.SAFE_RAMP:g} s; later commands ignored",
+            }
+        )
+        self.pending = [b for b in self.pending if b.action == "engage"]
+        self.conditional = [c for c in self.conditional if c[0].action == "engage"]
+        for j in self.sim.passive:
+            self.brake_action(j, "engage", t, "fault")
 
     def _command(self, t: float, meas: Measurement):
         nt = self.sim.n_tilt
         zero = np.zeros(nt)
         self.active = None
+        if self.fault is not None:
+            return self._safe_command(t)
         for a, b, drv, kind in self.segments:
             if a - 1e-12 <= t < b - 1e-12:
                 self.active = (drv, kind, a)
@@ -903,7 +984,11 @@ class _Run:
                     # acceleration, (dphi(t + dt) - dphi(t)) / dt, not phiddot(t)
                     c = (c[0], c[1], (v_next - c[1]) / self.sim.dt)
                 else:
-                    out = drv(tl, meas)
+                    try:
+                        out = drv(tl, meas)
+                    except PinSnakeError as exc:  # the controller refused its data
+                        self.enter_safe_state(t, f"the controller failed: {exc}")
+                        return self._safe_command(t)
                     if isinstance(out, tuple) and len(out) == 3:
                         c = tuple(np.atleast_1d(np.asarray(x, float)) for x in out)
                     else:
@@ -915,9 +1000,10 @@ class _Run:
                             f"{nt} tilt joint(s)"
                         )
                     if not math.isfinite(float(x.sum())):
-                        raise RangeError(
-                            f"the driver returned a non-finite command {x} at t = {t} s"
+                        self.enter_safe_state(
+                            t, f"the driver returned a non-finite command {x.tolist()}"
                         )
+                        return self._safe_command(t)
                 self.last_cmd = c
                 return c
         if self.last_cmd is None:
@@ -1094,7 +1180,7 @@ class _Run:
                 }
             )
         else:
-            if not self.brake[k]:
+            if not self.brake[k] or self.fault is not None:
                 return
             self.brake[k] = False
             self.events.append(
@@ -1448,6 +1534,11 @@ def _simulate_pendulum(
     th0 = float(np.atleast_1d(theta0)[0]) if theta0 is not None else 0.0
     if not 0.0 <= th0 <= math.pi:
         raise RangeError(f"theta0 = {th0!r} rad is outside [0, pi]")
+    if not (t_final > 0 and math.isfinite(t_final)):
+        raise RangeError(f"t_final = {t_final!r} s must be > 0")
+    if not (dt > 0 and DT_RANGE[0] <= dt <= DT_RANGE[1]):
+        raise RangeError(f"dt = {dt!r} s must be in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s")
+    _check_ticks(t_final, dt)
     n = int(math.ceil(t_final / dt - 1e-9))
     names = ("phi", "theta")
     rng = np.random.default_rng(e.seed)
@@ -1462,6 +1553,7 @@ def _simulate_pendulum(
     events: list[dict] = []
     prev = None
     vest = np.zeros(2)
+    fault = None  # (time, tilt then) once the controller has failed
 
     def quant(x, r):
         return round(x / r) * r if r else x
@@ -1488,11 +1580,37 @@ def _simulate_pendulum(
             vest += alpha_f * (raw - vest)
             dqm = vest.copy()
         prev = qm
-        if kind == "controller":
-            out = driver(t, Measurement(t, qm, dqm, names, ("phi",), () if locked else ("theta",)))
-            phi_hold = float(np.atleast_1d(out[0] if isinstance(out, tuple) else out)[0])
-            if not math.isfinite(phi_hold):
-                raise RangeError(f"the controller returned phi = {phi_hold} at t = {t} s")
+        if kind == "controller" and fault is None:
+            reason = None
+            try:
+                out = driver(
+                    t, Measurement(t, qm, dqm, names, ("phi",), () if locked else ("theta",))
+                )
+                cmd = float(np.atleast_1d(out[0] if isinstance(out, tuple) else out)[0])
+                if not math.isfinite(cmd):
+                    reason = f"the controller returned phi = {cmd}"
+            except PinSnakeError as exc:
+                reason = f"the controller failed: {exc}"
+            if reason is None:
+                phi_hold = cmd
+            else:  # the safe state: lock the link, level the tilt
+                fault = (t, phi_hold)
+                if not locked:
+                    events.append(
+                        {
+                            "t": t,
+                            "kind": "brake_engage",
+                            "joint": "theta",
+                            "cause": "fault",
+                            "angle": th,
+                            "energy_lost": 0.5 * (pend.inertia or 0.0) * dth * dth,
+                        }
+                    )
+                locked, dth = True, 0.0
+                events.append({"t": t, "kind": "fault", "reason": reason})
+        if fault is not None:
+            s_ = min(max((t - fault[0]) / _Run.SAFE_RAMP, 0.0), 1.0)
+            phi_hold = fault[1] * (1.0 - s_ * s_ * s_ * (10 + s_ * (-15 + 6 * s_)))
         phi_now = phi_of(t, phi_hold)
         rec[k] = (t, phi_now, th, dth, 0.0, float(locked))
         if k == n:
@@ -1637,14 +1755,35 @@ def simulate(
             of the free joints, or a dict).
         effects: unmodelled effects; default ``Effects()`` for arms, ideal for the pendulum.
         dt: control period [s]; lam: servo gain [1/s]; substeps: RK4 steps per period;
-        servo: ``"digital"`` or ``"ideal"`` (see :class:`Simulator`).
+        servo: ``"digital"`` or ``"ideal"`` (see :class:`Simulator`).  On the pendulum the
+            tilt is a pseudo-input: ``servo``, ``lam``, ``brake_events``, ``free`` and
+            ``locked`` do not apply and are refused.  A driver with a ``reset()`` method (a
+            controller) is reset first, so a controller reused for another run starts fresh.
         lock_at_rest: engage each free joint's brake when its velocity crosses zero after
             ``lock_after`` seconds (the lock of 4.1.4).
         brake_events: further scheduled or conditional brake events.
         target: target angle(s) of the free joint(s) [rad]; ``result.phases`` then holds the
             move with its final error.
     """
+    if callable(getattr(driver, "reset", None)):
+        driver.reset()  # a controller reused for another run starts fresh
     if isinstance(model, ModulatedPendulum):
+        unused = [
+            name
+            for name, given in (
+                ("servo", servo != "digital"),
+                ("lam", lam != 100.0),
+                ("brake_events", bool(brake_events)),
+                ("free", free is not None),
+                ("locked", bool(locked)),
+            )
+            if given
+        ]
+        if unused:
+            raise RangeError(
+                f"simulate() on the modulated pendulum has no servo, brakes or joints to name: "
+                f"{', '.join(unused)} would be ignored (the tilt is a pseudo-input)"
+            )
         res = _simulate_pendulum(
             model,
             driver,

@@ -85,6 +85,9 @@ class RampHoldTilt(TiltTrajectory):
     n_tilt: int = 1
 
     def __post_init__(self) -> None:
+        for name in ("phi0", "gamma"):
+            if not math.isfinite(getattr(self, name)):
+                raise RangeError(f"{name} = {getattr(self, name)!r} rad must be finite")
         if not (self.ramp > 0 and math.isfinite(self.ramp)):
             raise RangeError(f"ramp = {self.ramp!r} s must be > 0")
         if not (self.hold >= 0 and math.isfinite(self.hold)):

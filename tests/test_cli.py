@@ -7,6 +7,7 @@ import math
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -365,3 +366,35 @@ def test_simulate_release_after_tilts_with_the_brake_on(capsys):
         == 2
     )
     assert "--release-after needs an arm" in capsys.readouterr().err
+
+
+def test_generate_writes_a_valid_arm_and_refuses_bad_specs(tmp_path, capsys):
+    spec = json.loads((Path(__file__).resolve().parents[1] / "urdf" / "hexapod4.json").read_text())
+    spec["name"] = "my_arm"
+    good = tmp_path / "my_arm.json"
+    good.write_text(json.dumps(spec))
+    out = tmp_path / "out"
+    assert main(["generate", "--spec", str(good), "--out", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["porthole_fit"] <= 1 and d["reach_m"] > 0.5
+    import pin_snake as ps
+
+    assert ps.load(out / "my_arm.urdf").name == "my_arm"
+    # nothing is overwritten unasked
+    assert main(["generate", "--spec", str(good), "--out", str(out)]) == 2
+    assert "--force replaces them" in capsys.readouterr().err
+    bad = dict(spec, name="../../evil")
+    (tmp_path / "bad.json").write_text(json.dumps(bad))
+    cases = {
+        str(tmp_path / "bad.json"): "must be a plain identifier",
+        str(tmp_path / "missing.json"): "cannot read the spec",
+        str(tmp_path / "broken.json"): "is not JSON",
+        str(tmp_path / "partial.json"): "lacks the field 'channels'",
+    }
+    (tmp_path / "broken.json").write_text("{")
+    (tmp_path / "partial.json").write_text('{"name": "x"}')
+    for path, expected in cases.items():
+        assert main(["generate", "--spec", path, "--out", str(tmp_path / "o2")]) == 2
+        err = capsys.readouterr().err
+        assert expected in err and err.count("\n") == 1, err
+    assert not (tmp_path / "o2").exists() and not list(tmp_path.parent.glob("evil*"))

@@ -322,16 +322,19 @@ def oc_plans(sub30):
 
 
 def test_optimal_control_converges_and_lands(sub30, oc_plans):
-    """Fig. 4-1's setup (20 -> 50 deg): both costs converge; the J0 plan, replayed on the
-    nominal arm, lands within 0.1 deg."""
-    p = oc_plans["ddphi"]
-    assert p.success, p.message
-    assert abs(p.residual[0]) < 1e-9 and abs(p.residual[1]) < 1e-9
-    res = ps.simulate(
-        sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal(), servo="ideal"
-    )
-    assert abs(res.joint("joint2")[-1] - math.radians(50)) < math.radians(0.1)
-    assert oc_plans["torque"].success, oc_plans["torque"].message
+    """Fig. 4-1's setup (20 -> 50 deg): both costs converge and are certified; the residual is
+    the independent replay's landing error (solve_bvp's own solution meets the boundary
+    conditions by construction), within the plan's tolerance; the simulator agrees."""
+    for cost, p in oc_plans.items():
+        assert p.success, (cost, p.message)
+        assert "certified" in p.message
+        np.testing.assert_array_equal(p.residual, p.landing_error)
+        assert abs(p.residual[0]) <= p.tolerance[0] and abs(p.residual[1]) <= p.tolerance[1]
+        assert 0 < np.max(np.abs(p.residual))  # a replay, not the collocation's own end
+        res = ps.simulate(
+            sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal(), servo="ideal"
+        )
+        assert abs(res.joint("joint2")[-1] - math.radians(50)) < math.radians(0.01)
 
 
 def test_optimal_control_cost_comparison_of_fig_4_1(oc_plans):

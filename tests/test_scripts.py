@@ -132,7 +132,7 @@ def test_convergence_map_script(tmp_path):
     assert 0.3 < res["exact_solved_fraction"] < 1.0
     assert 0.3 < res["pendulum_solved_fraction"] < 1.0
     assert 0.3 < res["sinusoid_exact_solved_fraction"] < 1.0
-    assert 0.3 < res["optimal_exact_solved_fraction"] <= 1.0
+    assert 0.0 < res["optimal_exact_solved_fraction"] <= 1.0  # J0 dips below the fold stops
 
 
 def test_planners_ch4_script(tmp_path):

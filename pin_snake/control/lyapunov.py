@@ -180,7 +180,17 @@ class LyapunovController:
         return float(r), float(dr)
 
     def tilt(self, t: float, theta_i: float, dtheta_i: float) -> tuple[float, float, bool]:
-        """(phi_d, psi, bound active) for the joint reading and velocity at t."""
+        """(phi_d, psi, bound active) for the joint reading and velocity at t.
+
+        Raises:
+            RangeError: a non-finite time, angle or rate (no command is made of it; in the
+                simulator this puts the arm in its safe state).
+        """
+        for name, v in (("t", t), ("theta", theta_i), ("theta_dot", dtheta_i)):
+            if not math.isfinite(v):
+                raise RangeError(
+                    f"LyapunovController: {name} = {v!r} is not finite; no tilt is commanded"
+                )
         if self._theta0 is None:
             self._theta0 = float(theta_i)
         ref, dref = self.reference(t)

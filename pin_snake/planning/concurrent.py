@@ -23,7 +23,8 @@ from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
-from .plan import Plan, PlanningError, finish_plan
+from .certify import LANDING_TOL, check_tolerance, replay_double, verdict
+from .plan import Plan, PlanningError, finish_plan, tilt_bound_message
 from .sigmoid import _broyden, _grid
 
 __all__ = ["XYSigmoidTilt", "plan_concurrent"]
@@ -247,6 +248,9 @@ def plan_concurrent(
     eta=(1 / 3, 2 / 3),
     friction: float = 0.0,
     continuation: bool = True,
+    landing_tol=LANDING_TOL,
+    _certify: bool = True,
+    _refine: int = 0,
 ) -> Plan:
     """Concurrent plan (4.2.1) taking (theta2, theta3) from ``q0`` to ``qf`` at rest in tf.
 
@@ -265,6 +269,12 @@ def plan_concurrent(
             guess is good, and carry that solution back to the true start in 8 steps, each
             seeding the next.  This finds the plans of moves that start next to the singular
             set (3.41), such as Fig. 4-9's from the fold.
+        landing_tol: (angle [rad], velocity [rad/s]) within which both links must land in the
+            independent replay (:mod:`pin_snake.planning.certify`; default 0.01 deg, 0.01
+            deg/s); a miss solves again on a 4x and a 16x finer grid, then fails (status 3).
+
+    ``success`` means certified: converged, inside the joint ranges and every tilt bound (the
+    tilt joints' limits, ``max_tilt``), and landed in the replay.
     """
     if continuation and x0 is None:
         t_all = time.perf_counter()
@@ -272,6 +282,7 @@ def plan_concurrent(
             max_tilt=max_tilt,
             n_steps=n_steps,
             tol=tol,
+            landing_tol=landing_tol,
             dq0=dq0,
             start=start,
             eta=eta,
@@ -284,13 +295,21 @@ def plan_concurrent(
         a0, b0 = np.asarray(q0, float), np.asarray(qf, float)
         for frac in (0.25, 0.5):
             qs = a0 + frac * (b0 - a0)
-            p = plan_concurrent(model, qs, qf, tf, continuation=False, **kw)
+            p = plan_concurrent(model, qs, qf, tf, continuation=False, _certify=False, **kw)
             for s in np.linspace(0.0, 1.0, 9)[1:]:
                 if p.status == 1:
                     break
                 x = [p.params[k] for k in keys]
+                last = s == 1.0  # the true start: certified
                 p = plan_concurrent(
-                    model, qs + s * (a0 - qs), qf, tf, continuation=False, x0=x, **kw
+                    model,
+                    qs + s * (a0 - qs),
+                    qf,
+                    tf,
+                    continuation=False,
+                    x0=x,
+                    _certify=last,
+                    **kw,
                 )
             if p.status != 1:
                 p.params["continuation_from"] = frac
@@ -368,7 +387,7 @@ def plan_concurrent(
         from scipy.optimize import root
 
         sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
-        x, msg = sol.x, sol.message.strip()
+        x, msg = sol.x, " ".join(sol.message.split())
     if "p" in last and np.array_equal(last["p"], x):
         qs, dqs = last["qs"], last["dqs"]
     else:
@@ -391,14 +410,46 @@ def plan_concurrent(
                 "would change the motion)"
             ),
         )
-    elif max_tilt is not None and traj.max_abs() > max_tilt:
-        status, message = (
-            2,
-            (
-                f"max tilt {math.degrees(traj.max_abs()):.4g} deg exceeds the bound "
-                f"{math.degrees(max_tilt):.4g} deg"
-            ),
-        )
+    else:
+        limit = None
+        if sub is not None:
+            limit = min(min(abs(x) for x in sub.arm.limits(j)) for j in sub.tilt_joints)
+        broken = tilt_bound_message(traj, max_tilt, limit)
+        if broken is not None:
+            status, message = broken
+    landing_tol = check_tolerance(landing_tol)
+    rep, replay_time = None, 0.0
+    if status == 0 and not _certify:  # an internal seed: converged, never a success
+        status, message = 4, message + "; not certified (no replay)"
+    elif status == 0:
+        rep = replay_double(plant, traj, q0, dq0, probe.tf, qf)
+        replay_time = rep.seconds
+        ok, text = verdict(rep, landing_tol)
+        if ok:
+            message += f" on {n} RK4 steps; certified: {text}"
+        elif _refine < 2:  # the grid was too coarse for this move: a finer one from here
+            finer = plan_concurrent(
+                model,
+                q0,
+                qf,
+                tf,
+                max_tilt=max_tilt,
+                n_steps=4 * n,
+                tol=tol,
+                strict=strict,
+                x0=x,
+                dq0=dq0,
+                start=start,
+                eta=eta,
+                friction=friction,
+                continuation=False,
+                landing_tol=landing_tol,
+                _refine=_refine + 1,
+            )
+            finer.replay_time += replay_time
+            return finer
+        else:
+            status, message = 3, f"converged on {n} RK4 steps, but its {text}"
     small_err = 0.0
     if sub is not None:
         for t in np.linspace(0.0, probe.tf, 41):
@@ -427,8 +478,8 @@ def plan_concurrent(
         "patched": start is not None,
         "friction": float(friction),
     }
-    return finish_plan(
-        strict=strict,
+    plan = finish_plan(
+        strict=False,
         t_start=t_start,
         trajectory=traj,
         params=params,
@@ -441,3 +492,11 @@ def plan_concurrent(
         dtheta=dqs,
         model=plant.describe,
     )
+    plan.tolerance = landing_tol
+    plan.replay_time = replay_time
+    plan.solve_time -= replay_time
+    if rep is not None:
+        plan.landing_error = np.r_[rep.error, rep.velocity]
+    if strict and not plan.success:
+        raise PlanningError(plan.message)
+    return plan

@@ -28,7 +28,9 @@ from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import TiltTrajectory
-from .plan import Plan, finish_plan
+from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
+from .plan import Plan, PlanningError, finish_plan, tilt_bound_message
+from .plants import planning_plant
 from .sigmoid import plan_sigmoid
 
 __all__ = ["plan_optimal", "BVPTilt"]
@@ -203,6 +205,7 @@ def plan_optimal(
     max_tilt: float | None = None,
     strict: bool = False,
     gamma: float | None = None,
+    landing_tol=LANDING_TOL,
 ) -> Plan:
     """Optimal tilt (4.1.1) taking the free link from theta0 to thetaf at rest in tf.
 
@@ -216,7 +219,17 @@ def plan_optimal(
         nodes: initial mesh of solve_bvp; tol: its tolerance (1e-4 lands Fig. 4-1's move
             within 0.001 deg on the nominal arm; 1e-6 costs five times as long); max_nodes: its
             mesh limit.
+        landing_tol: (angle [rad], velocity [rad/s]) within which the plan must land in the
+            independent replay (:mod:`pin_snake.planning.certify`; default 0.01 deg, 0.01
+            deg/s); a miss solves again from the solution with ``tol`` / 100, twice, then
+            fails with status 3.
+
+    ``success`` means certified: solve_bvp converged, the path stays in the joint range and
+    the tilt within every bound (the tilt joint's limit, ``max_tilt``), and the plan lands in
+    an independent replay.  The residual is the replay's landing error (the collocation
+    solution meets its boundary conditions by construction).
     """
+    landing_tol = check_tolerance(landing_tol)
     t_start = time.perf_counter()
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
         if not 0.0 <= float(x) <= math.pi:
@@ -241,9 +254,9 @@ def plan_optimal(
         )
     pendulum = isinstance(sub, ModulatedPendulum)
     t = np.linspace(0.0, tf, nodes)
-    guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction, gamma=gamma)
+    guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction, gamma=gamma, _certify=False)
     y = np.zeros((8, nodes))
-    if guess.success:
+    if guess.status in (0, 4):  # converged on its grid (a guess needs no certificate)
         tr = guess.trajectory
         u = np.array([1.0]) if pendulum else sub.tilt_direction(gamma)
         y[0] = [float(np.asarray(tr.phi(x)) @ u) for x in t]
@@ -264,29 +277,54 @@ def plan_optimal(
     def bc(ya, yb):
         return np.array([ya[0], ya[1] - theta0, ya[2], ya[3], yb[0], yb[1] - thetaf, yb[2], yb[3]])
 
-    sol = solve_bvp(fun, bc, t, y, tol=tol, max_nodes=max_nodes)
-
     def ddphi_of(yy):
         return ocp.rhs(yy[:4], yy[4:])[2]
 
     direction = None if pendulum or sub.n_tilt == 1 else sub.tilt_direction(gamma)
-    traj = BVPTilt(sol, ddphi_of, tf, direction)
+    plant = planning_plant(sub, friction, gamma)
+    tilt_limit = getattr(plant, "tilt_limit", None)
     tt = np.linspace(0.0, tf, 201)
-    ys = sol.sol(tt)
-    res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
-    status = 0 if sol.status == 0 else 1
-    message = (
-        f"solve_bvp: {sol.message} ({sol.x.size} nodes, max rms residual "
-        f"{float(np.max(sol.rms_residuals)):.2e})"
-    )
-    if status == 0 and max_tilt is not None and traj.max_abs() > max_tilt:
-        status, message = (
-            2,
-            (
-                f"max |phi| = {math.degrees(traj.max_abs()):.4g} deg exceeds the "
-                f"bound {math.degrees(max_tilt):.4g} deg"
-            ),
+    replay_time = 0.0
+    rep = None
+    sol_tol, mesh, guess_y = tol, t, y
+    for refine in range(3):
+        sol = solve_bvp(fun, bc, mesh, guess_y, tol=sol_tol, max_nodes=max_nodes)
+        traj = BVPTilt(sol, ddphi_of, tf, direction)
+        ys = sol.sol(tt)
+        res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
+        if sol.status != 0:
+            status = 1
+            message = f"solve_bvp did not converge: {sol.message} ({sol.x.size} nodes)"
+            break
+        message = (
+            f"solve_bvp: {sol.message} ({sol.x.size} nodes, tol {sol_tol:g}, max rms "
+            f"residual {float(np.max(sol.rms_residuals)):.2e})"
         )
+        path = sol.sol(np.linspace(0.0, tf, 2001))[1]
+        if path.min() < -1e-9 or path.max() > math.pi + 1e-9:
+            ext = path.min() if path.min() < -1e-9 else path.max()
+            status, message = (
+                2,
+                (
+                    f"the planned path leaves the joint range [0, 180] deg: it reaches "
+                    f"{math.degrees(ext):.4g} deg (the arm's end stop would change the motion)"
+                ),
+            )
+            break
+        broken = tilt_bound_message(traj, max_tilt, tilt_limit)
+        if broken is not None:
+            status, message = broken
+            break
+        rep = replay_single(plant, traj, theta0, tf, thetaf)
+        replay_time += rep.seconds
+        res = np.r_[rep.error, rep.velocity]
+        ok, text = verdict(rep, landing_tol)
+        if ok:
+            status, message = 0, message + f"; certified: {text}"
+            break
+        status, message = 3, message + f"; but its {text}"
+        if refine < 2:  # tighten the collocation from this solution
+            sol_tol, mesh, guess_y = sol_tol / 100.0, sol.x, sol.y
     torques = np.array([ocp.rhs(ys[:4, k], ys[4:, k])[1] for k in range(tt.size)])
     params = {
         "cost": cost,
@@ -300,11 +338,11 @@ def plan_optimal(
         "theta_overshoot": max(
             0.0, float(np.max((ys[1] - thetaf) * math.copysign(1.0, thetaf - theta0)))
         ),
-        "sigmoid_guess": bool(guess.success),
+        "sigmoid_guess": bool(guess.status in (0, 4)),
         "gamma": float(gamma),
     }
-    return finish_plan(
-        strict=strict,
+    plan = finish_plan(
+        strict=False,
         t_start=t_start,
         trajectory=traj,
         params=params,
@@ -322,3 +360,11 @@ def plan_optimal(
         ),
         extra={"torque": torques},
     )
+    plan.tolerance = landing_tol
+    plan.replay_time = replay_time
+    plan.solve_time -= replay_time
+    if rep is not None:
+        plan.landing_error = np.r_[rep.error, rep.velocity]
+    if strict and not plan.success:
+        raise PlanningError(plan.message)
+    return plan

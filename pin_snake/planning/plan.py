@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import PinSnakeError
 
-__all__ = ["Plan", "PlanningError", "finish_plan"]
+__all__ = ["Plan", "PlanningError", "finish_plan", "tilt_bound_message"]
 
 
 class PlanningError(PinSnakeError, RuntimeError):
@@ -25,8 +25,11 @@ class Plan:
     Attributes:
         trajectory: the tilt trajectory.
         params: planner parameters (radians, seconds), e.g. ``phi_a``, ``phi_b``, ``eta1``.
-        success: the boundary value problem converged and every bound holds.
-        status: 0 converged; 1 did not converge; 2 a bound is broken.
+        success: certified: the boundary value problem converged, every bound holds, and an
+            independent replay lands within ``tolerance``.
+        status: 0 certified; 1 did not converge; 2 a bound is broken; 3 converged, but the
+            independent replay misses (or leaves the joint range); 4 converged on the
+            planner's grid and not replayed (the planners' internal seeds only).
         message: what happened.
         residual: boundary residuals (theta(tf) - theta_f [rad], theta_dot(tf) [rad/s]).
         solve_time: wall-clock time of the solve [s].
@@ -34,6 +37,9 @@ class Plan:
         t, theta, dtheta: the predicted motion of the free link on the planning model.
         model: a description of the planning model.
         extra: planner-specific series (e.g. the optimal torque), keyed by name.
+        tolerance: the landing tolerance (angle [rad], velocity [rad/s]) of the replay.
+        landing_error: the replay's q(tf) - target [rad] and dq(tf) [rad/s] (None: no replay).
+        replay_time: wall time of the replays [s] (``solve_time`` excludes it).
     """
 
     trajectory: object
@@ -49,6 +55,9 @@ class Plan:
     dtheta: np.ndarray = field(repr=False)
     model: str = ""
     extra: dict = field(default_factory=dict, repr=False)
+    tolerance: tuple = (math.radians(0.01), math.radians(0.01))
+    landing_error: np.ndarray | None = None
+    replay_time: float = 0.0
 
     @property
     def duration(self) -> float:
@@ -82,6 +91,11 @@ class Plan:
             "iterations": self.iterations,
             "residual": [float(x) for x in self.residual],
             "model": self.model,
+            "landing_tol_deg": [math.degrees(x) for x in self.tolerance],
+            "landing_error_deg": None
+            if self.landing_error is None
+            else [math.degrees(float(x)) for x in self.landing_error],
+            "replay_ms": 1e3 * self.replay_time,
         }
         for k, v in self.params.items():
             if k.startswith(("phi", "theta", "gamma")) and isinstance(v, float):
@@ -89,6 +103,26 @@ class Plan:
             else:
                 out[k] = v
         return out
+
+
+def tilt_bound_message(traj, max_tilt=None, joint_limit=None):
+    """(2, message) if the trajectory's tilt breaks ``max_tilt`` or the tilt joint's limit
+    (both [rad]; None: none), naming the bound, by how much and when; else None."""
+    bounds = sorted(
+        (b, name)
+        for b, name in ((max_tilt, "the bound"), (joint_limit, "the tilt joint's limit"))
+        if b is not None
+    )
+    if not bounds or traj.max_abs() <= bounds[0][0]:
+        return None
+    t = np.linspace(0.0, traj.duration, 2001)
+    mags = np.array([float(np.linalg.norm(np.atleast_1d(traj.phi(x)))) for x in t])
+    k = int(np.argmax(mags))
+    b, name = bounds[0]
+    return 2, (
+        f"max |phi| = {math.degrees(mags[k]):.4g} deg at t = {t[k]:.3g} s exceeds "
+        f"{name} {math.degrees(b):.4g} deg by {math.degrees(mags[k] - b):.3g} deg"
+    )
 
 
 def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:

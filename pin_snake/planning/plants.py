@@ -105,6 +105,8 @@ class ExactPlant:
         self.describe = f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)"
         #: the free joint's end stops [rad] (the shooting holds the link on them)
         self.stops = sub.arm.limits(sub.free_joints[0])
+        #: the tilt joints' range (URDF), +- [rad]: a plan's |phi| must stay inside it
+        self.tilt_limit = min(min(abs(x) for x in sub.arm.limits(j)) for j in sub.tilt_joints)
         self.default_steps = 60
 
     def accel(self, th, dth, phi, dphi, ddphi):

@@ -19,7 +19,8 @@ from scipy.optimize import root
 
 from ..errors import RangeError
 from ..trajectory import SigmoidTilt, SinusoidTilt
-from .plan import Plan, finish_plan
+from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
+from .plan import Plan, PlanningError, finish_plan, tilt_bound_message
 from .plants import planning_plant
 
 __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
@@ -233,14 +234,8 @@ def _broyden(fun, x, jac, tol, max_iter=12):
     return None, "Broyden did not converge"
 
 
-def _solve(
-    plant, traj_of, knots, theta0, thetaf, n_steps, tol, max_tilt, strict, params_of, x0=None
-):
-    t_start = time.perf_counter()
-    if n_steps is None:
-        n_steps = plant.default_steps
-    if int(n_steps) != n_steps or n_steps < 8:
-        raise RangeError(f"n_steps = {n_steps!r} must be an integer >= 8")
+def _attempt(plant, traj_of, knots, theta0, thetaf, n_steps, tol, x0):
+    """One shooting solve on an ``n_steps`` grid: (x, ths, dths, res, solver message, count)."""
     grid = _grid(knots, int(n_steps))
     table = _tabulate(traj_of, grid)
     scale = np.array([1.0, 1.0 / max(1.0, knots[-1])])
@@ -264,65 +259,153 @@ def _solve(
     )
     if x is None:  # fall back on MINPACK's hybrid method
         sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
-        x, solver_msg = sol.x, sol.message.strip()
+        x, solver_msg = sol.x, " ".join(sol.message.split())
     if "x" in last and np.array_equal(last["x"], x):
         ths, dths = last["ths"], last["dths"]
     else:
         count[0] += 1
         _, ths, dths = shoot(plant, x, grid, table, theta0, keep=True)
     res = np.array([ths[-1] - thetaf, dths[-1]])
-    traj = traj_of(x)
-    converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
-    status, message = (
-        0,
-        f"converged: |theta(tf) - theta_f| = {abs(res[0]):.2e} rad, "
-        f"|theta_dot(tf)| = {abs(res[1]):.2e} rad/s",
-    )
-    if not converged:
-        status, message = (
-            1,
-            (
-                f"did not converge ({solver_msg}): residual "
-                f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g})"
-            ),
+    return np.asarray(x, float), grid, ths, dths, res, solver_msg, count[0]
+
+
+def _bounds_message(plant, traj, ths, dths, max_tilt):
+    """The first broken bound of a converged plan, as (status, message), or None."""
+    speed = _strike_speed(plant, ths, dths)
+    if speed > STRIKE_SPEED:
+        return 2, (
+            f"the planned link strikes its end stop at {math.degrees(speed):.3g} deg/s "
+            f"(more than {math.degrees(STRIKE_SPEED):.3g} deg/s)"
         )
-    elif _strike_speed(plant, ths, dths) > STRIKE_SPEED:
-        status, message = (
-            2,
-            f"the planned link strikes its end stop at "
-            f"{math.degrees(_strike_speed(plant, ths, dths)):.3g} deg/s (more than "
-            f"{math.degrees(STRIKE_SPEED):.3g} deg/s)",
-        )
-    elif ths.min() < -1e-9 or ths.max() > math.pi + 1e-9:
+    if ths.min() < -1e-9 or ths.max() > math.pi + 1e-9:
         ext = ths.min() if ths.min() < -1e-9 else ths.max()
-        status, message = (
-            2,
+        return 2, (
             f"the planned path leaves the joint range [0, 180] deg: it reaches "
-            f"{math.degrees(ext):.4g} deg (the arm's end stop would change the "
-            "motion)",
+            f"{math.degrees(ext):.4g} deg (the arm's end stop would change the motion)"
         )
-    elif max_tilt is not None and traj.max_abs() > max_tilt:
+    return tilt_bound_message(traj, max_tilt, getattr(plant, "tilt_limit", None))
+
+
+#: how near a singular angle an end of a failed move is named in its message [rad]
+SINGULAR_NOTE = math.radians(3.0)
+
+
+def _singular_note(plant, theta0, thetaf, within=SINGULAR_NOTE) -> str:
+    """'; theta0 = .. deg is .. deg from the singular angle .. deg ...' when an end of the move
+    lies within ``within`` of a joint reading where gravity cannot move the link (3.29)."""
+    star = np.mod(-plant.offset + math.pi * np.arange(-1, 3), 2 * math.pi)
+    star = star[(star >= -1e-12) & (star <= math.pi + 1e-12)]
+    notes = []
+    for name, x in (("theta0", theta0), ("thetaf", thetaf)):
+        if star.size:
+            s = float(star[np.argmin(np.abs(star - x))])
+            if abs(x - s) <= within:
+                notes.append(
+                    f"{name} = {math.degrees(x):.4g} deg is {math.degrees(abs(x - s)):.3g} deg "
+                    f"from the singular angle {math.degrees(s):.4g} deg, where gravity has no "
+                    "torque on the link (3.29)"
+                )
+    return ("; " + "; ".join(notes)) if notes else ""
+
+
+def _solve(
+    plant,
+    traj_of,
+    knots,
+    theta0,
+    thetaf,
+    n_steps,
+    tol,
+    max_tilt,
+    strict,
+    params_of,
+    x0=None,
+    landing_tol=LANDING_TOL,
+    certify=True,
+):
+    t_start = time.perf_counter()
+    if n_steps is None:
+        n_steps = plant.default_steps
+    if not (isinstance(n_steps, (int, np.integer)) or float(n_steps).is_integer()) or not (
+        8 <= n_steps <= 100_000
+    ):
+        raise RangeError(f"n_steps = {n_steps!r} must be an integer in [8, 100000]")
+    if not (tol > 0 and math.isfinite(tol)):
+        raise RangeError(f"tol = {tol!r} must be finite and > 0")
+    landing_tol = check_tolerance(landing_tol)
+    n = int(n_steps)
+    iterations = 0
+    x, grid, ths, dths, res, solver_msg, k = _attempt(
+        plant, traj_of, knots, theta0, thetaf, n, tol, x0
+    )
+    iterations += k
+    rep = None
+    replay_time = 0.0
+    for refine in range(3):
+        traj = traj_of(x)
+        converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
+        if not converged:
+            status, message = (
+                1,
+                (
+                    f"did not converge ({solver_msg}): residual "
+                    f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g})"
+                ),
+            )
+            break
+        broken = _bounds_message(plant, traj, ths, dths, max_tilt)
+        if broken is not None:
+            status, message = broken
+            break
         status, message = (
-            2,
+            0,
             (
-                f"max |phi| = {math.degrees(traj.max_abs()):.4g} deg exceeds the "
-                f"bound {math.degrees(max_tilt):.4g} deg"
+                f"converged: |theta(tf) - theta_f| = {abs(res[0]):.2e} rad, "
+                f"|theta_dot(tf)| = {abs(res[1]):.2e} rad/s on {n} RK4 steps"
             ),
         )
-    return finish_plan(
-        strict=strict,
+        if not certify:  # an internal seed: converged on the grid, never a success
+            status, message = 4, message + "; not certified (no replay)"
+            break
+        rep = replay_single(plant, traj, theta0, knots[-1], thetaf)
+        replay_time += rep.seconds
+        ok, text = verdict(rep, landing_tol)
+        if ok:
+            message += f"; certified: {text}"
+            break
+        if refine == 2:
+            status, message = 3, f"converged on {n} RK4 steps, but its {text}"
+            break
+        # the grid was too coarse for this move: solve again on a finer one from here
+        n *= 4
+        x, grid, ths, dths, res, solver_msg, k = _attempt(
+            plant, traj_of, knots, theta0, thetaf, n, tol, x
+        )
+        iterations += k
+    if status == 1:
+        message += _singular_note(plant, theta0, thetaf)
+    plan = finish_plan(
+        strict=False,
         t_start=t_start,
-        trajectory=traj,
+        trajectory=traj_of(x),
         params=params_of(x),
         status=status,
         message=message,
         residual=res,
-        iterations=count[0],
+        iterations=iterations,
         t=grid,
         theta=ths,
         dtheta=dths,
         model=plant.describe,
     )
+    plan.tolerance = landing_tol
+    plan.replay_time = replay_time
+    plan.solve_time -= replay_time
+    if rep is not None:
+        plan.landing_error = np.r_[rep.error, rep.velocity]
+    if strict and not plan.success:
+        raise PlanningError(plan.message)
+    return plan
 
 
 def plan_sigmoid(
@@ -339,6 +422,8 @@ def plan_sigmoid(
     tol: float = 1e-9,
     strict: bool = False,
     x0=None,
+    landing_tol=LANDING_TOL,
+    _certify: bool = True,
 ) -> Plan:
     """The parameterized sigmoid plan (4.9) of 4.1.2 from theta0 to thetaf in tf seconds.
 
@@ -351,9 +436,16 @@ def plan_sigmoid(
         max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
         n_steps: RK4 steps of the shooting integration (default 40 on the pendulum, 60 on the
             exact model: the parameters then agree with 2000 steps to about 1e-5 deg).
-        tol: tolerance on both boundary residuals.
+        tol: tolerance on both boundary residuals of the shooting grid.
         strict: raise PlanningError instead of returning a failed plan.
         x0: initial (phi_a, phi_b) [rad] (default: the linear guess).
+        landing_tol: (angle [rad], velocity [rad/s]) within which the plan must land in the
+            independent replay (:mod:`pin_snake.planning.certify`) to succeed (default 0.01
+            deg, 0.01 deg/s); a miss solves again on a 4x and a 16x finer grid, then fails
+            with status 3.
+
+    ``success`` means certified: converged, inside the joint range and every tilt bound (the
+    tilt joint's limit from the URDF, ``max_tilt``), and landed in the replay.
     """
     plant = planning_plant(model, friction, gamma)
     th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
@@ -363,12 +455,15 @@ def plan_sigmoid(
     e1, e2 = probe.eta1, probe.eta2
     direction = plant.direction
     stops = getattr(plant, "stops", None)
-    if x0 is None and stops is not None and thf in stops and th0 not in stops:
+    at_stop = [stops is not None and min(abs(x - b) for b in stops) < 1e-9 for x in (th0, thf)]
+    if x0 is None and at_stop[1] and not at_stop[0]:
         # into an end stop the residuals vanish once the link is stopped there, so the linear
         # guess finds plans that strike it; the way in is the time reverse of the way out
         # (4.1.2: phi'(t) = phi(tf - t); exact without friction, a seed with it)
-        out = plan_sigmoid(plant, thf, th0, tf, (1.0 - e2, 1.0 - e1), n_steps=n_steps, tol=tol)
-        if out.success:
+        out = plan_sigmoid(
+            plant, thf, th0, tf, (1.0 - e2, 1.0 - e1), n_steps=n_steps, tol=tol, _certify=False
+        )
+        if out.status in (0, 4):
             x0 = (out.params["phi_b"], out.params["phi_a"])
 
     def traj_of(x):
@@ -388,7 +483,21 @@ def plan_sigmoid(
         }
 
     knots = [0.0, e1 * probe.tf, e2 * probe.tf, probe.tf]
-    return _solve(plant, traj_of, knots, th0, thf, n_steps, tol, max_tilt, strict, params_of, x0)
+    return _solve(
+        plant,
+        traj_of,
+        knots,
+        th0,
+        thf,
+        n_steps,
+        tol,
+        max_tilt,
+        strict,
+        params_of,
+        x0,
+        landing_tol,
+        _certify,
+    )
 
 
 def plan_sinusoid(
@@ -405,6 +514,8 @@ def plan_sinusoid(
     tol: float = 1e-9,
     strict: bool = False,
     x0=None,
+    landing_tol=LANDING_TOL,
+    _certify: bool = True,
 ) -> Plan:
     """The sin^3 plan of Remark 4.1.1, (4.10)-(4.11): phi_a sin^3 on [0, tf1], phi_b sin^3 on
     [tf1, tf2]; arguments as :func:`plan_sigmoid`."""
@@ -431,4 +542,18 @@ def plan_sinusoid(
         }
 
     knots = [0.0, probe.tf1, probe.tf2]
-    return _solve(plant, traj_of, knots, th0, thf, n_steps, tol, max_tilt, strict, params_of, x0)
+    return _solve(
+        plant,
+        traj_of,
+        knots,
+        th0,
+        thf,
+        n_steps,
+        tol,
+        max_tilt,
+        strict,
+        params_of,
+        x0,
+        landing_tol,
+        _certify,
+    )

@@ -1,0 +1,127 @@
+"""`success` means certified (DESIGN section 6, issue 12): every planner's success has passed an
+independent, error-controlled replay on its planning model, inside the joint range and every
+tilt bound.  The replays in this file are the tests' own (scipy DOP853 on the model's
+acceleration, or the simulator), not the planners'."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+import pin_snake as ps
+from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
+
+D = math.radians
+PEND = ps.ModulatedPendulum(A=32.8, alpha=D(86.78))
+
+
+@pytest.fixture(scope="module")
+def sub30():
+    return ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": D(30)})
+
+
+def _pendulum_landing(plan, th0, thf):
+    sol = solve_ivp(
+        lambda t, y: [y[1], PEND.acceleration(y[0], y[1], float(plan.phi(t)[0]))],
+        (0.0, plan.duration),
+        [th0, 0.0],
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-13,
+    )
+    return sol.y[0, -1] - thf, sol.y[1, -1]
+
+
+angles = st.floats(min_value=5.0, max_value=175.0)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(angles, angles, st.floats(min_value=1.0, max_value=8.0), st.booleans())
+def test_random_pendulum_successes_land(a, b, tf, sinusoid):
+    """Random moves through the sigmoid and sinusoid planners on the identified pendulum: each
+    success lands within its tolerance in the test's own replay (the old 20-step grid missed
+    by up to 16.6 deg on such moves)."""
+    th0, thf = D(a), D(b)
+    if sinusoid:
+        p = plan_sinusoid(PEND, th0, thf, tf / 2, tf)
+    else:
+        p = plan_sigmoid(PEND, th0, thf, tf)
+    assert p.status in (0, 1, 2, 3), p.message
+    if p.success:
+        e, v = _pendulum_landing(p, th0, thf)
+        # the plan's tolerance, plus the two replays' own error
+        assert abs(e) <= p.tolerance[0] + 1e-7 and abs(v) <= p.tolerance[1] + 1e-7, p.message
+        assert p.landing_error is not None and "certified" in p.message
+    else:
+        assert p.status != 0 and p.message
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(angles, angles)
+def test_random_exact_successes_land_in_the_simulator(sub30, a, b):
+    """Random moves on the exact fixed3: a success lands in the simulator (nominal arm, ideal
+    servo, its own event-located integration) within the plan's tolerance plus the simulator's
+    RK4 error at 1 kHz."""
+    th0, thf = D(a), D(b)
+    p = plan_sigmoid(sub30, th0, thf, 4.0)
+    if not p.success:
+        assert p.status in (1, 2, 3) and p.message
+        return
+    res = ps.simulate(sub30, p, 4.0, theta0=th0, effects=ps.Effects.ideal(), servo="ideal")
+    assert abs(res.joint("joint2")[-1] - thf) < p.tolerance[0] + D(1e-3), p.message
+
+
+def test_a_miss_in_the_replay_fails_with_both_numbers(sub30):
+    """A tolerance no replay can meet: the plan converges on its grid, refines twice, and
+    fails with status 3 and a message that gives the landing error and velocity."""
+    p = plan_sigmoid(PEND, D(20), D(50), 4.0, landing_tol=(1e-14, 1e-14))
+    assert not p.success and p.status == 3
+    assert "lands" in p.message and "deg/s off" in p.message and "tolerance" in p.message
+    assert p.landing_error is not None and np.all(np.isfinite(p.landing_error))
+    with pytest.raises(ps.RangeError, match="landing_tol angle"):
+        plan_sigmoid(PEND, D(20), D(50), 4.0, landing_tol=(0.0, 1e-3))
+    with pytest.raises(ps.RangeError, match="landing_tol"):
+        plan_sigmoid(PEND, D(20), D(50), 4.0, landing_tol=5)
+
+
+def test_coarse_grid_is_refined_until_the_replay_lands(sub30):
+    """The default 20 RK4 steps are too few for this move (next to the singular angle): the
+    planner solves again on a finer grid from its solution and succeeds only once the replay
+    lands."""
+    th0, thf = D(136.8), D(94.5)
+    coarse = plan_sigmoid(PEND, th0, thf, 2.04, _certify=False)
+    e0, _ = _pendulum_landing(coarse, th0, thf)
+    assert abs(e0) > coarse.tolerance[0]  # the 20-step solution misses
+    p = plan_sigmoid(PEND, th0, thf, 2.04)
+    assert p.success and "on 80 RK4 steps" in p.message, p.message
+    e, v = _pendulum_landing(p, th0, thf)
+    assert abs(e) <= p.tolerance[0] + 1e-7 and abs(v) <= p.tolerance[1] + 1e-7
+
+
+def test_the_tilt_joints_limit_is_a_bound(sub30):
+    """A move that needs more than the URDF's +-15 deg of tilt fails and says which bound,
+    by how much and when; the pendulum has no joint limit, only max_tilt."""
+    p = plan_sigmoid(sub30, D(42.8), D(84.7), 1.91)
+    assert not p.success and p.status == 2, p.message
+    assert "exceeds the tilt joint's limit 15 deg by" in p.message and "at t =" in p.message
+    q = plan_sigmoid(PEND, D(20), D(50), 4.0, max_tilt=D(0.5))
+    assert q.status == 2 and "exceeds the bound 0.5 deg by" in q.message
+
+
+def test_optimal_control_checks_the_joint_range(sub30):
+    """From the fold the J0 path dips below the stop (the BVP does not model it): it fails
+    and says where, instead of succeeding with theta2 < 0."""
+    p = plan_optimal(sub30, 0.0, D(60), 4.0)
+    assert not p.success and p.status == 2
+    assert "leaves the joint range" in p.message
+
+
+def test_a_move_at_the_singular_angle_names_it():
+    p = plan_sigmoid(PEND, D(93.22), D(150), 4.0)
+    assert not p.success
+    assert "from the singular angle 93.22 deg" in p.message and "\n" not in p.message
