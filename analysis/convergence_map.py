@@ -5,8 +5,9 @@ sinusoid (Remark 4.1.1, tf1 = 2 s) on the modulated pendulum and on the exact su
 optimal control (4.1.1, J0) on the exact subsystem (a coarser grid: each solve takes 0.1-1 s).
 A cell counts as solved if the plan succeeded, i.e. is certified: converged, stays in the joint
 range, keeps max |phi| under the bound (default 5 deg) and the tilt joint's limit, and lands
-within 0.01 deg in an independent DOP853 replay (``pin_snake.planning.certify``).  The arbitrary-axis plan (4.1.4) has a closed form and the
-concurrent plan a four-dimensional domain; they are not mapped here.  Writes
+within 0.01 deg in an independent DOP853 replay (``pin_snake.planning.certify``).  The
+arbitrary-axis plan (4.1.4) has a closed form and the concurrent plan a four-dimensional
+domain; they are not mapped here.  Writes
 convergence-map.png and prints the solved fractions.
 
     python analysis/convergence_map.py [--quick] [--out DIR] [--max-tilt DEG]
