@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -30,7 +31,7 @@ import numpy as np
 from . import __version__  # noqa: F401 (re-exported for --version)
 from .analysis.controllability import concurrent_singular_set, singular_free_angles
 from .dynamics import modulating_report
-from .errors import PinSnakeError, RangeError
+from .errors import DataError, PinSnakeError, RangeError
 from .model import DEFAULT_MODEL, EMBEDDED_MODELS, load
 from .simulate import BrakeEvent, Effects, simulate
 from .trajectory import RampHoldTilt
@@ -260,6 +261,8 @@ def cmd_simulate(args) -> int:
             limit = min(
                 math.degrees(min(abs(x) for x in model.arm.limits(j))) for j in model.tilt_joints
             )
+        if not math.isfinite(args.tilt):
+            raise RangeError(f"--tilt {args.tilt} deg must be finite")
         if not abs(args.tilt) <= limit:
             raise RangeError(
                 f"--tilt {args.tilt:g} deg is beyond the tilt joint's limit +-{limit:.4g} deg"
@@ -544,7 +547,35 @@ def _wingbox(args):
     )
 
 
+def _check_writable(path: Path, flag: str) -> None:
+    """A one-line DataError if ``path`` cannot be written (checked before any work)."""
+    if path.is_dir():
+        raise DataError(f"{flag} {path} is a folder; give a file name")
+    parent = path.parent if str(path.parent) else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        probe = parent / f".pin-snake-write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise DataError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from exc
+
+
+def _check_out_dir(path: Path, flag: str = "--out") -> None:
+    if path.exists() and not path.is_dir():
+        raise DataError(f"{flag} {path} exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".pin-snake-write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise DataError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from exc
+
+
 def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
+    import tempfile
+
     from .visualize import (
         configuration_at,
         export_html,
@@ -556,9 +587,28 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
 
     out: dict = {"model": arm.name}
     box = _wingbox(args)
-    html = args.html or (None if (args.open and not args.png) else default_html)
+    if not (0 < args.fps <= 240):
+        raise RangeError(f"--fps {args.fps:g} must be in (0, 240] frames per second")
+    for flag in ("html", "png"):
+        target = getattr(args, flag)
+        if target is not None:
+            _check_writable(Path(target), f"--{flag}")
+    scratch = None
+    if args.html:
+        html = args.html
+    elif args.png:  # the snapshot's page is a scratch file: nothing is written unasked
+        scratch = tempfile.TemporaryDirectory()
+        html = str(Path(scratch.name) / "scene.html")
+    elif args.open:
+        html = None
+    else:
+        html = default_html
+        if Path(html).exists():
+            raise DataError(f"{html} exists; name the page with --html OUT.html to replace it")
     if html:
-        out.update(export_html(html, arm, result, q, wingbox=box, fps=args.fps))
+        rep = export_html(html, arm, result, q, wingbox=box, fps=args.fps)
+        if scratch is None:
+            out.update(rep)
     if args.png:
         if html and find_browser():
             at = args.at if args.at is not None else (float(result.t[-1]) if result else 0.5)
@@ -568,6 +618,8 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
             qq = q if result is None else configuration_at(arm, result, len(result.t) - 1)
             out["png"] = str(snapshot_matplotlib(args.png, arm, qq, box))
             out["png_renderer"] = "matplotlib"
+    if scratch is not None:
+        scratch.cleanup()
     if args.open:
         vis, rep = live(arm, result, q, wingbox=box, fps=args.fps)
         out["url"] = rep["url"]
@@ -637,6 +689,10 @@ def cmd_demo(args) -> int:
     def say(msg):
         print(msg, file=sys.stderr, flush=True)
 
+    _check_out_dir(Path(args.out))  # before the run, not after it
+    if not (0 < args.fps <= 240):
+        raise RangeError(f"--fps {args.fps:g} must be in (0, 240] frames per second")
+    load(args.model)  # a bad model fails now, not after the run
     res = run_demo(args.model, quick=args.quick, progress=say)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -739,6 +795,9 @@ def cmd_reproduce(args) -> int:
     analysis = (
         Path(args.analysis) if args.analysis else Path(__file__).resolve().parents[1] / ("analysis")
     )
+    _check_out_dir(Path(args.out))
+    if args.readme is not None:
+        _check_writable(Path(args.readme), "--readme")
     print(f"running the analysis scripts from {analysis} ...", file=sys.stderr, flush=True)
     rep = run_reproduce(
         analysis,

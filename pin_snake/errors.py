@@ -11,6 +11,7 @@ __all__ = [
     "JointNameError",
     "RangeError",
     "GeometryError",
+    "DataError",
 ]
 
 
@@ -35,3 +36,7 @@ class RangeError(PinSnakeError, ValueError):
 
 class GeometryError(PinSnakeError, ValueError):
     """An arm specification whose parts do not fit (channels that do not nest, ...)."""
+
+
+class DataError(PinSnakeError, ValueError):
+    """A file that cannot be read as what it should be (a result, an output folder)."""

@@ -361,6 +361,10 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
         text = path.read_text()
     except OSError as exc:
         raise ModelError(f"cannot read URDF {path}: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ModelError(
+            f"URDF {path} is not a text file ({exc.reason} at byte {exc.start})"
+        ) from exc
     model, visual, collision = _parse(text, str(path))
     _check_inertias(model, visual, str(path))
     names = tuple(model.names[1:])

@@ -57,7 +57,7 @@ import pinocchio as pin
 from scipy.optimize import brentq
 
 from .approximate import ModulatedPendulum
-from .errors import JointNameError, PinSnakeError, RangeError
+from .errors import DataError, JointNameError, PinSnakeError, RangeError
 from .model import Arm, Subsystem
 
 __all__ = [
@@ -416,7 +416,29 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
-        with np.load(Path(path), allow_pickle=False) as z:
+        """A result saved by :meth:`save`; any other file raises :class:`DataError`."""
+        path = Path(path)
+        try:
+            return cls._load(path)
+        except OSError as exc:
+            raise DataError(f"cannot read the result {path}: {exc.strerror or exc}") from exc
+        except (ValueError, KeyError, TypeError, EOFError) as exc:
+            what = type(exc).__name__
+            detail = " ".join(str(exc).split()) or what
+            raise DataError(
+                f"{path} is not a pin_snake result (.npz written by SimulationResult.save): "
+                f"{detail}"
+            ) from exc
+
+    @classmethod
+    def _load(cls, path: Path) -> SimulationResult:
+        import zipfile
+
+        try:
+            z = np.load(path, allow_pickle=False)
+        except zipfile.BadZipFile as exc:
+            raise ValueError(f"a truncated or corrupt archive ({exc})") from exc
+        with z:
             side = json.loads(str(z["side"]))
             return cls(
                 t=z["t"],
