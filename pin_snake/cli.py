@@ -547,30 +547,30 @@ def _wingbox(args):
     )
 
 
-def _check_writable(path: Path, flag: str) -> None:
-    """A one-line DataError if ``path`` cannot be written (checked before any work)."""
-    if path.is_dir():
-        raise DataError(f"{flag} {path} is a folder; give a file name")
-    parent = path.parent if str(path.parent) else Path(".")
+def _probe_folder(folder: Path, flag: str, named: Path) -> None:
+    """Make ``folder`` and write a scratch file in it, or a one-line DataError naming the
+    option and the path (checked before any work)."""
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        probe = parent / f".pin-snake-write-test-{os.getpid()}"
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".pin-snake-write-test-{os.getpid()}"
         probe.write_text("")
         probe.unlink()
     except OSError as exc:
-        raise DataError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from exc
+        raise DataError(f"{flag} {named}: cannot write there ({exc.strerror or exc})") from exc
+
+
+def _check_writable(path: Path, flag: str) -> None:
+    """A one-line DataError if the file ``path`` cannot be written."""
+    if path.is_dir():
+        raise DataError(f"{flag} {path} is a folder; give a file name")
+    _probe_folder(path.parent if str(path.parent) else Path("."), flag, path)
 
 
 def _check_out_dir(path: Path, flag: str = "--out") -> None:
+    """A one-line DataError if the folder ``path`` cannot be written."""
     if path.exists() and not path.is_dir():
         raise DataError(f"{flag} {path} exists and is not a folder")
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / f".pin-snake-write-test-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise DataError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from exc
+    _probe_folder(path, flag, path)
 
 
 def _visual_outputs(args, arm, result, q, default_html: str) -> dict:

@@ -24,7 +24,7 @@ from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
 from .certify import LANDING_TOL, check_tolerance, replay_double, verdict
-from .plan import Plan, PlanningError, finish_plan, tilt_bound_message
+from .plan import Plan, PlanningError, certified, finish_plan, tilt_bound_message
 from .sigmoid import _broyden, _grid
 
 __all__ = ["XYSigmoidTilt", "plan_concurrent"]
@@ -492,11 +492,4 @@ def plan_concurrent(
         dtheta=dqs,
         model=plant.describe,
     )
-    plan.tolerance = landing_tol
-    plan.replay_time = replay_time
-    plan.solve_time -= replay_time
-    if rep is not None:
-        plan.landing_error = np.r_[rep.error, rep.velocity]
-    if strict and not plan.success:
-        raise PlanningError(plan.message)
-    return plan
+    return certified(plan, rep, landing_tol, replay_time, strict)

@@ -29,7 +29,7 @@ from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import TiltTrajectory
 from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
-from .plan import Plan, PlanningError, finish_plan, tilt_bound_message
+from .plan import Plan, certified, finish_plan, tilt_bound_message
 from .plants import planning_plant
 from .sigmoid import plan_sigmoid
 
@@ -360,11 +360,4 @@ def plan_optimal(
         ),
         extra={"torque": torques},
     )
-    plan.tolerance = landing_tol
-    plan.replay_time = replay_time
-    plan.solve_time -= replay_time
-    if rep is not None:
-        plan.landing_error = np.r_[rep.error, rep.velocity]
-    if strict and not plan.success:
-        raise PlanningError(plan.message)
-    return plan
+    return certified(plan, rep, landing_tol, replay_time, strict)

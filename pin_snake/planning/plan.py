@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import PinSnakeError
 
-__all__ = ["Plan", "PlanningError", "finish_plan", "tilt_bound_message"]
+__all__ = ["Plan", "PlanningError", "certified", "finish_plan", "tilt_bound_message"]
 
 
 class PlanningError(PinSnakeError, RuntimeError):
@@ -123,6 +123,20 @@ def tilt_bound_message(traj, max_tilt=None, joint_limit=None):
         f"max |phi| = {math.degrees(mags[k]):.4g} deg at t = {t[k]:.3g} s exceeds "
         f"{name} {math.degrees(b):.4g} deg by {math.degrees(mags[k] - b):.3g} deg"
     )
+
+
+def certified(plan: Plan, replay, tolerance, replay_time: float, strict: bool) -> Plan:
+    """Attach the independent replay's certificate to ``plan`` (its landing error, the
+    tolerance, the replay's time, which ``solve_time`` then excludes) and, with ``strict``,
+    raise :class:`PlanningError` if the plan did not succeed."""
+    plan.tolerance = tolerance
+    plan.replay_time = replay_time
+    plan.solve_time -= replay_time
+    if replay is not None:
+        plan.landing_error = np.r_[replay.error, replay.velocity]
+    if strict and not plan.success:
+        raise PlanningError(plan.message)
+    return plan
 
 
 def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:

@@ -20,7 +20,7 @@ from scipy.optimize import root
 from ..errors import RangeError
 from ..trajectory import SigmoidTilt, SinusoidTilt
 from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
-from .plan import Plan, PlanningError, finish_plan, tilt_bound_message
+from .plan import Plan, certified, finish_plan, tilt_bound_message
 from .plants import planning_plant
 
 __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
@@ -398,14 +398,7 @@ def _solve(
         dtheta=dths,
         model=plant.describe,
     )
-    plan.tolerance = landing_tol
-    plan.replay_time = replay_time
-    plan.solve_time -= replay_time
-    if rep is not None:
-        plan.landing_error = np.r_[rep.error, rep.velocity]
-    if strict and not plan.success:
-        raise PlanningError(plan.message)
-    return plan
+    return certified(plan, rep, landing_tol, replay_time, strict)
 
 
 def plan_sigmoid(
