@@ -173,6 +173,10 @@ def deploy_axis(
     """
     if fine not in ("feedback", "none"):
         raise RangeError(f"fine = {fine!r}: 'feedback' or 'none'")
+    if not (0.0 <= float(thetaf) <= math.pi):
+        raise RangeError(
+            f"thetaf = {thetaf!r} rad ({math.degrees(thetaf):.4g} deg) is outside [0, pi]"
+        )
     q = dict(q0 or {})
     plans, results, reached, errors = [], [], [], []
     sim = Simulator(arm, effects, dt=dt)

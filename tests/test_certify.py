@@ -125,3 +125,41 @@ def test_a_move_at_the_singular_angle_names_it():
     p = plan_sigmoid(PEND, D(93.22), D(150), 4.0)
     assert not p.success
     assert "from the singular angle 93.22 deg" in p.message and "\n" not in p.message
+
+
+def _j0(plan, n=4001):
+    t = np.linspace(0.0, plan.duration, n)
+    dd = np.array([float(np.linalg.norm(np.atleast_1d(plan.ddphi(x)))) for x in t])
+    return float(np.trapezoid(dd * dd, t))
+
+
+@pytest.mark.parametrize("model", ["pendulum", "exact"])
+def test_the_optimal_control_beats_the_sigmoid_on_its_own_cost(sub30, model):
+    """J0 = int phi''^2 of the optimal plan is below that of the certified sigmoid plan for the
+    same move, and a landing-preserving perturbation of the sigmoid's parameters does not
+    find a lower J0 than the optimum (a costate equation with a term dropped fails this)."""
+    m = PEND if model == "pendulum" else sub30
+    opt = plan_optimal(m, D(20), D(50), 4.0)
+    sig = plan_sigmoid(m, D(20), D(50), 4.0)
+    assert opt.success and sig.success, (opt.message, sig.message)
+    j_opt, j_sig = _j0(opt), _j0(sig)
+    assert j_opt < 0.9 * j_sig, (j_opt, j_sig)
+    for eta in ((0.25, 0.6), (0.4, 0.75), (0.3, 0.5)):
+        other = plan_sigmoid(m, D(20), D(50), 4.0, eta)
+        if other.success:
+            assert j_opt < _j0(other), eta
+
+
+def test_planner_arguments_are_checked(sub30):
+    with pytest.raises(ps.RangeError, match="friction = -0.2 N m s must be >= 0"):
+        plan_sigmoid(sub30, D(20), D(50), 4.0, friction=-0.2)
+    with pytest.raises(ps.RangeError, match="tol = "):
+        plan_sigmoid(PEND, D(20), D(50), 4.0, tol=math.nan)
+    with pytest.raises(ps.RangeError, match="n_steps"):
+        plan_sigmoid(PEND, D(20), D(50), 4.0, n_steps=math.nan)
+    with pytest.raises(ps.RangeError, match="gamma"):
+        plan_sigmoid(sub30, D(20), D(50), 4.0, gamma=math.nan)
+    from pin_snake.deploy import deploy_axis
+
+    with pytest.raises(ps.RangeError, match="outside"):
+        deploy_axis(ps.load("hexapod4"), "joint2", 4.0)

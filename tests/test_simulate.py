@@ -378,9 +378,9 @@ def test_sequence_deploys_and_contracts(hexapod4):
     ]
     res = simulate_sequence(hexapod4, moves, effects=IDEAL, names=["deploy 2", "deploy 3"])
     assert [p["name"] for p in res.phases] == ["deploy 2", "deploy 3"]
-    for p in res.phases:
-        # the constant-tilt rule neglects the inertial coupling of the ramps: a few degrees
-        assert abs(p["error"][0]) < math.radians(5), p
+    # the constant-tilt rule neglects the ramps' inertial coupling: 0.37 and 1.04 deg here
+    errs = [abs(p["error"][0]) for p in res.phases]
+    assert errs[0] < math.radians(0.6) and errs[1] < math.radians(1.5), np.degrees(errs)
     kinds = [e["kind"] for e in res.events if e["kind"].startswith("brake")]
     assert kinds.count("brake_release") == 2 and kinds.count("brake_engage") == 2
     p1 = res.t <= res.phases[0]["t_end"]
@@ -393,8 +393,18 @@ def test_sequence_deploys_and_contracts(hexapod4):
     assert back[0].target == 0.0
     q_dep = res.final_theta()
     res_c = simulate_sequence(hexapod4, back, q0=q_dep, effects=IDEAL)
+    # it ends on the fold's stop, so the error alone proves nothing: the time-reversed swing
+    # must also arrive there softly, losing little of the kinetic energy the move had
+    data = hexapod4.model.createData()
+    peak = max(
+        pin.computeKineticEnergy(hexapod4.model, data, q, v)
+        for q, v in zip(res.q, res.dq, strict=True)
+    )
+    stops = [e for e in res_c.events if e["kind"] == "end_stop"]
+    assert [e["joint"] for e in stops] == ["joint3", "joint2"]
+    assert all(e["energy_lost"] < 0.1 * peak for e in stops), (peak, stops)
     for p in res_c.phases:
-        assert abs(p["error"][0]) < math.radians(8), p
+        assert abs(p["error"][0]) < math.radians(0.01), p
 
 
 def test_result_files_round_trip(tmp_path, fixed3):

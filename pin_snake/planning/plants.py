@@ -128,6 +128,8 @@ class ExactPlant:
 
 def planning_plant(model, friction: float = 0.0, gamma: float | None = None):
     """The planning plant of a ModulatedPendulum or a one-free-joint Subsystem."""
+    if not (isinstance(friction, (int, float)) and math.isfinite(friction) and friction >= 0):
+        raise RangeError(f"friction = {friction!r} N m s must be >= 0 and finite")
     if isinstance(model, ModulatedPendulum):
         return PendulumPlant(model, friction, gamma)
     if isinstance(model, Subsystem):
