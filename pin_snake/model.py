@@ -156,12 +156,12 @@ def _check_axes(model: pin.Model, tilt, passive, source: str) -> None:
         j = model.getJointId(name)
         axis = _joint_axis(model, data, q, j)
         if name in tilt:
-            if abs(axis[2]) > 1e-9:
+            if abs(axis[2]) > 1e-6:
                 raise ModelError(
                     f"URDF {source}: tilt joint {name!r} turns about {axis.round(6).tolist()}; "
                     "a tilt axis must be horizontal"
                 )
-        elif abs(abs(axis[2]) - 1.0) > 1e-9:
+        elif abs(abs(axis[2]) - 1.0) > 1e-6:
             raise ModelError(
                 f"URDF {source}: joint {name!r} turns about {axis.round(6).tolist()}; the "
                 "azimuth and passive joints must turn about the link plane's normal (z)"

@@ -163,3 +163,37 @@ def test_planner_arguments_are_checked(sub30):
 
     with pytest.raises(ps.RangeError, match="outside"):
         deploy_axis(ps.load("hexapod4"), "joint2", 4.0)
+
+
+def test_a_replay_that_strikes_a_stop_is_not_certified(sub30):
+    """On a coarse grid the planner saw 0.06 deg/s before the link reached the fold's stop;
+    the replay (its stop located by an event) sees the strike at 5.4 deg/s and refuses it."""
+    p = plan_sigmoid(
+        sub30,
+        0.007266493207118656,
+        0.0,
+        6.609590603455106,
+        x0=(-0.06913929484177428, -0.0174492791847098),
+        n_steps=8,
+    )
+    assert not p.success, p.message
+    assert "strikes" in p.message
+
+
+def test_strict_concurrent_plans_raise_on_every_failure(sub30):
+    from pin_snake.planning import PlanningError, plan_concurrent
+
+    dp = ps.load("hexapod4").subsystem(free=["joint2", "joint3"]).double_pendulum()
+    with pytest.raises(PlanningError, match="exceeds the bound"):
+        plan_concurrent(
+            dp, np.radians([60, 60]), np.radians([100, 90]), 4.0, strict=True, max_tilt=D(0.01)
+        )
+    with pytest.raises(PlanningError, match="but its replay"):
+        plan_concurrent(
+            dp,
+            np.radians([60, 60]),
+            np.radians([100, 90]),
+            4.0,
+            strict=True,
+            landing_tol=(1e-14, 1e-14),
+        )

@@ -26,6 +26,8 @@ from ..errors import RangeError
 
 __all__ = ["LANDING_TOL", "Replay", "check_tolerance", "replay_single", "replay_double"]
 
+#: Speed [rad/s] above which a link reaching its end stop is a strike, not a landing.
+STRIKE_SPEED = 0.01
 #: Default landing tolerance of a plan: (angle [rad], velocity [rad/s]) = 0.01 deg, 0.01 deg/s.
 LANDING_TOL = (math.radians(0.01), math.radians(0.01))
 RTOL, ATOL = 1e-10, 1e-12
@@ -170,6 +172,11 @@ def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0:
             dqs.append(0.0)
         elif sol.status != 0:
             raise RangeError(f"the replay's integrator failed: {sol.message}")
+    if t < tf - 1e-9:
+        raise RangeError(
+            f"the replay switched between stop and free motion 1000 times and stopped at "
+            f"t = {t:.6g} s of {tf:g} s (a link chattering on its stop)"
+        )
     q = np.array(qs)[:, None]
     dq = np.array(dqs)[:, None]
     return Replay(
@@ -220,6 +227,12 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
 def verdict(rep: Replay, tol, joint_range=(0.0, math.pi)) -> tuple[bool, str]:
     """Whether the replay lands within ``tol`` inside the joint range, and one line saying so."""
     a, v = tol
+    if rep.strike > STRIKE_SPEED:
+        return False, (
+            f"replay (DOP853, rtol {RTOL:g}) strikes an end stop at "
+            f"{math.degrees(rep.strike):.3g} deg/s (more than "
+            f"{math.degrees(STRIKE_SPEED):.3g} deg/s)"
+        )
     err = float(np.max(np.abs(rep.error)))
     vel = float(np.max(np.abs(rep.velocity)))
     lo, hi = joint_range

@@ -290,6 +290,8 @@ def plan_concurrent(
         )
         direct = plan_concurrent(model, q0, qf, tf, continuation=False, **kw)
         if direct.status != 1:
+            if strict and not direct.success:
+                raise PlanningError(direct.message)
             return direct
         keys = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
         a0, b0 = np.asarray(q0, float), np.asarray(qf, float)

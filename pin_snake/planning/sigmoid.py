@@ -19,7 +19,7 @@ from scipy.optimize import root
 
 from ..errors import RangeError
 from ..trajectory import SigmoidTilt, SinusoidTilt
-from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
+from .certify import LANDING_TOL, STRIKE_SPEED, check_tolerance, replay_single, verdict
 from .plan import Plan, certified, finish_plan, tilt_bound_message
 from .plants import planning_plant
 
@@ -96,7 +96,10 @@ def shoot(plant, params, grid, table, theta0, keep=False):
             if am >= 0.0 and a1 >= 0.0:
                 dth = 0.0
             else:
+                stop = th
                 th, dth = _release(acc, th, f0, fm, f1, k1 * side, am, a1, h)
+                if (th - stop) * side > 0.0:  # pushed back onto the stop within the step
+                    th, dth = stop, 0.0
             t0 = t1
             if keep:
                 ths.append(th)
@@ -158,10 +161,6 @@ def _release(acc, th, f0, fm, f1, a0, am, a1, h):
         th + hr / 6.0 * (2 * v2 + 2 * v3 + v4),
         hr / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4),
     )
-
-
-#: Speed [rad/s] above which a planned link reaching its end stop is a strike, not a landing.
-STRIKE_SPEED = 0.01
 
 
 def _strike_speed(plant, ths, dths) -> float:
@@ -341,21 +340,23 @@ def _solve(
     iterations += k
     rep = None
     replay_time = 0.0
+    missed = ""  # what the replay of a coarser grid said, when a finer one is tried
     for refine in range(3):
         traj = traj_of(x)
+        rep = None
         converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
         if not converged:
             status, message = (
                 1,
                 (
                     f"did not converge ({solver_msg}): residual "
-                    f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g})"
+                    f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g}){missed}"
                 ),
             )
             break
         broken = _bounds_message(plant, traj, ths, dths, max_tilt)
         if broken is not None:
-            status, message = broken
+            status, message = broken[0], broken[1] + missed
             break
         status, message = (
             0,
@@ -377,6 +378,7 @@ def _solve(
             status, message = 3, f"converged on {n} RK4 steps, but its {text}"
             break
         # the grid was too coarse for this move: solve again on a finer one from here
+        missed = f" (on {4 * n} RK4 steps, after {n} steps converged but their {text})"
         n *= 4
         x, grid, ths, dths, res, solver_msg, k = _attempt(
             plant, traj_of, knots, theta0, thetaf, n, tol, x
