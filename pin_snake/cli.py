@@ -255,12 +255,7 @@ def cmd_simulate(args) -> int:
                 raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
         if args.tilt is None:
             raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
-        if isinstance(model, ModulatedPendulum):
-            limit = 90.0
-        else:
-            limit = min(
-                math.degrees(min(abs(x) for x in model.arm.limits(j))) for j in model.tilt_joints
-            )
+        limit = 90.0 if isinstance(model, ModulatedPendulum) else math.degrees(model.tilt_limit)
         if not math.isfinite(args.tilt):
             raise RangeError(f"--tilt {args.tilt} deg must be finite")
         if not abs(args.tilt) <= limit:

@@ -702,6 +702,11 @@ class Subsystem:
         return tilt_from_gravity(r.T @ np.array([0.0, 0.0, -1.0]), self.arm.uphill)
 
     @property
+    def tilt_limit(self) -> float:
+        """The tilt joints' range from the URDF, +- [rad] (the smallest of their limits)."""
+        return min(min(abs(x) for x in self.arm.limits(j)) for j in self.tilt_joints)
+
+    @property
     def azimuth_angle(self) -> float:
         """The locked azimuth [rad] (0 if the azimuth moves)."""
         return float(self.locked.get(self.arm.azimuth, 0.0))

@@ -415,7 +415,7 @@ def plan_concurrent(
     else:
         limit = None
         if sub is not None:
-            limit = min(min(abs(x) for x in sub.arm.limits(j)) for j in sub.tilt_joints)
+            limit = sub.tilt_limit
         broken = tilt_bound_message(traj, max_tilt, limit)
         if broken is not None:
             status, message = broken

@@ -106,7 +106,7 @@ class ExactPlant:
         #: the free joint's end stops [rad] (the shooting holds the link on them)
         self.stops = sub.arm.limits(sub.free_joints[0])
         #: the tilt joints' range (URDF), +- [rad]: a plan's |phi| must stay inside it
-        self.tilt_limit = min(min(abs(x) for x in sub.arm.limits(j)) for j in sub.tilt_joints)
+        self.tilt_limit = sub.tilt_limit
         self.default_steps = 60
 
     def accel(self, th, dth, phi, dphi, ddphi):

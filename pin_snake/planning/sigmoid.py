@@ -292,8 +292,7 @@ SINGULAR_NOTE = math.radians(3.0)
 def _singular_note(plant, theta0, thetaf, within=SINGULAR_NOTE) -> str:
     """'; theta0 = .. deg is .. deg from the singular angle .. deg ...' when an end of the move
     lies within ``within`` of a joint reading where gravity cannot move the link (3.29)."""
-    star = np.mod(-plant.offset + math.pi * np.arange(-1, 3), 2 * math.pi)
-    star = star[(star >= -1e-12) & (star <= math.pi + 1e-12)]
+    star = plant.pend.singular_theta(plant.gamma)
     notes = []
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
         if star.size:
