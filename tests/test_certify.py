@@ -197,3 +197,40 @@ def test_strict_concurrent_plans_raise_on_every_failure(sub30):
             strict=True,
             landing_tol=(1e-14, 1e-14),
         )
+
+
+def test_held_link_dynamics_match_the_inverse_dynamics():
+    """On the exact hexapod with one link held on its stop, the other link's acceleration makes
+    its own joint torque vanish and the held link's stop force is the torque its joint must
+    carry: both from Pinocchio's RNEA with the full acceleration, not from M and r."""
+    import pinocchio as pin
+
+    from pin_snake.planning.certify import held_dynamics, stop_impulse
+    from pin_snake.planning.concurrent import _ExactTwoLinkPlant
+
+    sub = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
+    plant = _ExactTwoLinkPlant(sub)
+    data = sub.model.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q2, q3 = rng.uniform(0.0, math.pi, 2)
+        d2, d3 = rng.uniform(-2.0, 2.0, 2)
+        tl = rng.uniform(-0.2, 0.2, 6)
+        for k in (0, 1):
+            o = 1 - k
+            y = [q2, q3, d2, d3]
+            y[2 + k] = 0.0  # a held link is at rest
+            (a2, a3), lam = held_dynamics(plant, {k: -1.0}, *y, *tl)
+            acc = np.r_[tl[4], tl[5], a2, a3]
+            assert (a2, a3)[k] == 0.0
+            tau = pin.rnea(sub.model, data, np.r_[tl[:2], y[:2]], np.r_[tl[2:4], y[2:]], acc)
+            assert abs(tau[2 + o]) < 1e-10
+            assert lam[k] == pytest.approx(tau[2 + k], abs=1e-10)
+            # a plastic impulse on link k: it stops, the other link's generalized momentum
+            # (M v)_o is kept, and kinetic energy is lost
+            v_minus = np.array([d2, d3])
+            v_plus = np.array(stop_impulse(plant, k, q2, q3, d2, d3, tl))
+            m = pin.crba(sub.model, data, np.r_[tl[:2], q2, q3])[2:, 2:]
+            assert v_plus[k] == 0.0
+            assert (m @ (v_plus - v_minus))[o] == pytest.approx(0.0, abs=1e-12)
+            assert v_plus @ m @ v_plus <= v_minus @ m @ v_minus + 1e-15

@@ -271,14 +271,62 @@ def hexa23():
     return ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
 
 
-def test_concurrent_plan_in_phase_setup_of_fig_4_8(hexa23):
-    """Fig. 4-8's setup (0 -> 60, 80 -> 25 deg, 8 s): the plan dips 0.0035 deg below the
-    folded stop of joint 2, so it is reported as leaving the joint range."""
+@pytest.mark.parametrize(
+    "q0,qf,held",
+    [((0.0, 80.0), (60.0, 25.0), ("joint2",)), ((0.0, 0.0), (80.0, 90.0), ("joint3", "joint2"))],
+)
+def test_concurrent_exact_plans_of_fig_4_8_and_4_9_rest_on_the_fold_stop(hexa23, q0, qf, held):
+    """Fig. 4-8 (0 -> 60, 80 -> 25 deg) and 4-9 (0 -> 80, 0 -> 90 deg), 8 s, on the exact
+    hexapod: at the fold the tilt's inertial coupling first presses the folded links into their
+    stops (planned without the stops, the paths dipped 0.0035 and 0.021 deg below the fold and
+    a replay with stops missed by 0.6 and 1.2 deg).  The planner holds them there as the arm
+    does; the plan is certified, and the simulator, whose stops are its own code on a 1 ms
+    grid, lands it too."""
     from pin_snake.planning import plan_concurrent
 
-    p = plan_concurrent(hexa23, np.radians([0.0, 80.0]), np.radians([60.0, 25.0]), 8.0)
-    assert not p.success and p.status == 2 and "leaves the joint range" in p.message
-    np.testing.assert_allclose(p.theta[-1], np.radians([60.0, 25.0]), atol=1e-8)
+    q0, qf = np.radians(q0), np.radians(qf)
+    p = plan_concurrent(hexa23, q0, qf, 8.0)
+    assert p.success, p.message
+    for j in held:
+        assert f"{j} rests on its stop at 0 deg for 0.4" in p.message
+    assert np.all(np.abs(p.landing_error[:2]) < math.radians(0.01))
+    assert p.theta.min() >= 0.0  # held on the stop, never below it
+    res = ps.simulate(hexa23, p, 8.0, theta0=q0, effects=Effects.ideal())
+    for j, target in zip(("joint2", "joint3"), qf, strict=True):
+        assert abs(res.joint(j)[-1] - target) < math.radians(0.05)
+    releases = [e["t"] for e in res.events if e["kind"] == "slip" and e["t"] > 0.1]
+    assert releases and all(0.39 < t < 0.42 for t in releases[: len(held)])
+
+
+def test_concurrent_replay_reports_a_strike_with_the_joint_and_the_time(hexa23):
+    """A plan that drives a link into its stop is stopped there in the replay: a strike,
+    named with its joint, stop and time, and never certified."""
+    from pin_snake.planning.certify import replay_double, verdict
+    from pin_snake.planning.concurrent import _ExactTwoLinkPlant
+
+    class Constant:  # a constant tilt that swings joint 2 back onto its fold stop
+        duration = 3.0
+
+        def evaluate(self, t):
+            return np.array([0.05, 0.0]), np.zeros(2), np.zeros(2)
+
+    plant = _ExactTwoLinkPlant(hexa23)
+    q0 = np.radians([20.0, 60.0])
+    free = replay_double(plant, Constant(), q0, (0.0, 0.0), 3.0, q0)
+    plant.stops = None  # the same replay without stops goes through the fold
+    through = replay_double(plant, Constant(), q0, (0.0, 0.0), 3.0, q0)
+    assert through.low.min() < -0.05 and free.low.min() >= 0.0
+    reach = [c for c in free.contacts if c["kind"] == "reach"]
+    assert reach and reach[0]["speed"] > 0.1 and reach[0]["stop"] == 0.0
+    # up to the strike both replays are the same motion: without the stop the link crosses
+    # the fold when the stopped one reaches it
+    j = reach[0]["joint"]
+    k = int(np.flatnonzero(through.q[:, j] < 0.0)[0])
+    t_cross = np.interp(0.0, through.q[[k, k - 1], j], through.t[[k, k - 1]])
+    assert abs(t_cross - reach[0]["t"]) < 2e-3
+    ok, text = verdict(free, (1e-4, 1e-4), names=list(hexa23.free_joints))
+    assert not ok and "strikes an end stop" in text
+    assert f"{hexa23.free_joints[reach[0]['joint']]} reaches its stop at 0 deg at t = " in text
 
 
 def test_concurrent_plan_lands_on_the_nominal_arm(hexa23):
@@ -434,8 +482,6 @@ def test_concurrent_out_of_phase_fig_4_9_by_continuation(hexa23):
     assert p.success and p.params["continuation_from"] in (0.25, 0.5)
     assert "continuation" in p.message
     assert np.max(np.abs(p.residual)) < 1e-8
-    ex = plan_concurrent(hexa23, q0, qf, 8.0)
-    assert ex.status == 2 and "joint range" in ex.message  # dips 0.02 deg below the fold
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -24,7 +24,15 @@ from scipy.optimize import brentq
 
 from ..errors import RangeError
 
-__all__ = ["LANDING_TOL", "Replay", "check_tolerance", "replay_single", "replay_double"]
+__all__ = [
+    "LANDING_TOL",
+    "Replay",
+    "check_tolerance",
+    "held_dynamics",
+    "replay_double",
+    "replay_single",
+    "stop_impulse",
+]
 
 #: Speed [rad/s] above which a link reaching its end stop is a strike, not a landing.
 STRIKE_SPEED = 0.01
@@ -55,6 +63,9 @@ class Replay:
         strike: largest speed [rad/s] at which a link reached an end stop (0 if none).
         low, high: the lowest and highest angle of each free joint along the replay [rad].
         nfev: right-hand-side evaluations; seconds: wall time.
+        contacts: the end-stop contacts in time order, each a dict with ``t`` [s], ``joint``
+            (index among the free joints), ``stop`` [rad], ``kind`` ("reach": arrived, at
+            ``speed`` [rad/s]; "hold": rests pressed on it; "release": pulled off it).
     """
 
     t: np.ndarray
@@ -67,6 +78,7 @@ class Replay:
     high: np.ndarray
     nfev: int
     seconds: float
+    contacts: list = field(default_factory=list)
 
 
 def _scalar_tilt(traj, direction):
@@ -193,45 +205,212 @@ def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0:
     )
 
 
+def held_dynamics(plant, held, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+    """Accelerations (a2, a3) of two free links with the links in ``held`` (indices 0, 1)
+    resting on their stops, and the stop force lambda_k on each held link.
+
+    With joint k held (a_k = 0) and the other, o, free: a_o = r_o / M_oo and
+    lambda_k = M_ko a_o - r_k, from M ddq = r + lambda e_k (``plant.mass_bias``)."""
+    if not held:
+        return plant.accel(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy), {}
+    (m22, m23, m33), (r2, r3) = plant.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
+    if len(held) == 2:
+        return (0.0, 0.0), {0: -r2, 1: -r3}
+    if 0 in held:  # joint 2 held, joint 3 free
+        a3 = r3 / m33
+        return (0.0, a3), {0: m23 * a3 - r2}
+    a2 = r2 / m22
+    return (a2, 0.0), {1: m23 * a2 - r3}
+
+
+def stop_impulse(plant, k, q2, q3, d2, d3, tl) -> tuple[float, float]:
+    """Rates (d2, d3) after a plastic impulse on link k stops it (the other link free):
+    iota = -d_k / (M^-1)_kk, d_o += (M^-1)_ok iota."""
+    (m22, m23, m33), _ = plant.mass_bias(q2, q3, d2, d3, *tl)
+    # M^-1 = [[m33, -m23], [-m23, m22]] / det: (M^-1)_ok / (M^-1)_kk = -m23 / m_oo
+    d = [d2, d3]
+    m_oo = m33 if k == 0 else m22
+    d[1 - k] += d[k] * m23 / m_oo
+    d[k] = 0.0
+    return d[0], d[1]
+
+
 def replay_double(plant, traj, q0, dq0, tf: float, target):
-    """Replay a two-free-link plan on ``plant`` (``accel(q2, q3, d2, d3, px, py, dpx, dpy,
-    ddpx, ddpy)``); no stops (the concurrent planner does not model them: a path that leaves
-    the joint range fails)."""
+    """Replay a two-free-link plan on ``plant`` (``mass_bias(q2, q3, d2, d3, px, py, dpx, dpy,
+    ddpx, ddpy) -> ((m22, m23, m33), (r2, r3))`` with M ddq = r, and ``accel`` from it).
+
+    With ``plant.stops`` (the exact arm's end stops, one ``(low, high)`` per free joint) the
+    links meet their stops as on the arm: a link that reaches a stop is stopped there by a
+    plastic impulse (which also changes the other link's rate through M; its speed is a
+    strike), and a link on its stop stays there while the stop must push to keep it (the
+    constraint force lambda_k = M_ko a_o - r_k keeps its sign), the other link moving on the
+    constrained dynamics.  Without stops (the double pendulum (3.22)) a path that leaves
+    [0, 180] deg fails in :func:`verdict`."""
     t_wall = time.perf_counter()
-    acc = plant.accel
+    stops = getattr(plant, "stops", None)
+    lims = [(-math.inf, math.inf)] * 2 if stops is None else [tuple(map(float, s)) for s in stops]
 
-    def rhs(t, y):
+    def tilt(t):
         p, dp, ddp = traj.evaluate(t)
-        a2, a3 = acc(y[0], y[1], y[2], y[3], p[0], p[1], dp[0], dp[1], ddp[0], ddp[1])
-        return (y[2], y[3], a2, a3)
+        return (p[0], p[1], dp[0], dp[1], ddp[0], ddp[1])
 
-    y0 = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
-    sol = solve_ivp(rhs, (0.0, tf), y0, method="DOP853", rtol=RTOL, atol=ATOL)
-    if sol.status != 0:
-        raise RangeError(f"the replay's integrator failed: {sol.message}")
-    q, dq = sol.y[:2].T, sol.y[2:].T
+    def parts(t, y, held):
+        return held_dynamics(plant, held, *y, *tilt(t))
+
+    def pressed(t, y, held, k):
+        """> 0 while the stop must push joint k into place (the link pressed into it)."""
+        return -held[k] * parts(t, y, held)[1][k]
+
+    y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
+    t = 0.0
+    held: dict[int, float] = {}  # joint index -> side (-1 low stop, +1 high stop)
+    for k in (0, 1):  # a link that starts on its stop, at rest or moving into it
+        for side, stop in ((-1.0, lims[k][0]), (1.0, lims[k][1])):
+            if abs(y[k] - stop) < 1e-12 and y[2 + k] * side >= 0.0:
+                y[k], y[2 + k] = stop, 0.0
+                trial = {**held, k: side}
+                if pressed(t, y, trial, k) >= 0.0:
+                    held = trial
+    ts, ys = [0.0], [list(y)]
+    contacts: list[dict] = []  # t, joint (0 or 1), stop [rad], kind (reach/hold/release), speed
+    strike, nfev = 0.0, 0
+    for k in held:
+        contacts.append({"t": 0.0, "joint": k, "stop": y[k], "kind": "hold", "speed": 0.0})
+
+    def rhs_of(mode):
+        def rhs(tt, yy):
+            a, _ = parts(tt, yy, mode)
+            return (0.0 if 0 in mode else yy[2], 0.0 if 1 in mode else yy[3], a[0], a[1])
+
+        return rhs
+
+    for _ in range(1000):  # modes: which links rest on their stops; each switch is an event
+        if t >= tf - 1e-12:
+            break
+        mode = dict(held)
+        rhs = rhs_of(mode)
+        events, what = [], []
+        for k in (0, 1):
+            if k in mode:
+
+                def ev(tt, yy, k=k, mode=mode):
+                    return pressed(tt, yy, mode, k)
+
+                ev.terminal, ev.direction = True, -1.0
+                events.append(ev)
+                what.append(("release", k, 0.0))
+                continue
+            for side, stop in ((-1.0, lims[k][0]), (1.0, lims[k][1])):
+                if math.isfinite(stop):
+
+                    def ev(tt, yy, k=k, stop=stop):
+                        return yy[k] - stop
+
+                    ev.terminal, ev.direction = True, side
+                    events.append(ev)
+                    what.append(("reach", k, side))
+        sol = solve_ivp(
+            rhs, (t, tf), y, method="DOP853", rtol=RTOL, atol=ATOL, events=events or None
+        )
+        nfev += sol.nfev
+        if sol.status not in (0, 1):
+            raise RangeError(f"the replay's integrator failed: {sol.message}")
+        ts.extend(sol.t[1:].tolist())
+        ys.extend(sol.y[:, 1:].T.tolist())
+        t, y = float(sol.t[-1]), [float(x) for x in sol.y[:, -1]]
+        if sol.status == 0:
+            break
+        i = next(i for i, te in enumerate(sol.t_events) if te.size)
+        kind, k, side = what[i]
+        if kind == "release":  # pulled off the stop: free, after a nudge past the event
+            del held[k]
+            contacts.append({"t": t, "joint": k, "stop": y[k], "kind": "release", "speed": 0.0})
+            nudge = solve_ivp(
+                rhs_of(dict(held)),
+                (t, min(tf, t + 1e-6)),
+                y,
+                method="DOP853",
+                rtol=RTOL,
+                atol=ATOL,
+            )
+            nfev += nudge.nfev
+            t, y = float(nudge.t[-1]), [float(x) for x in nudge.y[:, -1]]
+            lo, hi = lims[k]
+            y[k] = min(max(y[k], lo), hi)
+            ts.append(t)
+            ys.append(list(y))
+            continue
+        # reached a stop: a plastic impulse on joint k stops it (and moves the other link)
+        stop = lims[k][0] if side < 0 else lims[k][1]
+        speed = abs(y[2 + k])
+        strike = max(strike, speed)
+        if 1 - k not in held:
+            y[2], y[3] = stop_impulse(plant, k, y[0], y[1], y[2], y[3], tilt(t))
+        y[k], y[2 + k] = stop, 0.0
+        contacts.append({"t": t, "joint": k, "stop": stop, "kind": "reach", "speed": speed})
+        trial = {**held, k: side}
+        if pressed(t, y, trial, k) >= 0.0:
+            held = trial
+            contacts.append({"t": t, "joint": k, "stop": stop, "kind": "hold", "speed": 0.0})
+        ys[-1] = list(y)  # the event's point, on the stop (not the integrator's hair past it)
+    if t < tf - 1e-9:
+        raise RangeError(
+            f"the replay switched between stop and free motion 1000 times and stopped at "
+            f"t = {t:.6g} s of {tf:g} s (a link chattering on its stop)"
+        )
+    arr = np.array(ys)
+    q, dq = arr[:, :2], arr[:, 2:]
     return Replay(
-        t=sol.t,
+        t=np.array(ts),
         q=q,
         dq=dq,
         error=q[-1] - np.asarray(target, float),
         velocity=dq[-1],
-        strike=0.0,
+        strike=strike,
         low=q.min(axis=0),
         high=q.max(axis=0),
-        nfev=int(sol.nfev),
+        nfev=int(nfev),
         seconds=time.perf_counter() - t_wall,
+        contacts=contacts,
     )
 
 
-def verdict(rep: Replay, tol, joint_range=(0.0, math.pi)) -> tuple[bool, str]:
-    """Whether the replay lands within ``tol`` inside the joint range, and one line saying so."""
+def _stop_text(rep: Replay, names) -> str:
+    """'; joint2 rests on its stop at 0 deg for 0.31 s from t = 0 s' for each hold."""
+    out, since = [], {}
+    for c in rep.contacts:
+        k = c["joint"]
+        if c["kind"] == "hold":
+            since[k] = c
+        elif c["kind"] == "release" and k in since:
+            h = since.pop(k)
+            out.append((k, h["stop"], h["t"], c["t"]))
+    out += [(k, h["stop"], h["t"], float(rep.t[-1])) for k, h in since.items()]
+    return "".join(
+        f"; {names[k]} rests on its stop at {math.degrees(stop):.4g} deg for "
+        f"{t1 - t0:.3g} s from t = {t0:.3g} s"
+        for k, stop, t0, t1 in out
+    )
+
+
+def verdict(rep: Replay, tol, joint_range=(0.0, math.pi), names=None) -> tuple[bool, str]:
+    """Whether the replay lands within ``tol`` inside the joint range, and one line saying so
+    (with the end-stop contacts: a strike names the joint, the stop, the time and the speed)."""
     a, v = tol
+    names = names or [f"free joint {k + 1}" for k in range(rep.q.shape[1])]
     if rep.strike > STRIKE_SPEED:
+        hits = [c for c in rep.contacts if c["kind"] == "reach" and c["speed"] > STRIKE_SPEED]
+        where = ""
+        if hits:
+            c = hits[0]
+            where = (
+                f": {names[c['joint']]} reaches its stop at {math.degrees(c['stop']):.4g} deg "
+                f"at t = {c['t']:.4g} s"
+            )
         return False, (
             f"replay (DOP853, rtol {RTOL:g}) strikes an end stop at "
             f"{math.degrees(rep.strike):.3g} deg/s (more than "
-            f"{math.degrees(STRIKE_SPEED):.3g} deg/s)"
+            f"{math.degrees(STRIKE_SPEED):.3g} deg/s){where}"
         )
     err = float(np.max(np.abs(rep.error)))
     vel = float(np.max(np.abs(rep.velocity)))
@@ -242,7 +421,7 @@ def verdict(rep: Replay, tol, joint_range=(0.0, math.pi)) -> tuple[bool, str]:
         f"replay (DOP853, rtol {RTOL:g}) lands {math.degrees(err):.3g} deg and "
         f"{math.degrees(vel):.3g} deg/s off (tolerance {math.degrees(a):.3g} deg, "
         f"{math.degrees(v):.3g} deg/s)"
-    )
+    ) + _stop_text(rep, names)
     if below or above:
         ext = float(np.min(rep.low)) if below else float(np.max(rep.high))
         return False, text + f"; its path reaches {math.degrees(ext):.4g} deg, outside [0, 180]"

@@ -23,7 +23,15 @@ from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
 from ..model import Subsystem
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
-from .certify import LANDING_TOL, check_tolerance, replay_double, verdict
+from .certify import (
+    LANDING_TOL,
+    STRIKE_SPEED,
+    check_tolerance,
+    held_dynamics,
+    replay_double,
+    stop_impulse,
+    verdict,
+)
 from .plan import Plan, PlanningError, certified, finish_plan, tilt_bound_message
 from .sigmoid import _broyden, _grid
 
@@ -84,14 +92,21 @@ class _DoublePendulumPlant:
         )
         self.default_steps = 90
 
-    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+    #: (3.22) has no end stops: a path that leaves [0, 180] deg fails
+    stops = None
+
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of the free links, M ddq = r: M as (m22, m23, m33), r as (r2, r3)."""
         dp = self.dp
         phi, gamma = math.hypot(px, py), math.atan2(py, px)
         h = dp.mass_matrix((q2, q3))
         c = dp.coriolis((q2, q3), (d2, d3))
         g = dp.gravity((q2, q3), phi, gamma)
         r0, r1 = -(c[0] + g[0]) - self.b * d2, -(c[1] + g[1]) - self.b * d3
-        a, b, d = h[0, 0], h[0, 1], h[1, 1]
+        return (h[0, 0], h[0, 1], h[1, 1]), (r0, r1)
+
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        (a, b, d), (r0, r1) = self.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
         det = a * d - b * b
         return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
 
@@ -114,18 +129,24 @@ class _ExactTwoLinkPlant:
             f" + viscous {friction:g} N m s" if friction else ""
         )
         self.default_steps = 90
+        #: the free joints' end stops [rad] (URDF): the certifying replay stops the links there
+        self.stops = tuple(sub.arm.limits(j) for j in sub.free_joints)
 
-    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of the free links, M ddq = r: M as (m22, m23, m33), r as (r2, r3)."""
         q, v, a = self.q, self.v, self.a
         q[0], q[1], q[2], q[3] = px, py, q2, q3
         v[0], v[1], v[2], v[3] = dpx, dpy, d2, d3
         a[0], a[1] = ddpx, ddpy
+        a[2] = a[3] = 0.0
         r = pin.rnea(self.model, self.data, q, v, a)
         m = pin.crba(self.model, self.data, q)
-        r0, r1 = r[2] + self.b * d2, r[3] + self.b * d3
-        ma, mb, md = m[2, 2], m[2, 3], m[3, 3]
+        return (m[2, 2], m[2, 3], m[3, 3]), (-(r[2] + self.b * d2), -(r[3] + self.b * d3))
+
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        (ma, mb, md), (r0, r1) = self.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
         det = ma * md - mb * mb
-        return -(md * r0 - mb * r1) / det, -(ma * r1 - mb * r0) / det
+        return (md * r0 - mb * r1) / det, (ma * r1 - mb * r0) / det
 
 
 def _times(grid):
@@ -167,6 +188,8 @@ def _shoot(plant, p, grid, table, q0, dq0=(0.0, 0.0), off=None):
             tuple(u + w for u, w in zip(row, o, strict=True))
             for row, o in zip(tilt, off, strict=True)
         ]
+    if plant.stops is not None:
+        return _shoot_stops(plant, tilt, grid, q0, dq0)
     acc = plant.accel
     q2, q3 = float(q0[0]), float(q0[1])
     d2, d3 = float(dq0[0]), float(dq0[1])
@@ -188,6 +211,97 @@ def _shoot(plant, p, grid, table, q0, dq0=(0.0, 0.0), off=None):
         d2 += h6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0])
         d3 += h6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1])
         out.append((q2, q3, d2, d3))
+    arr = np.array(out)
+    return arr[:, :2], arr[:, 2:]
+
+
+def _interp(f0, fm, f1, s):
+    """The tilt row at fraction s of a step, quadratic through its ends and midpoint."""
+    w0 = 2.0 * (s - 0.5) * (s - 1.0)
+    wm = -4.0 * s * (s - 1.0)
+    w1 = 2.0 * s * (s - 0.5)
+    return tuple(w0 * a + wm * b + w1 * c for a, b, c in zip(f0, fm, f1, strict=True))
+
+
+def _rk4_held(plant, held, y, f0, fm, f1, h):
+    """One RK4 step of the two links with the links in ``held`` resting on their stops."""
+
+    def f(yy, ff):
+        a, _ = held_dynamics(plant, held, *yy, *ff)
+        return (0.0 if 0 in held else yy[2], 0.0 if 1 in held else yy[3], a[0], a[1])
+
+    hh = 0.5 * h
+    k1 = f(y, f0)
+    k2 = f([x + hh * k for x, k in zip(y, k1, strict=True)], fm)
+    k3 = f([x + hh * k for x, k in zip(y, k2, strict=True)], fm)
+    k4 = f([x + h * k for x, k in zip(y, k3, strict=True)], f1)
+    h6 = h / 6.0
+    return [
+        x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(y, k1, k2, k3, k4, strict=True)
+    ]
+
+
+def _shoot_stops(plant, tilt, grid, q0, dq0):
+    """:func:`_shoot` on an arm with end stops (``plant.stops``), as the arm moves: a link
+    that reaches its stop is stopped by a plastic impulse (:func:`stop_impulse`), and a link on
+    its stop stays there while the stop pushes it (:func:`held_dynamics`); the release is
+    located inside its step by the stop force's linear interpolation and the rest of the step
+    is free, the tilt interpolated quadratically from the table."""
+    lims = [tuple(map(float, st)) for st in plant.stops]
+
+    def pressed(held, y, f, k):
+        return -held[k] * held_dynamics(plant, held, *y, *f)[1][k]
+
+    def settle(held, y, f):
+        """Stop every free link at or past its stop; hold the ones pressed into it."""
+        for k in (0, 1):
+            if k in held:
+                continue
+            lo, hi = lims[k]
+            side = -1.0 if y[k] <= lo else (1.0 if y[k] >= hi else 0.0)
+            if not side or y[2 + k] * side < 0.0:
+                continue
+            if 1 - k not in held:
+                y[2], y[3] = stop_impulse(plant, k, *y, f)
+            y[k], y[2 + k] = (lo if side < 0 else hi), 0.0
+            trial = {**held, k: side}
+            if pressed(trial, y, f, k) >= 0.0:
+                held = trial
+        return held
+
+    y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
+    held = settle({}, y, tilt[0])
+    out = [tuple(y)]
+    for i in range(1, len(grid)):
+        h = grid[i] - grid[i - 1]
+        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
+        y1 = _rk4_held(plant, held, y, f0, fm, f1, h)
+        if held:
+            turns = []
+            for k in held:
+                p0, p1 = pressed(held, y, f0, k), pressed(held, y1, f1, k)
+                if p1 < 0.0 or p0 < 0.0:
+                    turns.append((0.0 if p0 <= 0.0 else p0 / (p0 - p1), k))
+            if turns:
+                s0, k = min(turns)
+                if s0 > 0.0:
+                    y = _rk4_held(
+                        plant,
+                        held,
+                        y,
+                        f0,
+                        _interp(f0, fm, f1, 0.5 * s0),
+                        _interp(f0, fm, f1, s0),
+                        s0 * h,
+                    )
+                held = {j: side for j, side in held.items() if j != k}
+                g0 = _interp(f0, fm, f1, s0)
+                y1 = _rk4_held(
+                    plant, held, y, g0, _interp(f0, fm, f1, 0.5 * (1.0 + s0)), f1, (1.0 - s0) * h
+                )
+        y = y1
+        held = settle(held, y, f1)
+        out.append(tuple(y))
     arr = np.array(out)
     return arr[:, :2], arr[:, 2:]
 
@@ -401,7 +515,7 @@ def plan_concurrent(
     status, message = 0, f"converged: max residual {np.max(np.abs(res)):.2e}"
     if not ok:
         status, message = 1, f"did not converge ({msg}): max residual {np.max(np.abs(res)):.3e}"
-    elif qs.min() < -1e-9 or qs.max() > math.pi + 1e-9:
+    elif plant.stops is None and (qs.min() < -1e-9 or qs.max() > math.pi + 1e-9):
         k = int(np.argmax(np.maximum(-qs.min(axis=0), qs.max(axis=0) - math.pi)))
         ext = qs[:, k].min() if qs[:, k].min() < 0 else qs[:, k].max()
         status, message = (
@@ -426,10 +540,11 @@ def plan_concurrent(
     elif status == 0:
         rep = replay_double(plant, traj, q0, dq0, probe.tf, qf)
         replay_time = rep.seconds
-        ok, text = verdict(rep, landing_tol)
+        names = list(sub.free_joints) if sub is not None else ["joint 2", "joint 3"]
+        ok, text = verdict(rep, landing_tol, names=names)
         if ok:
             message += f" on {n} RK4 steps; certified: {text}"
-        elif _refine < 2:  # the grid was too coarse for this move: a finer one from here
+        elif _refine < 2 and rep.strike <= STRIKE_SPEED:  # a coarse grid; a strike stays
             finer = plan_concurrent(
                 model,
                 q0,
