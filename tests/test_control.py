@@ -116,8 +116,19 @@ def test_regions_of_attraction_are_inside_omega_and_converge():
 
 
 def test_appendix_e_level_and_k1_two():
-    e = appendix_e_level(ClosedLoop(0.8, 0.4, D(50)))
-    assert e["l"] > 0 and e["delta"] < math.pi / 2 and e["theta_max"] < math.pi
+    """Appendix E's claim, checked on samples: every state of {V < l} within the level's
+    theta span lies in Omega (|psi| <= pi/2) and converges to theta_f under (5.3)."""
+    loop = ClosedLoop(0.8, 0.4, D(50))
+    e = appendix_e_level(loop)
+    w = e["theta_max"] - loop.theta_f
+    rng = np.random.default_rng(5)
+    th = loop.theta_f + rng.uniform(-w, w, 20000)
+    dth = rng.uniform(-e["dtheta_max"], e["dtheta_max"], 20000)
+    inside = loop.V(th, dth) < e["l"]
+    assert inside.sum() > 200
+    assert np.all(loop.in_omega(th[inside], dth[inside]))
+    xf, vf = simulate_closed_loop(loop, th[inside][:200], dth[inside][:200], tau_final=150.0)
+    assert np.max(np.abs(xf - loop.theta_f)) < 1e-2 and np.max(np.abs(vf)) < 1e-2
     with pytest.raises(ps.RangeError, match="k1 != 2"):
         appendix_e_level(ClosedLoop(2.0, 0.4, D(50)))
 
@@ -129,8 +140,9 @@ def test_controller_on_the_pendulum_converges_and_starts_at_5_14():
         res = ps.simulate(PEND, c, 25.0, theta0=D(35), effects=fx, target=D(50))
         assert math.degrees(abs(res.phases[0]["error"][0])) < 0.1
         assert abs(res.dtheta[-1, 0]) < D(0.05)
-        assert c.history()["phi_d"][0] == pytest.approx(c.initial_tilt(D(35)), abs=1e-12)
-        assert c.filter_omega is None  # 'auto': the pendulum's tilt is its input, raw
+        # (5.14) written out: phi_0 = asin(sin(k1 (theta_f - theta_0)) sin(theta_0 + alpha) / k)
+        phi0 = math.asin(math.sin(k1 * D(50 - 35)) * math.sin(D(35) + PEND.alpha) / k)
+        assert c.history()["phi_d"][0] == pytest.approx(phi0, abs=1e-12)
         assert np.degrees(res.max_tilt) < 1.3  # the wing-box clearance of 6.1.2
 
 

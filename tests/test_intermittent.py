@@ -11,7 +11,6 @@ from scipy.integrate import solve_ivp
 
 import pin_snake as ps
 from pin_snake.control import IntermittentController
-from pin_snake.planning.concurrent import _DoublePendulumPlant
 from pin_snake.simulate import Effects
 from pin_snake.trajectory import PatchedSigmoidTilt
 
@@ -47,11 +46,12 @@ def test_patched_sigmoid_is_c2_and_meets_its_boundary_values():
 
 
 def _replay(dp, traj, duration, y0):
-    plant = _DoublePendulumPlant(dp)
+    """(3.22) through the model's own public dynamics (checked against example-robot-data in
+    test_crosscheck.py), not the planner's plant."""
 
     def f(t, y):
-        (px, py), (dpx, dpy), (ddpx, ddpy) = traj.evaluate(t)
-        a = plant.accel(y[0], y[1], y[2], y[3], px, py, dpx, dpy, ddpx, ddpy)
+        (px, py), _, _ = traj.evaluate(t)
+        a = dp.acceleration_xy(y[:2], y[2:], px, py)
         return [y[2], y[3], a[0], a[1]]
 
     return solve_ivp(f, (0.0, duration), y0, rtol=1e-10, atol=1e-12, max_step=0.01).y[:, -1]

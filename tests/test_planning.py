@@ -110,20 +110,26 @@ def test_failed_plan_says_so_and_strict_raises():
 def test_pendulum_plan_meets_its_boundary_conditions(th0, thf):
     p = plan_sigmoid(PEND, math.radians(th0), math.radians(thf), 4.0)
     assert p.success, p.message
-    assert abs(p.theta[-1] - math.radians(thf)) < 1e-9 and abs(p.dtheta[-1]) < 1e-9
     assert p.max_tilt < math.radians(5)
-    # and an independent integration of (3.9) under the plan agrees
+    # an independent integration of (3.9) under the plan lands, and the plan's certificate
+    # (its replay's landing error) is the one this integration sees
+    sol = _replay_pendulum(p, th0, 4.0)
+    err = (sol.y[0, -1] - math.radians(thf), sol.y[1, -1])
+    assert abs(err[0]) < math.radians(0.01) and abs(err[1]) < math.radians(0.01)
+    np.testing.assert_allclose(p.landing_error, err, atol=1e-8)
+
+
+def _replay_pendulum(p, th0, tf):
     from scipy.integrate import solve_ivp
 
-    sol = solve_ivp(
+    return solve_ivp(
         lambda t, y: [y[1], PEND.acceleration(y[0], y[1], float(p.phi(t)[0]))],
-        (0, 4.0),
+        (0, tf),
         [math.radians(th0), 0.0],
         rtol=1e-11,
         atol=1e-12,
         max_step=0.01,
     )
-    assert abs(sol.y[0, -1] - math.radians(thf)) < math.radians(0.01)
 
 
 def test_retraction_uses_swapped_parameters():
@@ -146,9 +152,15 @@ def test_retraction_uses_swapped_parameters():
 
 
 def test_sinusoid_plan():
+    """(4.10)-(4.11): a sin^3 tilt of period 2 s over 4 s, replayed independently."""
     p = plan_sinusoid(PEND, math.radians(30), math.radians(60), 2.0, 4.0)
     assert p.success, p.message
-    assert abs(p.theta[-1] - math.radians(60)) < 1e-9
+    sol = _replay_pendulum(p, 30, 4.0)
+    assert abs(sol.y[0, -1] - math.radians(60)) < math.radians(0.01)
+    assert abs(sol.y[1, -1]) < math.radians(0.01)
+    t = np.linspace(0.0, 4.0, 401)
+    phi = np.array([float(p.phi(x)[0]) for x in t])
+    assert abs(phi[0]) < 1e-12 and abs(phi[-1]) < 1e-12 and abs(phi[200]) < 1e-12  # knots
 
 
 @pytest.fixture(scope="module")
@@ -171,8 +183,9 @@ def test_pendulum_plan_on_the_exact_model_misses_by_the_approximation(sub30):
     pend = sub30.pendulum()
     p = plan_sigmoid(pend, math.radians(20), math.radians(50), 4.0)
     res = ps.simulate(sub30, p, 4.0, theta0=math.radians(20), effects=Effects.ideal())
-    miss = abs(res.joint("joint2")[-1] - math.radians(50))
-    assert math.radians(0.01) < miss < math.radians(5)
+    miss = res.joint("joint2")[-1] - math.radians(50)
+    # measured: +0.865 deg (the pendulum drops the inertial coupling and the centrifugal terms)
+    assert math.radians(0.80) < miss < math.radians(0.93)
 
 
 def test_friction_in_the_planning_model(sub30):
@@ -336,7 +349,6 @@ def test_concurrent_plan_lands_on_the_nominal_arm(hexa23):
     exact = plan_concurrent(hexa23, q0, qf, 8.0)
     approx = plan_concurrent(hexa23.double_pendulum(), q0, qf, 8.0)
     assert exact.success and approx.success, (exact.message, approx.message)
-    np.testing.assert_allclose(exact.theta[-1], qf, atol=1e-8)
     # small tilts: the small-angle assumption holds a posteriori
     assert exact.max_tilt < math.radians(1.0)
     assert exact.params["small_angle_error"] < math.radians(1e-3)
@@ -347,8 +359,9 @@ def test_concurrent_plan_lands_on_the_nominal_arm(hexa23):
         assert abs(res.dq[-1, res.names.index(j)]) < math.radians(0.1)
     # the double pendulum's plan, replayed on the exact arm, misses by its approximation
     res2 = ps.simulate(hexa23, approx, 8.0, theta0=q0, effects=Effects.ideal())
-    miss = max(abs(res2.joint(j)[-1] - t) for j, t in zip(("joint2", "joint3"), qf, strict=True))
-    assert 0 < miss < math.radians(10)
+    miss = [res2.joint(j)[-1] - t for j, t in zip(("joint2", "joint3"), qf, strict=True)]
+    # measured: -0.175, -0.325 deg ((3.22) drops the tilt's inertial terms)
+    np.testing.assert_allclose(np.degrees(miss), [-0.175, -0.325], atol=0.03)
 
 
 def test_concurrent_plan_reports_failure(hexa23):
@@ -481,7 +494,16 @@ def test_concurrent_out_of_phase_fig_4_9_by_continuation(hexa23):
     p = plan_concurrent(dp, q0, qf, 8.0)
     assert p.success and p.params["continuation_from"] in (0.25, 0.5)
     assert "continuation" in p.message
-    assert np.max(np.abs(p.residual)) < 1e-8
+    # replayed on (3.22) through the model's own dynamics (not the planner's plant)
+    from scipy.integrate import solve_ivp
+
+    def f(t, y):
+        (px, py), _, _ = p.trajectory.evaluate(t)
+        return [y[2], y[3], *dp.acceleration_xy(y[:2], y[2:], px, py)]
+
+    sol = solve_ivp(f, (0, 8.0), [*q0, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(sol.y[:2, -1] - qf)) < math.radians(0.01)
+    assert np.max(np.abs(sol.y[2:, -1])) < math.radians(0.01)
 
 
 @pytest.mark.parametrize(
