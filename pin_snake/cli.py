@@ -316,6 +316,7 @@ def cmd_simulate(args) -> int:
         "max_tilt_torque_Nm": summ["max_tilt_torque_Nm"],
         "kinetic_energy_lost_J": summ["kinetic_energy_lost_J"],
         "events": summ["events"],
+        "event_counts": summ["event_counts"],
         "final_error_deg": summ["phases"][0].get("error_deg") if summ["phases"] else None,
         "t_final_s": t_final,
         "wall_time_s": res.meta["wall_time_s"],

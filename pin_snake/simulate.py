@@ -479,14 +479,23 @@ class SimulationResult:
         return path
 
     def summary(self) -> dict:
-        """The numbers the CLI prints (degrees in ``_deg`` fields)."""
+        """The numbers the CLI prints (degrees in ``_deg`` fields).
+
+        ``events`` lists every event but the ``reverse`` ones (a free link's velocity changing
+        sign under friction: hundreds a second while the tilt servo's dither shakes a resting
+        link), which ``event_counts`` counts with the others; ``events`` on the result keeps
+        them all."""
+        counts: dict[str, int] = {}
+        for e in self.events:
+            counts[e["kind"]] = counts.get(e["kind"], 0) + 1
         out = {
             "final_theta_deg": {j: math.degrees(v) for j, v in self.final_theta().items()},
             "max_tilt_deg": math.degrees(self.max_tilt),
             "max_tilt_torque_Nm": float(np.abs(self.tau_tilt).max()),
             "saturated": self.saturated,
             "kinetic_energy_lost_J": self.kinetic_energy_lost(),
-            "events": [_event_deg(e) for e in self.events],
+            "events": [_event_deg(e) for e in self.events if e["kind"] != "reverse"],
+            "event_counts": counts,
             "phases": [_phase_deg(p) for p in self.phases],
             "duration_s": float(self.t[-1] - self.t[0]),
         }
@@ -1645,6 +1654,11 @@ def _simulate_pendulum(
                 return v, acc(x, v, phi_of(tt, held))
 
             k1 = f(ta, th, dth)
+            if not locked and dth == 0.0 and (th == 0.0 or th == math.pi):
+                # resting on an end stop: it holds the link while gravity presses it in (one
+                # end_stop event on arrival, none per step while it rests there)
+                if k1[1] * (1.0 if th == math.pi else -1.0) >= 0.0:
+                    continue
             k2 = f(ta + h / 2, th + h / 2 * k1[0], dth + h / 2 * k1[1])
             k3 = f(ta + h / 2, th + h / 2 * k2[0], dth + h / 2 * k2[1])
             k4 = f(ta + h, th + h * k3[0], dth + h * k3[1])

@@ -107,3 +107,18 @@ def test_a_controller_reused_for_a_second_run_starts_fresh(sub30):
     second = ps.simulate(sub30, law, 3.0, theta0=D(35), effects=ps.Effects.ideal())
     np.testing.assert_array_equal(first.q, second.q)  # the same latched start, filter, observer
     assert law.history()["t"][0] == 0.0 and law.history()["t"].size == calls
+
+
+def test_a_link_resting_on_its_end_stop_logs_one_event():
+    """The pendulum falls onto its fold stop and rests there, pressed into it, for 60 s: one
+    end_stop event on arrival (it was one per millisecond: 299,000 in 300 s)."""
+    from pin_snake.trajectory import RampHoldTilt
+
+    pend = ps.ModulatedPendulum(A=32.8, alpha=D(86.78), inertia=0.13)
+    prof = RampHoldTilt(D(-1.0), ramp=0.5, hold=59.0)
+    res = ps.simulate(pend, prof, 60.0, theta0=D(20), effects=ps.Effects.ideal())
+    stops = [e for e in res.events if e["kind"] == "end_stop"]
+    assert len(stops) == 1 and stops[0]["angle"] == 0.0 and stops[0]["energy_lost"] > 0.0
+    k = int(np.searchsorted(res.t, stops[0]["t"])) + 1
+    assert np.all(res.theta[k:, 0] == 0.0)  # held there, not chattering
+    assert res.summary()["event_counts"] == {"end_stop": 1}
