@@ -229,7 +229,7 @@ class Arm:
 
     name: str
     source: str
-    urdf: str
+    urdf: str = field(repr=False)
     model: pin.Model = field(repr=False)
     data: pin.Data = field(repr=False)
     visual_model: pin.GeometryModel = field(repr=False)
