@@ -187,3 +187,13 @@ def test_intermittent_script(tmp_path):
     assert max(map(abs, sim["single_update_6s"]["error_deg"])) < max(
         map(abs, sim["open_loop"]["error_deg"])
     )
+
+
+def test_plan_landing_share_study_runs():
+    """analysis/plan_landing_share.py, two random moves per planner and model: every success
+    lands in the study's own replay (the full study: 680 moves, README)."""
+    mod = _load(REPO / "analysis" / "plan_landing_share.py")
+    out = mod.run(0.005, seed=3)
+    assert len(out["rows"]) == 7 and all(r["tried"] == 2 for r in out["rows"])
+    assert out["landed"] == out["successes"]
+    assert "| planner | model |" in mod.markdown(out)
