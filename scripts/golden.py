@@ -129,7 +129,24 @@ def slow() -> dict:
         {k: c.get(k) for k in ("figure", "quantity", "ours")} for c in rep["comparisons"]
     ]
     out["reproduce quick figures"] = {k: e["numbers"] for k, e in rep["figures"].items()}
-    return _num(out)
+    return _stable(_num(out))
+
+
+#: wall-clock fields and temporary paths, which differ from run to run
+_VOLATILE = ("solve_ms", "update_solve_ms", "mean_solve_ms", "png", "wall_s", "seconds")
+
+
+def _stable(x):
+    """``x`` without its wall-clock timings and temporary paths."""
+    if isinstance(x, dict):
+        return {k: _stable(v) for k, v in x.items() if k not in _VOLATILE}
+    if isinstance(x, list):
+        return [_stable(v) for v in x if not _is_timing_row(v)]
+    return x
+
+
+def _is_timing_row(v) -> bool:
+    return isinstance(v, dict) and "solve time [ms]" in str(v.get("quantity", ""))
 
 
 def _diff(a, b, path=""):
