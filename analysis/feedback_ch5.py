@@ -31,7 +31,7 @@ import numpy as np
 
 import pin_snake as ps
 from pin_snake.control import LyapunovController
-from pin_snake.simulate import Effects
+from pin_snake.sim import Effects
 
 THESIS = {
     "fig5-4 / 6.1.2": {"max_tilt_deg (k=12, k1=1.2)": 1.3, "convergence_s": [6.5, 4.0, 2.5]},

@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 import pin_snake as ps
 from pin_snake.control import IntermittentController
 from pin_snake.planning.concurrent import _DoublePendulumPlant
-from pin_snake.simulate import Effects
+from pin_snake.sim import Effects
 
 CASES = {"fig5-8": ((0.0, 0.0), (100.0, 120.0)), "fig5-9": ((90.0, 60.0), (10.0, 120.0))}
 TC, DTF, TF = 4.77, 6.0, 8.0

@@ -27,7 +27,7 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 import pin_snake as ps
-from pin_snake.simulate import simulate
+from pin_snake.sim import simulate
 from pin_snake.trajectory import RampHoldTilt
 
 

@@ -38,7 +38,11 @@ from .planning import (
     plan_sigmoid,
     plan_sinusoid,
 )
-from .simulate import Effects, SimulationResult, simulate
+
+# the simulator's old address, a module named like the function below: imported first, so a
+# later ``import pin_snake.simulate`` finds it loaded and does not rebind ``pin_snake.simulate``
+from . import simulate as _simulate_module  # noqa: F401  (isort: skip)
+from .sim import Effects, SimulationResult, simulate  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -13,10 +13,10 @@ actual system, then contract it.
 4. Contraction back to the fold, link by link (4, 3, 2), by the same law; a link left short of
    the fold is seated on its stop by a small constant tilt.
 
-Every phase runs on :class:`~pin_snake.simulate.Simulator` with its unmodelled effects
+Every phase runs on :class:`~pin_snake.sim.Simulator` with its unmodelled effects
 (friction, stiction, hose, plant error, quantized encoders); the phases chain: each starts from
 the previous one's final state.  The result of the whole run is one
-:class:`~pin_snake.simulate.SimulationResult`.
+:class:`~pin_snake.sim.SimulationResult`.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from .deploy import law_move
 from .errors import RangeError
 from .model import load
 from .planning import plan_concurrent
-from .simulate import BrakeEvent, Effects, SimulationResult, Simulator
+from .sim import BrakeEvent, Effects, SimulationResult, Simulator
 from .trajectory import RampHoldTilt
 from .visualize import tip_position
 

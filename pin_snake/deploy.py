@@ -19,7 +19,7 @@ from .control import LyapunovController
 from .errors import RangeError
 from .model import Arm
 from .planning.axis import AxisPlan, plan_axis
-from .simulate import BrakeEvent, Effects, Measurement, SimulationResult, Simulator
+from .sim import BrakeEvent, Effects, Measurement, SimulationResult, Simulator
 from .trajectory import _smooth
 
 __all__ = ["AxisDeployment", "deploy_axis", "law_move"]

@@ -18,7 +18,7 @@
 * :func:`build_scene`, :func:`animate`: the arm from its Pinocchio visual model
   (``pinocchio.visualize.MeshcatVisualizer``), brakes drawn locked (red) or released (green),
   the tilt axis and the in-plane gravity direction as arrows, the moving body's centre of mass,
-  the end-effector's trace; animated from a :class:`~pin_snake.simulate.SimulationResult`.
+  the end-effector's trace; animated from a :class:`~pin_snake.sim.SimulationResult`.
 * :func:`export_html`: records meshcat's commands (no server) and writes them with meshcat's
   viewer script inline, in order, so the file plays with no server and no network.
 * :func:`live`: the same scene on a running meshcat server (``pin-snake play --open``).
@@ -42,7 +42,7 @@ from meshcat.animation import Animation
 
 from .errors import RangeError
 from .model import Arm
-from .simulate import SimulationResult
+from .sim import SimulationResult
 
 __all__ = [
     "WingBox",

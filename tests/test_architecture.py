@@ -21,7 +21,8 @@ LAYERS = {
     "analysis": 3,
     "planning": 3,
     "control": 4,
-    "simulate": 4,
+    "sim": 4,
+    "simulate": 5,  # the old address of sim, re-exported
     "deploy": 5,
     "visualize": 5,
     "demo": 6,
@@ -85,6 +86,6 @@ def test_the_import_reader_sees_known_imports():
     """Guards against a vacuous check: known edges are found."""
     edges = {(u, t) for p in (REPO / "pin_snake").rglob("*.py") for u, t, _ in _imports(p)}
     assert ("model", "approximate") in edges
-    assert ("simulate", "model") in edges
+    assert ("sim", "model") in edges
     assert ("planning", "trajectory") in edges
-    assert ("cli", "simulate") in edges
+    assert ("cli", "sim") in edges

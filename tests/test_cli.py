@@ -115,7 +115,7 @@ def test_simulate_both_models_and_the_pendulum(tmp_path):
     # a positive tilt's stable equilibrium is the singular angle 93.22 deg: the link swings
     # across it and the brake locks it at rest on the other side
     assert 0 <= d["final_theta_deg"]["joint2"] < 93.22
-    from pin_snake.simulate import SimulationResult
+    from pin_snake.sim import SimulationResult
 
     assert SimulationResult.load(out).passive_joints == ("joint2", "joint3")
     r = _run(

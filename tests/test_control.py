@@ -19,7 +19,7 @@ from pin_snake.analysis import (
     verify_vdot,
 )
 from pin_snake.control import LyapunovController, sigmoid_reference
-from pin_snake.simulate import Effects
+from pin_snake.sim import Effects
 
 D = math.radians
 PEND = ps.ModulatedPendulum(A=32.8, alpha=D(86.78), inertia=0.1297)

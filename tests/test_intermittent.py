@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 import pin_snake as ps
 from pin_snake.control import IntermittentController
-from pin_snake.simulate import Effects
+from pin_snake.sim import Effects
 from pin_snake.trajectory import PatchedSigmoidTilt
 
 D = math.radians

@@ -9,7 +9,7 @@ import pytest
 
 import pin_snake as ps
 from pin_snake.planning import PlanningError, plan_sigmoid, plan_sinusoid
-from pin_snake.simulate import Effects
+from pin_snake.sim import Effects
 from pin_snake.trajectory import QuinticPatch, SigmoidTilt, SinusoidTilt, quintic_patch
 
 PEND = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78))

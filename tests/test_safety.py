@@ -12,7 +12,7 @@ import pytest
 
 import pin_snake as ps
 from pin_snake.control import LyapunovController
-from pin_snake.simulate import BrakeEvent
+from pin_snake.sim import BrakeEvent
 
 D = math.radians
 

@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import pin_snake as ps
-from pin_snake.simulate import (
+from pin_snake.sim import (
     BrakeEvent,
     Effects,
     Move,

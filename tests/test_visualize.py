@@ -15,7 +15,7 @@ import umsgpack
 
 import pin_snake as ps
 from pin_snake.cli import main
-from pin_snake.simulate import Effects
+from pin_snake.sim import Effects
 from pin_snake.visualize import (
     Hexapod,
     WingBox,

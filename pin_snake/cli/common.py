@@ -1,0 +1,221 @@
+"""Helpers shared by the subcommands: argument parsing, JSON output, output-path checks."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.controllability import singular_free_angles
+from ..dynamics import modulating_report
+from ..errors import DataError, RangeError
+from ..model import load
+
+
+def _parse_locks(items: list[str] | None) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise RangeError(f"--lock {item!r}: expected JOINT=DEG, for example joint3=30")
+        try:
+            deg = float(value)
+        except ValueError:
+            raise RangeError(f"--lock {item!r}: {value!r} is not a number of degrees") from None
+        out[name] = math.radians(deg)
+    return out
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _emit(obj: dict, as_json: bool, text: str) -> None:
+    if as_json:
+        sys.stdout.write(json.dumps(_jsonable(obj), sort_keys=False) + "\n")
+    else:
+        sys.stdout.write(text)
+
+
+def _single_link(arm, free: str, locked: dict[str, float]) -> dict:
+    sub = arm.subsystem(free=[free], locked=locked)
+    pend = sub.pendulum()
+    rep = modulating_report(sub)
+    h22 = float(sub.mass_matrix(np.zeros(sub.nq))[sub.n_tilt, sub.n_tilt])
+    return {
+        "joint": free,
+        "A": pend.A,
+        "alpha_deg": math.degrees(pend.alpha),
+        "gamma_deg": math.degrees(pend.gamma),
+        "H22": h22,
+        "moving_mass_kg": pend.mass,
+        "com_radius_m": pend.radius,
+        "modulating_max": {
+            "inertial_H12_over_H22": rep["max"]["inertial"],
+            "centrifugal_f2_over_H22": rep["max"]["centrifugal"],
+            "gravity_g2_over_H22_per_m": rep["max"]["gravity"],
+            "gravity_accel_s-2": rep["max"]["gravity_accel"],
+        },
+        "gravity_dominant": rep["ordering_holds"],
+        "singular_theta_deg": np.degrees(singular_free_angles(sub)).tolist(),
+    }
+
+
+def _model_from_args(args):
+    """The approximate pendulum (--A, --alpha) or the subsystem MODEL --free --lock."""
+    from ..approximate import ModulatedPendulum
+
+    if args.A is not None or args.alpha is not None:
+        if args.model is not None:
+            raise RangeError(
+                "give either MODEL or --A/--alpha (the approximate pendulum), not both"
+            )
+        if args.A is None or args.alpha is None:
+            raise RangeError("the approximate pendulum needs both --A (s^-2) and --alpha (deg)")
+        return ModulatedPendulum(A=args.A, alpha=math.radians(args.alpha), inertia=args.inertia)
+    if args.model is None:
+        raise RangeError("give an embedded model (fixed3, hexapod4), a URDF path, or --A/--alpha")
+    arm = load(args.model)
+    free = list(args.free) if args.free else [arm.passive_joints[0]]
+    return arm.subsystem(free=free, locked=_parse_locks(args.lock))
+
+
+def _wingbox(args):
+    from ..visualize import WingBox
+
+    return WingBox(
+        rib_spacing=args.rib_spacing, spar_spacing=args.spar_spacing, height=args.box_height
+    )
+
+
+def _probe_folder(folder: Path, flag: str, named: Path) -> None:
+    """Make ``folder`` and write a scratch file in it, or a one-line DataError naming the
+    option and the path (checked before any work)."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".pin-snake-write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise DataError(f"{flag} {named}: cannot write there ({exc.strerror or exc})") from exc
+
+
+def _check_writable(path: Path, flag: str) -> None:
+    """A one-line DataError if the file ``path`` cannot be written."""
+    if path.is_dir():
+        raise DataError(f"{flag} {path} is a folder; give a file name")
+    _probe_folder(path.parent if str(path.parent) else Path("."), flag, path)
+
+
+def _check_out_dir(path: Path, flag: str = "--out") -> None:
+    """A one-line DataError if the folder ``path`` cannot be written."""
+    if path.exists() and not path.is_dir():
+        raise DataError(f"{flag} {path} exists and is not a folder")
+    _probe_folder(path, flag, path)
+
+
+def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
+    import tempfile
+
+    from ..visualize import (
+        configuration_at,
+        export_html,
+        find_browser,
+        live,
+        screenshot,
+        snapshot_matplotlib,
+    )
+
+    out: dict = {"model": arm.name}
+    box = _wingbox(args)
+    if not (0 < args.fps <= 240):
+        raise RangeError(f"--fps {args.fps:g} must be in (0, 240] frames per second")
+    for flag in ("html", "png"):
+        target = getattr(args, flag)
+        if target is not None:
+            _check_writable(Path(target), f"--{flag}")
+    scratch = None
+    if args.html:
+        html = args.html
+    elif args.png:  # the snapshot's page is a scratch file: nothing is written unasked
+        scratch = tempfile.TemporaryDirectory()
+        html = str(Path(scratch.name) / "scene.html")
+    elif args.open:
+        html = None
+    else:
+        html = default_html
+        if Path(html).exists():
+            raise DataError(f"{html} exists; name the page with --html OUT.html to replace it")
+    if html:
+        rep = export_html(html, arm, result, q, wingbox=box, fps=args.fps)
+        if scratch is None:
+            out.update(rep)
+    if args.png:
+        if html and find_browser():
+            at = args.at if args.at is not None else (float(result.t[-1]) if result else 0.5)
+            out["png"] = str(screenshot(html, args.png, at_s=at))
+            out["png_renderer"] = "chromium"
+        else:
+            qq = q if result is None else configuration_at(arm, result, len(result.t) - 1)
+            out["png"] = str(snapshot_matplotlib(args.png, arm, qq, box))
+            out["png_renderer"] = "matplotlib"
+    if scratch is not None:
+        scratch.cleanup()
+    if args.open:
+        vis, rep = live(arm, result, q, wingbox=box, fps=args.fps)
+        out["url"] = rep["url"]
+        print(f"meshcat: {rep['url']} (Ctrl-C to stop)", file=sys.stderr)
+        if not args.json:
+            import time
+
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
+    return out
+
+
+def _emit_visual(out: dict, as_json: bool) -> None:
+    lines = [f"{out['model']}:"]
+    if "html" in out:
+        lines.append(
+            f" wrote {out['html']} ({out['bytes'] / 1e6:.1f} MB, plays offline"
+            + (f", {out['frames']} frames" if "frames" in out else "")
+            + ")"
+        )
+    if "png" in out:
+        lines.append(f" snapshot {out['png']} ({out['png_renderer']})")
+    if out.get("legs_out_of_stroke_s"):
+        t = out["legs_out_of_stroke_s"]
+        lines.append(
+            f" hexapod legs out of their +-{1e3 * out['stroke_m']:.0f} mm stroke in "
+            f"{len(t)} frames ({t[0]:.2f}-{t[-1]:.2f} s)"
+        )
+    _emit(out, as_json, "\n".join(lines) + "\n")
+
+
+def _add_visual_args(p) -> None:
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
+    p.add_argument("--png", metavar="OUT.png", help="write a PNG snapshot")
+    p.add_argument("--at", type=float, metavar="S", help="snapshot time (default: the end)")
+    p.add_argument("--open", action="store_true", help="show it live on a meshcat server")
+    p.add_argument("--fps", type=float, default=25.0, help="animation frames per second")
+    p.add_argument("--rib-spacing", type=float, default=1.2, metavar="M")
+    p.add_argument("--spar-spacing", type=float, default=1.5, metavar="M")
+    p.add_argument("--box-height", type=float, default=0.5, metavar="M")
+    p.add_argument("--json", action="store_true", help="print one JSON object")

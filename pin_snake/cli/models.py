@@ -1,0 +1,42 @@
+"""``pin-snake models``."""
+
+from __future__ import annotations
+
+from ..model import DEFAULT_MODEL, EMBEDDED_MODELS, load
+from .common import (
+    _emit,
+)
+
+
+def add_parser(sp) -> None:
+    """Add the ``models`` subcommand to the subparsers ``sp``."""
+    p = sp.add_parser("models", help="list the embedded models")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_models)
+
+
+def cmd_models(args) -> int:
+    rows = []
+    for name in EMBEDDED_MODELS:
+        arm = load(name)
+        mass = sum(arm.model.inertias[j].mass for j in range(1, arm.model.njoints))
+        rows.append(
+            {
+                "name": name,
+                "links": arm.n_links,
+                "tilt_joints": list(arm.tilt_joints),
+                "passive_joints": list(arm.passive_joints),
+                "mass_kg": mass,
+                "default": name == DEFAULT_MODEL,
+                "urdf": arm.source,
+            }
+        )
+    lines = ["embedded models:\n"]
+    for r in rows:
+        star = " (default)" if r["default"] else ""
+        lines.append(
+            f"  {r['name']:<10} {r['links']} links, tilt {'+'.join(r['tilt_joints'])}, "
+            f"passive {', '.join(r['passive_joints'])}, {r['mass_kg']:.2f} kg{star}\n"
+        )
+    _emit({"models": rows}, args.json, "".join(lines))
+    return 0

@@ -1,0 +1,184 @@
+"""``pin-snake plan``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import RangeError
+from ..sim import simulate
+from .common import (
+    _emit,
+    _model_from_args,
+)
+
+
+def add_parser(sp) -> None:
+    """Add the ``plan`` subcommand to the subparsers ``sp``."""
+    p = sp.add_parser("plan", help="feed-forward tilt plans of Ch. 4")
+    p.add_argument("kind", choices=("sigmoid", "sinusoid", "optimal", "axis", "concurrent"))
+    p.add_argument("model", nargs="?", help="embedded model or URDF path (or use --A/--alpha)")
+    p.add_argument("--free", nargs="+", metavar="J", help="the free joint (default joint2)")
+    p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of braked joints")
+    p.add_argument("--A", type=float, help="approximate pendulum: A [s^-2]")
+    p.add_argument("--alpha", type=float, help="approximate pendulum: alpha [deg]")
+    p.add_argument("--inertia", type=float, help="approximate pendulum: inertia [kg m^2]")
+    p.add_argument("--theta0", type=float, nargs="+", required=True, metavar="DEG")
+    p.add_argument("--thetaf", type=float, nargs="+", required=True, metavar="DEG")
+    p.add_argument(
+        "--cost",
+        choices=("ddphi", "torque"),
+        default="ddphi",
+        help="optimal: J0 = int phiddot^2 or J0' = int tau^2",
+    )
+    p.add_argument("--tilt", type=float, default=1.0, metavar="DEG", help="axis: tilt magnitude")
+    p.add_argument(
+        "--approx",
+        action="store_true",
+        help="concurrent: plan on the double pendulum (3.22) of the model",
+    )
+    p.add_argument("--tf", type=float, metavar="S", help="duration")
+    p.add_argument("--eta", type=float, nargs=2, default=(0.33, 0.67), metavar=("E1", "E2"))
+    p.add_argument("--tf1", type=float, metavar="S", help="sinusoid: end of the first lobe")
+    p.add_argument("--tf2", type=float, metavar="S", help="sinusoid: end of the second lobe")
+    p.add_argument("--friction", type=float, default=0.0, metavar="NMS", help="b_v [N m s]")
+    p.add_argument(
+        "--gamma",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="tilt axis in the arm's plane (default the model's own: 0, or -azimuth for a "
+        "fixed axis, --lock azimuth=DEG)",
+    )
+    p.add_argument("--max-tilt", type=float, metavar="DEG", help="bound on max |phi|")
+    p.add_argument("--replay", action="store_true", help="replay on the nominal arm")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_plan)
+
+
+def cmd_plan(args) -> int:
+    from ..planning import plan_axis, plan_concurrent, plan_optimal, plan_sigmoid, plan_sinusoid
+
+    model = _model_from_args(args)
+    if args.kind == "concurrent":
+        if len(args.theta0) != 2 or len(args.thetaf) != 2:
+            raise RangeError("plan concurrent needs --theta0 and --thetaf with two angles each")
+        if args.tf is None:
+            raise RangeError("plan concurrent needs --tf (seconds)")
+        m = model.double_pendulum() if args.approx else model
+        plan = plan_concurrent(
+            m,
+            np.radians(args.theta0),
+            np.radians(args.thetaf),
+            args.tf,
+            max_tilt=None if args.max_tilt is None else math.radians(args.max_tilt),
+        )
+        out = plan.summary()
+        if args.replay and plan.success:
+            from ..sim import Effects
+
+            res = simulate(
+                model, plan, plan.duration, theta0=np.radians(args.theta0), effects=Effects.ideal()
+            )
+            out["replay_final_deg"] = [
+                math.degrees(float(res.joint(j)[-1])) for j in model.free_joints
+            ]
+        text = (
+            f"concurrent plan on {plan.model}: success {plan.success} ({plan.message})\n  "
+            + ", ".join(
+                f"{k} = {v:.4f}"
+                for k, v in out.items()
+                if k.startswith("phi_") and k.endswith("_deg")
+            )
+            + f"\n  max tilt {out['max_tilt_deg']:.4f} deg, {out['solve_ms']:.1f} ms\n"
+        )
+        _emit(out, args.json, text)
+        return 0 if plan.success else 1
+    if len(args.theta0) != 1 or len(args.thetaf) != 1:
+        raise RangeError(f"plan {args.kind} moves one link: give one --theta0 and one --thetaf")
+    args.theta0, args.thetaf = args.theta0[0], args.thetaf[0]
+    th0, thf = math.radians(args.theta0), math.radians(args.thetaf)
+    if args.kind == "axis":
+        ap = plan_axis(model, th0, thf, math.radians(args.tilt))
+        out = {
+            "success": True,
+            "gamma_deg": math.degrees(ap.gamma),
+            "phi0_deg": math.degrees(ap.phi0),
+            "phi_x_deg": math.degrees(ap.phi_xy[0]),
+            "phi_y_deg": math.degrees(ap.phi_xy[1]),
+            "max_tilt_deg": abs(math.degrees(ap.phi0)),
+            "swing_time_s": ap.swing_time,
+            "solve_ms": 1e3 * ap.solve_time,
+        }
+        if args.replay:
+            from ..deploy import deploy_axis
+            from ..sim import Effects
+
+            d = deploy_axis(
+                model.arm,
+                model.free_joints[0],
+                thf,
+                q0={**model.locked, model.free_joints[0]: th0},
+                phi0=math.radians(args.tilt),
+                effects=Effects.ideal(),
+                max_moves=1,
+            )
+            out["replay_final_deg"] = math.degrees(d.reached[-1])
+            out["replay_error_deg"] = math.degrees(d.final_error)
+        text = (
+            f"axis plan (4.1.4): tilt {out['phi0_deg']:.4f} deg about gamma = "
+            f"{out['gamma_deg']:.4f} deg (phi_x {out['phi_x_deg']:.4f}, phi_y "
+            f"{out['phi_y_deg']:.4f} deg), swing {ap.swing_time:.3f} s\n"
+        )
+        if "replay_error_deg" in out:
+            text += f"  replayed on the nominal arm: error {out['replay_error_deg']:+.4f} deg\n"
+        _emit(out, args.json, text)
+        return 0
+    common = dict(
+        friction=args.friction,
+        gamma=None if args.gamma is None else math.radians(args.gamma),
+        max_tilt=None if args.max_tilt is None else math.radians(args.max_tilt),
+    )
+    if args.kind == "sigmoid":
+        if args.tf is None:
+            raise RangeError("plan sigmoid needs --tf (seconds)")
+        plan = plan_sigmoid(model, th0, thf, args.tf, tuple(args.eta), **common)
+    elif args.kind == "optimal":
+        if args.tf is None:
+            raise RangeError("plan optimal needs --tf (seconds)")
+        plan = plan_optimal(model, th0, thf, args.tf, cost=args.cost, **common)
+    else:
+        tf1 = args.tf1 if args.tf1 is not None else (args.tf / 2 if args.tf else None)
+        tf2 = args.tf2 if args.tf2 is not None else args.tf
+        if tf1 is None or tf2 is None:
+            raise RangeError("plan sinusoid needs --tf1 and --tf2 (or --tf, split in half)")
+        plan = plan_sinusoid(model, th0, thf, tf1, tf2, **common)
+    out = plan.summary()
+    if args.replay and plan.success:
+        from ..model import Subsystem
+        from ..sim import Effects
+
+        if isinstance(model, Subsystem):
+            res = simulate(model, plan, plan.duration, theta0=th0, effects=Effects.ideal())
+            j = model.free_joints[0]
+            out["replay_final_deg"] = math.degrees(float(res.joint(j)[-1]))
+            out["replay_error_deg"] = out["replay_final_deg"] - args.thetaf
+    lines = [
+        f"{args.kind} plan on {plan.model}: {args.theta0:g} -> {args.thetaf:g} deg\n",
+        f"  success: {plan.success} ({plan.message})\n",
+        f"  max tilt {out['max_tilt_deg']:.4f} deg, solved in {out['solve_ms']:.2f} ms "
+        f"({plan.iterations} solver iterations)\n",
+    ]
+    params = ", ".join(
+        f"{k} = {v:.4f}" for k, v in out.items() if k.endswith("_deg") and k.startswith("phi")
+    )
+    if params:
+        lines.insert(2, f"  {params}\n")
+    if "replay_error_deg" in out:
+        lines.append(
+            f"  replayed on the nominal arm: lands at {out['replay_final_deg']:.4f} deg "
+            f"(error {out['replay_error_deg']:+.4f} deg)\n"
+        )
+    _emit(out, args.json, "".join(lines))
+    return 0 if plan.success else 1

@@ -1,0 +1,41 @@
+"""``pin-snake play``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import RangeError
+from ..model import EMBEDDED_MODELS, load
+from .common import (
+    _add_visual_args,
+    _emit_visual,
+    _visual_outputs,
+)
+
+
+def add_parser(sp) -> None:
+    """Add the ``play`` subcommand to the subparsers ``sp``."""
+    p = sp.add_parser(
+        "play",
+        help="3D playback of a simulation result in the wing-box (HTML that plays offline)",
+    )
+    p.add_argument("result", help="a result file written by `pin-snake simulate --out F.npz`")
+    p.add_argument("--model", help="the arm (default: the one named in the result)")
+    _add_visual_args(p)
+    p.set_defaults(func=cmd_play)
+
+
+def cmd_play(args) -> int:
+    from ..sim import SimulationResult
+
+    res = SimulationResult.load(args.result)
+    name = args.model or res.meta.get("model", "")
+    if name not in EMBEDDED_MODELS and not str(name).endswith(".urdf"):
+        raise RangeError(
+            f"the result was made on {name!r}, which is no arm model to draw "
+            "(give --model NAME|URDF for a result made on a URDF)"
+        )
+    arm = load(name)
+    out = _visual_outputs(args, arm, res, None, str(Path(args.result).with_suffix(".html")))
+    _emit_visual(out, args.json)
+    return 0

@@ -1,0 +1,63 @@
+"""``pin-snake reproduce``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .common import (
+    _check_out_dir,
+    _check_writable,
+    _emit,
+)
+
+
+def add_parser(sp) -> None:
+    """Add the ``reproduce`` subcommand to the subparsers ``sp``."""
+    p = sp.add_parser(
+        "reproduce",
+        help="run analysis/ and write report.md, report.json: the thesis's numbers beside ours",
+    )
+    p.add_argument("--out", default="out/reproduce", help="output folder")
+    p.add_argument("--quick", action="store_true", help="the scripts' short modes")
+    p.add_argument("--analysis", help="the analysis/ folder (default: the checkout's)")
+    p.add_argument("--readme", metavar="README.md", help="also update its reproduce table")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_reproduce)
+
+
+def cmd_reproduce(args) -> int:
+    from ..reproduce import run_reproduce
+
+    analysis = (
+        Path(args.analysis) if args.analysis else Path(__file__).resolve().parents[2] / "analysis"
+    )
+    _check_out_dir(Path(args.out))
+    if args.readme is not None:
+        _check_writable(Path(args.readme), "--readme")
+    print(f"running the analysis scripts from {analysis} ...", file=sys.stderr, flush=True)
+    rep = run_reproduce(
+        analysis,
+        args.out,
+        quick=args.quick,
+        progress=lambda s: print(s, file=sys.stderr, flush=True),
+    )
+    if args.readme:
+        from ..reproduce import update_readme
+
+        update_readme(args.readme, rep)
+    out = {
+        "report_md": str(Path(args.out) / "report.md"),
+        "report_json": str(Path(args.out) / "report.json"),
+        "figures": sorted(rep["figures"]),
+        "comparisons": len(rep["comparisons"]),
+        "total_seconds": rep["total_seconds"],
+        "finite": rep["finite"],
+    }
+    _emit(
+        out,
+        args.json,
+        f"wrote {out['report_md']} and {out['report_json']}: {len(out['figures'])} figures, "
+        f"{out['comparisons']} numbers beside the thesis's, in {out['total_seconds']:.0f} s\n",
+    )
+    return 0

@@ -1,0 +1,284 @@
+"""``pin-snake simulate``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import RangeError
+from ..sim import BrakeEvent, Effects, simulate
+from ..trajectory import RampHoldTilt
+from .common import (
+    _emit,
+    _model_from_args,
+)
+
+
+def add_parser(sp) -> None:
+    """Add the ``simulate`` subcommand to the subparsers ``sp``."""
+    p = sp.add_parser(
+        "simulate",
+        help="one move on the actual system: tilt to --tilt along --gamma, hold, return",
+        description="Simulate one move on the actual system (exact model, brakes, friction, "
+        "hose, sensors, drive limits). The tilt follows a quintic ramp to --tilt about the axis "
+        "at --gamma, holds for --hold seconds and returns; with --lock-at-rest the free link's "
+        "brake engages where its velocity crosses zero (4.1.4).",
+    )
+    p.add_argument("model", nargs="?", help="embedded model or URDF path (or use --A/--alpha)")
+    p.add_argument("--free", nargs="+", metavar="J", help="joints to release (default joint2)")
+    p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of braked joints")
+    p.add_argument("--theta0", nargs="+", type=float, metavar="DEG", help="initial free angles")
+    p.add_argument("--tilt", type=float, metavar="DEG", help="open-loop tilt amplitude")
+    p.add_argument(
+        "--controller",
+        choices=("lyapunov",),
+        help="feedback instead of the open-loop profile: the tilt law (5.1), or (5.16) with --tf1",
+    )
+    p.add_argument("--k", type=float, help="lyapunov: scale k >= 1")
+    p.add_argument("--k1", type=float, help="lyapunov: stiffness k1 > 0")
+    p.add_argument("--k2", type=float, metavar="S", help="lyapunov: damping k2bar > 0 [s]")
+    p.add_argument("--thetaf", type=float, metavar="DEG", help="lyapunov: target angle")
+    p.add_argument("--tf1", type=float, metavar="S", help="lyapunov: sigmoid reference (5.15)")
+    p.add_argument("--max-tilt", type=float, metavar="DEG", help="lyapunov: bound on |phi|")
+    p.add_argument(
+        "--filter-omega",
+        type=float,
+        metavar="RAD_S",
+        help="lyapunov: command filter frequency (default 40 on arms, none on --A; 0 = raw)",
+    )
+    p.add_argument(
+        "--gamma",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="open loop: the table's tilt direction (hexapod, default 0; fixed axis: 0 or "
+        "180); --controller: the axis in the arm's plane (default the model's own: 0, or "
+        "-azimuth for a fixed axis)",
+    )
+    p.add_argument("--ramp", type=float, default=0.5, metavar="S", help="ramp duration")
+    p.add_argument("--hold", type=float, default=4.0, metavar="S", help="hold duration")
+    p.add_argument(
+        "--t-final", type=float, metavar="S", help="simulated time (default: profile + 1 s)"
+    )
+    p.add_argument(
+        "--target",
+        nargs="+",
+        type=float,
+        metavar="DEG",
+        help="target angle(s): final error, settle time against it",
+    )
+    p.add_argument("--lock-at-rest", action="store_true", help="brake at the first zero velocity")
+    p.add_argument(
+        "--lock-after", type=float, metavar="S", help="arm the lock after (default --ramp)"
+    )
+    p.add_argument(
+        "--release-after",
+        type=float,
+        metavar="S",
+        help="keep the free links braked until S seconds (4.1.4 tilts with the brake on; "
+        "default: released at 0)",
+    )
+    p.add_argument("--ideal", action="store_true", help="no unmodelled effects")
+    p.add_argument("--viscous", type=float, metavar="NMS", help="viscous friction b_v [N m s]")
+    p.add_argument("--seed", type=int, help="seed of the plant error and sensor noise")
+    p.add_argument("--servo", choices=("digital", "ideal"), default="digital")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period")
+    p.add_argument("--lam", type=float, default=100.0, help="servo gain lambda [1/s]")
+    p.add_argument("--A", type=float, help="approximate pendulum: A [s^-2]")
+    p.add_argument("--alpha", type=float, help="approximate pendulum: alpha [deg]")
+    p.add_argument("--inertia", type=float, help="approximate pendulum: inertia [kg m^2]")
+    p.add_argument("--out", metavar="FILE.npz", help="save the result")
+    p.add_argument("--csv", metavar="FILE.csv", help="export the result as CSV")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_simulate)
+
+
+def cmd_simulate(args) -> int:
+    from ..approximate import ModulatedPendulum
+
+    if args.ideal and args.seed is not None:
+        raise RangeError("--seed draws the plant error and noise, which --ideal switches off")
+    effects = Effects.ideal() if args.ideal else Effects(seed=args.seed or 0)
+    if args.viscous is not None:
+        from dataclasses import replace
+
+        effects = replace(effects, viscous=args.viscous)
+    theta0 = [math.radians(x) for x in (args.theta0 or [])]
+    # --gamma: the controller's axis relative to the arm (default the model's own), or the
+    # open-loop profile's axis on the table (default 0: tilt_x, or the fixed axis)
+    gamma = None if args.gamma is None else math.radians(args.gamma)
+    model = _model_from_args(args)
+    if isinstance(model, ModulatedPendulum):
+        n_tilt = 1
+        if not args.ideal and args.viscous is None:
+            effects = Effects.ideal()
+        free = ["theta"]
+    else:
+        free = list(model.free_joints)
+        n_tilt = model.n_tilt
+    ctrl = None
+    if args.controller == "lyapunov":
+        from ..control import LyapunovController
+
+        missing = [n for n in ("k", "k1", "k2", "thetaf") if getattr(args, n) is None]
+        if missing:
+            raise RangeError("--controller lyapunov needs " + ", ".join(f"--{n}" for n in missing))
+        if args.tilt is not None:
+            raise RangeError("--tilt sets the open-loop profile; the controller sets the tilt")
+        if len(free) != 1:
+            raise RangeError(f"the Lyapunov law steers one free link; --free gives {free}")
+        ctrl = LyapunovController(
+            model,
+            math.radians(args.thetaf),
+            k=args.k,
+            k1=args.k1,
+            k2=args.k2,
+            tf1=args.tf1,
+            max_tilt=math.radians(args.max_tilt) if args.max_tilt is not None else None,
+            gamma=gamma,
+            filter_omega=("auto" if args.filter_omega is None else (args.filter_omega or None)),
+        )
+        driver = ctrl
+        t_final = args.t_final if args.t_final is not None else (args.tf1 or 10.0) + 10.0
+        target = [math.radians(args.thetaf)]
+        if args.target:
+            raise RangeError("with --controller the target is --thetaf; drop --target")
+    else:
+        for n in ("k", "k1", "k2", "thetaf", "tf1", "max_tilt", "filter_omega"):
+            if getattr(args, n) is not None:
+                raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
+        if args.tilt is None:
+            raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
+        limit = 90.0 if isinstance(model, ModulatedPendulum) else math.degrees(model.tilt_limit)
+        if not math.isfinite(args.tilt):
+            raise RangeError(f"--tilt {args.tilt} deg must be finite")
+        if not abs(args.tilt) <= limit:
+            raise RangeError(
+                f"--tilt {args.tilt:g} deg is beyond the tilt joint's limit +-{limit:.4g} deg"
+            )
+        driver = RampHoldTilt(
+            math.radians(args.tilt), args.ramp, args.hold, gamma=gamma or 0.0, n_tilt=n_tilt
+        )
+        t_final = args.t_final if args.t_final is not None else driver.duration + 1.0
+        target = [math.radians(x) for x in args.target] if args.target else None
+    brake_events = []
+    if args.release_after is not None:
+        if isinstance(model, ModulatedPendulum):
+            raise RangeError("--release-after needs an arm: the pendulum has no brake")
+        if not (args.release_after >= 0 and math.isfinite(args.release_after)):
+            raise RangeError(f"--release-after {args.release_after!r} s must be >= 0")
+        brake_events = [
+            ev
+            for j in free
+            for ev in (
+                BrakeEvent(j, "engage", at=0.0),
+                BrakeEvent(j, "release", at=args.release_after),
+            )
+        ]
+    lock_after = args.lock_after if args.lock_after is not None else args.ramp
+    if args.release_after is not None:
+        lock_after = max(lock_after, args.release_after)
+    res = simulate(
+        model,
+        driver,
+        t_final,
+        theta0=theta0 or None,
+        effects=effects,
+        dt=args.dt,
+        lam=args.lam,
+        servo=args.servo,
+        lock_at_rest=args.lock_at_rest,
+        lock_after=lock_after,
+        brake_events=brake_events,
+        target=target,
+    )
+    summ = res.summary()
+    tol = math.radians(0.1)
+    settle = {}
+    for k, j in enumerate(free):
+        x = res.joint(j)
+        settle[j] = res.settle_time(j, target[k] if target else float(x[-1]), tol)
+    out = {
+        "model": res.meta["model"],
+        "free": free,
+        "final_theta_deg": {j: summ["final_theta_deg"][j] for j in free}
+        if set(free) <= set(summ["final_theta_deg"])
+        else summ["final_theta_deg"],
+        "max_tilt_deg": summ["max_tilt_deg"],
+        "settle_time_s": settle,
+        "saturated": summ["saturated"],
+        "max_tilt_torque_Nm": summ["max_tilt_torque_Nm"],
+        "kinetic_energy_lost_J": summ["kinetic_energy_lost_J"],
+        "events": summ["events"],
+        "event_counts": summ["event_counts"],
+        "final_error_deg": summ["phases"][0].get("error_deg") if summ["phases"] else None,
+        "t_final_s": t_final,
+        "wall_time_s": res.meta["wall_time_s"],
+    }
+    if ctrl is not None:
+        j = free[0]
+        x = res.joint(j)
+        out["controller"] = {
+            "law": "(5.16) sigmoid reference" if args.tf1 else "(5.1) fixed reference",
+            "k": args.k,
+            "k1": args.k1,
+            "k2_s": args.k2,
+            "thetaf_deg": args.thetaf,
+            "tf1_s": args.tf1,
+            "filter_omega_rad_s": ctrl.filter_omega,
+            "initial_tilt_deg": math.degrees(ctrl.history()["phi_d"][0]),
+            "tilt_bound": ctrl.bound_report(),
+        }
+        if args.tf1:
+            k = int(np.searchsorted(res.t, args.tf1 - 1e-9))
+            out["theta_at_tf1_deg"] = math.degrees(float(x[min(k, len(x) - 1)]))
+        out["settle_time_1deg_s"] = res.settle_time(j, target[0], math.radians(1.0))
+    if args.out:
+        out["out"] = str(res.save(args.out))
+    if args.csv:
+        out["csv"] = str(res.to_csv(args.csv))
+    counts: dict[str, int] = {}
+    for e in res.events:
+        counts[e["kind"]] = counts.get(e["kind"], 0) + 1
+    lines = [
+        f"{out['model']}: {t_final:g} s simulated in {out['wall_time_s']:.2f} s, "
+        f"free {', '.join(free)}\n"
+    ]
+    for k, j in enumerate(free):
+        err = f", error {out['final_error_deg'][k]:+.3f} deg" if out["final_error_deg"] else ""
+        ref = "the target" if target else "its final angle"
+        when = (
+            f"settled within 0.1 deg of {ref} after {settle[j]:.3f} s"
+            if math.isfinite(settle[j])
+            else f"not within 0.1 deg of {ref} at the end"
+        )
+        lines.append(f"  {j}: final {out['final_theta_deg'][j]:.3f} deg{err}, {when}\n")
+    lines.append(
+        f"  max tilt {out['max_tilt_deg']:.3f} deg, max tilt torque "
+        f"{out['max_tilt_torque_Nm']:.3f} N m, saturated: {out['saturated']}\n"
+    )
+    lines.append(
+        "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
+    )
+    if ctrl is not None:
+        c = out["controller"]
+        lines.append(
+            f"  controller {c['law']}: initial tilt {c['initial_tilt_deg']:.3f} deg, "
+            f"within 1 deg after {out['settle_time_1deg_s']:.3f} s"
+            + (f", {out['theta_at_tf1_deg']:.3f} deg at tf1" if args.tf1 else "")
+            + (f", tilt bound active {c['tilt_bound']['active_s']:.3f} s" if args.max_tilt else "")
+            + "\n"
+        )
+    for key in ("out", "csv"):
+        if key in out:
+            lines.append(f"  wrote {out[key]}\n")
+    faults = [e for e in res.events if e["kind"] == "fault"]
+    if faults:
+        out["fault"] = faults[0]
+        lines.append(
+            f"  FAULT at {faults[0]['t']:.3f} s: {faults[0]['reason']}; the arm went to its safe "
+            "state (brakes engaged, tilt levelled)\n"
+        )
+    _emit(out, args.json, "".join(lines))
+    return 1 if faults else 0

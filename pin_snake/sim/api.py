@@ -1,0 +1,126 @@
+"""``simulate``: one run on an arm, a subsystem or the pendulum."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ..approximate import ModulatedPendulum
+from ..errors import RangeError
+from ..model import Arm, Subsystem
+from .config import BrakeEvent, Effects, _angles
+from .engine import Simulator
+from .pendulum import _simulate_pendulum
+from .result import SimulationResult, _add_phase
+
+
+def simulate(
+    model,
+    driver,
+    t_final: float,
+    theta0=None,
+    *,
+    free: Sequence[str] | None = None,
+    locked: dict[str, float] | None = None,
+    effects: Effects | None = None,
+    dt: float = 1e-3,
+    lam: float = 100.0,
+    substeps: int = 1,
+    servo: str = "digital",
+    lock_at_rest: bool = False,
+    lock_after: float = 0.0,
+    brake_events: Sequence[BrakeEvent] = (),
+    record_every: int = 1,
+    target=None,
+) -> SimulationResult:
+    """Simulate one move on the actual system (DESIGN.md section 5).
+
+    Args:
+        model: a :class:`~pin_snake.model.Subsystem` (its free joints are released, its locked
+            joints start at their lock angles), an :class:`~pin_snake.model.Arm` (release
+            ``free``, lock the rest at ``locked``), or a
+            :class:`~pin_snake.approximate.ModulatedPendulum` (the approximate model, tilt as
+            pseudo-input; default effects ideal).
+        driver: a tilt trajectory (``phi``, ``dphi``, ``ddphi``, ``duration``) or a controller
+            ``f(t, Measurement) -> phi_d`` (or ``(phi_d, dphi_d, ddphi_d)``).
+        t_final: simulated time [s].
+        theta0: initial angle(s) of the free joint(s) [rad] (a number, a sequence in the order
+            of the free joints, or a dict).
+        effects: unmodelled effects; default ``Effects()`` for arms, ideal for the pendulum.
+        dt: control period [s]; lam: servo gain [1/s]; substeps: RK4 steps per period;
+        servo: ``"digital"`` or ``"ideal"`` (see :class:`Simulator`).  On the pendulum the
+            tilt is a pseudo-input: ``servo``, ``lam``, ``brake_events``, ``free`` and
+            ``locked`` do not apply and are refused.  A driver with a ``reset()`` method (a
+            controller) is reset first, so a controller reused for another run starts fresh.
+        lock_at_rest: engage each free joint's brake when its velocity crosses zero after
+            ``lock_after`` seconds (the lock of 4.1.4).
+        brake_events: further scheduled or conditional brake events.
+        target: target angle(s) of the free joint(s) [rad]; ``result.phases`` then holds the
+            move with its final error.
+    """
+    if callable(getattr(driver, "reset", None)):
+        driver.reset()  # a controller reused for another run starts fresh
+    if isinstance(model, ModulatedPendulum):
+        unused = [
+            name
+            for name, given in (
+                ("servo", servo != "digital"),
+                ("lam", lam != 100.0),
+                ("brake_events", bool(brake_events)),
+                ("free", free is not None),
+                ("locked", bool(locked)),
+            )
+            if given
+        ]
+        if unused:
+            raise RangeError(
+                f"simulate() on the modulated pendulum has no servo, brakes or joints to name: "
+                f"{', '.join(unused)} would be ignored (the tilt is a pseudo-input)"
+            )
+        res = _simulate_pendulum(
+            model,
+            driver,
+            t_final,
+            theta0,
+            effects if effects is not None else Effects.ideal(),
+            dt,
+            lock_at_rest,
+            lock_after,
+            substeps,
+            record_every,
+        )
+        _add_phase(res, "move", ("theta",), 0.0, float(t_final), target)
+        return res
+    if isinstance(model, Subsystem):
+        arm = model.arm
+        if free is not None and tuple(free) != model.free_joints:
+            raise RangeError(
+                f"free={list(free)} conflicts with the subsystem's {list(model.free_joints)}"
+            )
+        free = model.free_joints
+        lock = {**model.locked, **(locked or {})}
+    elif isinstance(model, Arm):
+        arm = model
+        free = tuple(free or ())
+        lock = dict(locked or {})
+    else:
+        raise RangeError(
+            "simulate() takes a Subsystem, an Arm or a ModulatedPendulum, got "
+            f"{type(model).__name__}"
+        )
+    angles = {**lock, **_angles(free, theta0, "theta0")}
+    q0 = arm.configuration(angles)
+    events = list(brake_events)
+    if lock_at_rest:
+        events += [BrakeEvent(j, "engage", when="zero_velocity", after=lock_after) for j in free]
+    sim = Simulator(arm, effects, dt=dt, lam=lam, substeps=substeps, servo=servo)
+    res = sim.run(
+        q0,
+        [(0.0, float(t_final), driver)],
+        t_final,
+        released=free,
+        brake_events=events,
+        record_every=record_every,
+    )
+    res.meta["free"] = list(free)
+    _add_phase(res, "move", free, 0.0, float(t_final), target)
+    return res

@@ -1,0 +1,246 @@
+"""Configuration of a simulation: the unmodelled effects, brake events, moves, the
+measurement a controller sees, and the bounds on a run's size."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import RangeError
+
+TWO_PI = 2.0 * math.pi
+#: the safe state levels the tilt over this time [s] (a quintic from the tilt at the fault)
+SAFE_RAMP = 0.5
+
+
+@dataclass(frozen=True)
+class Effects:
+    """Unmodelled effects of the actual system.  ``Effects()`` has plausible values;
+    ``Effects.ideal()`` switches every one off (the nominal model, exact sensors).
+
+    Attributes:
+        viscous: viscous friction b_v at each passive joint [N m s] (0.2, 6.1.1).
+        coulomb: kinetic Coulomb friction at each passive joint [N m].
+        stiction: breakaway torque at each passive joint [N m] (>= coulomb).
+        hose_stiffness: cable/hose spring about ``hose_rest`` [N m/rad].
+
+            The defaults of these three are sized against the thesis's experiments: a 1 deg
+            tilt gives link 2 of fixed3 (joint 3 at 30 deg) a gravity torque of about
+            M g r sin(theta) sin(1 deg) = 0.04 N m at 35 deg, and the thesis's 1.1 deg plans land
+            within 1 deg (6.1.1) while its feedback converges in 2.5-6.5 s (6.1.2), so the
+            unmodelled torques must be a small fraction of that: here stiction plus hose at
+            35 deg is 0.003 N m (8 %).  (Earlier values ten times larger, 78 %, let no
+            1 deg plan move the link as far as the thesis's did.)
+        hose_damping: cable/hose damping [N m s/rad].
+        hose_rest: rest angle of the hose spring [rad].
+        mass_error: the plant's masses differ from the nominal model's by up to this fraction
+            (seeded, uniform in +-mass_error per body).
+        com_error: the plant's centres of mass are scaled by up to 1 +- com_error (seeded).
+        encoder_counts: counts per revolution of the passive joints' encoders (None: exact):
+            the thesis's 1000 pulses/rev read in quadrature (x4), as the tilt encoders are.
+            Read x1 (1000), one count is 0.36 deg, and no correction of 4.1.4 or feedback can
+            confirm the 0.1 deg the issues ask for.
+        tilt_encoder_counts: counts per revolution of the tilt joints: the 2500-line encoder
+            usual on an AC servo of the prototypes' kind, read in quadrature (x4), through the
+            100:1 harmonic drive (the thesis gives 1000 pulses/rev only for the joints).
+        tilt_noise: standard deviation of the tilt sensor's noise [rad].
+        velocity_cutoff: cutoff of the velocity estimator's low-pass filter [Hz] (None: the
+            controller is given the exact velocities).
+        seed: seed of every random draw (plant perturbation, noise).
+    """
+
+    viscous: float = 0.2
+    coulomb: float = 0.001
+    stiction: float = 0.002
+    hose_stiffness: float = 0.002
+    hose_damping: float = 0.0
+    hose_rest: float = 0.0
+    mass_error: float = 0.05
+    com_error: float = 0.05
+    encoder_counts: int | None = 4000
+    tilt_encoder_counts: int | None = 1_000_000
+    tilt_noise: float = math.radians(0.01)
+    velocity_cutoff: float | None = 20.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "viscous",
+            "coulomb",
+            "stiction",
+            "hose_stiffness",
+            "hose_damping",
+            "mass_error",
+            "com_error",
+            "tilt_noise",
+        ):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise RangeError(f"Effects.{name} = {v!r} must be >= 0 and finite")
+        if self.stiction < self.coulomb:
+            raise RangeError(
+                f"Effects.stiction = {self.stiction} N m must be >= coulomb = {self.coulomb} N m"
+            )
+        if self.mass_error >= 1:
+            raise RangeError(f"Effects.mass_error = {self.mass_error} must be < 1")
+        for name in ("encoder_counts", "tilt_encoder_counts"):
+            v = getattr(self, name)
+            if v is not None and not (int(v) == v and v > 0):
+                raise RangeError(f"Effects.{name} = {v!r} must be a positive integer or None")
+        if self.velocity_cutoff is not None and not self.velocity_cutoff > 0:
+            raise RangeError(f"Effects.velocity_cutoff = {self.velocity_cutoff!r} Hz must be > 0")
+
+    @classmethod
+    def ideal(cls) -> Effects:
+        """The nominal model with exact sensors and no friction."""
+        return cls(
+            viscous=0.0,
+            coulomb=0.0,
+            stiction=0.0,
+            hose_stiffness=0.0,
+            hose_damping=0.0,
+            mass_error=0.0,
+            com_error=0.0,
+            encoder_counts=None,
+            tilt_encoder_counts=None,
+            tilt_noise=0.0,
+            velocity_cutoff=None,
+        )
+
+
+#: the control period's range [s]
+DT_RANGE = (1e-5, 0.05)
+#: the most control periods one run may take (about 2.8 h at 1 kHz; the record holds them all)
+MAX_TICKS = 10_000_000
+
+
+def _check_ticks(t_final: float, dt: float) -> None:
+    n = t_final / dt
+    if n > MAX_TICKS:
+        raise RangeError(
+            f"t_final = {t_final:g} s at dt = {dt:g} s is {n:.3g} control periods; one run takes "
+            f"at most {MAX_TICKS:.0e} (split the run, or raise dt)"
+        )
+
+
+@dataclass(frozen=True)
+class BrakeEvent:
+    """Engage or release a passive joint's brake at a time or on a condition.
+
+    Attributes:
+        joint: passive joint name.
+        action: ``"engage"`` or ``"release"``.
+        at: time [s] (for a scheduled event).
+        when: ``"zero_velocity"``: when the joint's velocity crosses zero, once armed.
+        after: the condition is armed from this time on [s].
+        until: and disarmed from this time on [s] (None: never).
+    """
+
+    joint: str
+    action: str
+    at: float | None = None
+    when: str | None = None
+    after: float = 0.0
+    until: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.action not in ("engage", "release"):
+            raise RangeError(f"BrakeEvent.action = {self.action!r}: 'engage' or 'release'")
+        if (self.at is None) == (self.when is None):
+            raise RangeError(
+                "a BrakeEvent needs exactly one of at= (a time) or when= (a condition)"
+            )
+        if self.when is not None and self.when != "zero_velocity":
+            raise RangeError(f"BrakeEvent.when = {self.when!r}: only 'zero_velocity' is known")
+        if self.at is not None and not (self.at >= 0 and math.isfinite(self.at)):
+            raise RangeError(f"BrakeEvent.at = {self.at!r} s must be >= 0")
+
+
+@dataclass
+class Measurement:
+    """What a controller sees at time ``t``.  Arrays are over the arm's joints in model order
+    (``names``): ``q`` the encoder angles (quantized), ``dq`` the estimated velocities,
+    ``tilt_sensor`` the tilt joints' angles read by the (noisy) MEMS tilt sensor.  The tilt
+    servo closes its loop on the motor encoders, not on the MEMS sensor."""
+
+    t: float
+    q: np.ndarray
+    dq: np.ndarray
+    names: tuple[str, ...]
+    tilt_joints: tuple[str, ...]
+    released: tuple[str, ...]
+    tilt_sensor: np.ndarray | None = None
+
+    def angle(self, name: str) -> float:
+        return float(self.q[self.names.index(name)])
+
+    def velocity(self, name: str) -> float:
+        return float(self.dq[self.names.index(name)])
+
+    @property
+    def phi(self) -> np.ndarray:
+        return self.q[: len(self.tilt_joints)]
+
+    @property
+    def dphi(self) -> np.ndarray:
+        return self.dq[: len(self.tilt_joints)]
+
+
+@dataclass(frozen=True)
+class Move:
+    """One move of a deployment sequence (2.4, 2.5): release the brake of ``joint``, drive the
+    tilt with ``driver`` for ``duration`` seconds, engage the brake.
+
+    Attributes:
+        joint: the passive joint to move (or a tuple of joints for a concurrent move).
+        driver: a tilt trajectory (``phi``, ``dphi``, ``ddphi``) or a controller
+            ``f(t, Measurement) -> phi_d`` (or ``(phi_d, dphi_d, ddphi_d)``); time is measured
+            from the start of the move.
+        duration: how long the move lasts [s].
+        target: the target angle(s) [rad], for the result's final error.
+        lock: ``"end"`` engages the brake at the end of the move; ``"zero_velocity"`` engages it
+            when the joint's velocity crosses zero after ``lock_after`` seconds (4.1.4), or at
+            the end at the latest.
+        lock_after: see ``lock`` [s].
+        settle: time after the move with every brake engaged and the tilt held [s].
+    """
+
+    joint: str | tuple[str, ...]
+    driver: object
+    duration: float
+    target: float | tuple[float, ...] | None = None
+    lock: str = "end"
+    lock_after: float = 0.0
+    settle: float = 0.0
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        return (self.joint,) if isinstance(self.joint, str) else tuple(self.joint)
+
+    def __post_init__(self) -> None:
+        if not (self.duration > 0 and math.isfinite(self.duration)):
+            raise RangeError(f"Move.duration = {self.duration!r} s must be > 0")
+        if self.lock not in ("end", "zero_velocity"):
+            raise RangeError(f"Move.lock = {self.lock!r}: 'end' or 'zero_velocity'")
+        if self.target is not None:
+            for x in np.atleast_1d(self.target):
+                if not 0.0 <= float(x) <= math.pi:
+                    raise RangeError(
+                        f"Move.target = {float(x)!r} rad ({math.degrees(float(x)):.4g} deg) is "
+                        "outside [0, pi]"
+                    )
+
+
+def _angles(joints, values, what) -> dict[str, float]:
+    if values is None:
+        return {}
+    if isinstance(values, dict):
+        return {k: float(v) for k, v in values.items()}
+    vals = np.atleast_1d(np.asarray(values, float))
+    if vals.size != len(joints):
+        raise RangeError(
+            f"{what} has {vals.size} value(s) for {len(joints)} joint(s) {list(joints)}"
+        )
+    return dict(zip(joints, vals.tolist(), strict=True))

@@ -1,0 +1,510 @@
+"""The simulator: reduced Pinocchio models per phase, the RK4 loop between events, and the
+run that ties the sensors, the servo, the contacts and the events together."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import JointNameError, PinSnakeError, RangeError
+from ..model import Arm
+from .config import DT_RANGE, TWO_PI, BrakeEvent, Effects, _check_ticks
+from .contacts import ContactMixin
+from .events import EventMixin
+from .result import SimulationResult
+from .sensors import SensorMixin
+from .servo import ServoMixin
+
+
+def _perturbed(model: pin.Model, mass_error: float, com_error: float, rng) -> pin.Model:
+    m = pin.Model(model)
+    if mass_error == 0 and com_error == 0:
+        return m
+    for j in range(1, m.njoints):
+        inertia = m.inertias[j]
+        if inertia.mass <= 0:
+            continue
+        fm = 1.0 + mass_error * rng.uniform(-1, 1)
+        fc = 1.0 + com_error * rng.uniform(-1, 1)
+        m.inertias[j] = pin.Inertia(inertia.mass * fm, inertia.lever * fc, inertia.inertia * fm)
+    return m
+
+
+def _driver_kind(driver) -> str:
+    if all(hasattr(driver, k) for k in ("phi", "dphi", "ddphi")):
+        return "trajectory"
+    if callable(driver):
+        return "controller"
+    raise RangeError(
+        f"a driver must be a tilt trajectory (phi, dphi, ddphi) or a callable controller, "
+        f"got {type(driver).__name__}"
+    )
+
+
+class _Phase:
+    """Reduced models for one set of moving joints (plant) and commanded joints (servo)."""
+
+    def __init__(
+        self,
+        sim: Simulator,
+        q_full: np.ndarray,
+        moving: tuple[str, ...],
+        commanded: tuple[str, ...],
+    ):
+        self.moving = moving
+        self.commanded = commanded
+        full = sim.arm.model
+        lock_ids = [full.getJointId(n) for n in sim.names if n not in moving]
+        self.plant = pin.buildReducedModel(sim.plant_model, lock_ids, q_full)
+        self.pdata = self.plant.createData()
+        lock_c = [full.getJointId(n) for n in sim.names if n not in commanded]
+        self.ctrl = pin.buildReducedModel(full, lock_c, q_full)
+        self.cdata = self.ctrl.createData()
+        self.idx = np.array([sim.names.index(n) for n in moving], int)
+        self.cidx = np.array([sim.names.index(n) for n in commanded], int)
+        self.nt = sim.n_tilt
+        self.pas = np.array([sim.passive.index(n) for n in moving[self.nt :]], int)
+        self.clower = np.tril_indices(len(commanded), -1)
+        self.released = tuple(n for n in commanded[self.nt :])
+        self.stage = [self.plant.createData() for _ in range(4)]
+        self.tau = np.zeros(len(moving))
+
+    def set_friction(self, sim: Simulator, brake: np.ndarray, direction: np.ndarray) -> None:
+        """Constant friction/hose data of this phase: tau_p = bias - cv v - kh q."""
+        e = sim.effects
+        k = self.pas
+        kin = np.where(brake[k], sim.rating[k], e.coulomb)
+        self.cv = e.viscous + e.hose_damping
+        self.kh = e.hose_stiffness
+        self.bias = e.hose_stiffness * e.hose_rest - kin * direction[k]
+        self.scalar = len(k) == 1
+        self.bias0 = float(self.bias[0]) if self.scalar else 0.0
+
+
+class Simulator:
+    """The actual system for one arm (see the module docstring).
+
+    Args:
+        arm: the loaded arm (its model is the nominal one the servo uses).
+        effects: unmodelled effects (default ``Effects()``, plausible values).
+        dt: control period [s]: servo, controller and sensors run at 1/dt.
+        lam: servo gain lambda of (D.1) [1/s] (100: a 16 Hz loop, usual for a harmonic
+            drive servo at 1 kHz).
+        substeps: RK4 steps per control period.
+        servo: ``"digital"`` (computed torque on the nominal model from measurements, held
+            over each period, saturated) or ``"ideal"`` (the tilt follows (D.1) exactly).
+    """
+
+    def __init__(
+        self,
+        arm: Arm,
+        effects: Effects | None = None,
+        dt: float = 1e-3,
+        lam: float = 100.0,
+        substeps: int = 1,
+        servo: str = "digital",
+    ):
+        if servo not in ("digital", "ideal"):
+            raise RangeError(f"servo = {servo!r}: 'digital' or 'ideal'")
+        self.servo_mode = servo
+        if not (dt > 0 and math.isfinite(dt)):
+            raise RangeError(f"dt = {dt!r} s must be > 0")
+        if not DT_RANGE[0] <= dt <= DT_RANGE[1]:
+            raise RangeError(
+                f"dt = {dt!r} s: the control period must be in [{DT_RANGE[0]:g}, "
+                f"{DT_RANGE[1]:g}] s (the servo of (D.1) runs at 1 kHz; dt = 1e-3 by default)"
+            )
+        if not (lam > 0 and math.isfinite(lam)):
+            raise RangeError(f"lam = {lam!r} 1/s must be > 0")
+        if int(substeps) != substeps or substeps < 1:
+            raise RangeError(f"substeps = {substeps!r} must be a positive integer")
+        self.arm = arm
+        self.effects = effects if effects is not None else Effects()
+        self.dt = float(dt)
+        self.lam = float(lam)
+        self.substeps = int(substeps)
+        self.names = arm.joint_names
+        self.tilt = arm.tilt_joints
+        self.n_tilt = len(self.tilt)
+        self.passive = arm.passive_joints
+        if self.names[: self.n_tilt] != self.tilt:
+            raise PinSnakeError(f"the tilt joints must come first in {arm.name}: {self.names}")
+        self.rng = np.random.default_rng(self.effects.seed)
+        self.plant_model = _perturbed(
+            arm.model, self.effects.mass_error, self.effects.com_error, self.rng
+        )
+        m = arm.model
+
+        def lim(attr, n):
+            return getattr(m, attr)[m.joints[m.getJointId(n)].idx_q]
+
+        self.lower = np.array([lim("lowerPositionLimit", n) for n in self.names])
+        self.upper = np.array([lim("upperPositionLimit", n) for n in self.names])
+        self.effort = np.array([lim("effortLimit", n) for n in self.tilt])
+        self.vmax = np.array([lim("velocityLimit", n) for n in self.tilt])
+        self.rating = np.array([lim("effortLimit", n) for n in self.passive])
+        self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
+
+    def run(
+        self,
+        q0: np.ndarray,
+        segments: Sequence[tuple[float, float, object]],
+        t_final: float,
+        released: Sequence[str] = (),
+        brake_events: Sequence[BrakeEvent] = (),
+        record_every: int = 1,
+    ) -> SimulationResult:
+        """Simulate from ``q0`` (full configuration, at rest) to ``t_final``.
+
+        Args:
+            segments: (t_start, t_end, driver) in time order; a driver's clock starts at its
+                t_start; between and after segments the tilt holds its last commanded angle.
+            released: passive joints whose brakes are released at t = 0.
+            brake_events: scheduled and conditional brake events.
+            record_every: record one control period in this many.
+        """
+        return _Run(self, q0, segments, t_final, released, brake_events, record_every).go()
+
+
+class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
+    """State and steps of one simulation run."""
+
+    def __init__(self, sim: Simulator, q0, segments, t_final, released, brake_events, record_every):
+        if not (t_final > 0 and math.isfinite(t_final)):
+            raise RangeError(f"t_final = {t_final!r} s must be > 0")
+        _check_ticks(t_final, sim.dt)
+        self.sim = sim
+        names, passive = sim.names, sim.passive
+        for j in (*released, *(b.joint for b in brake_events)):
+            if j not in passive:
+                raise JointNameError(
+                    f"{j!r} is not a passive joint of {sim.arm.name}; they are {', '.join(passive)}"
+                )
+        q = np.array(q0, float)
+        if q.shape != (len(names),):
+            raise RangeError(f"q0 has shape {q.shape}, expected ({len(names)},)")
+        for k, n in enumerate(names):
+            sim.arm.check_angle(n, q[k])
+        if int(record_every) != record_every or record_every < 1:
+            raise RangeError(f"record_every = {record_every!r} must be a positive integer")
+        self.q = q
+        self.v = np.zeros(len(names))
+        self.t_final = float(t_final)
+        self.segments = [(float(a), float(b), d, _driver_kind(d)) for a, b, d in segments]
+        npas = len(passive)
+        self.brake = np.array([n not in released for n in passive])
+        self.stuck = np.ones(npas, bool)
+        self.direction = np.zeros(npas)
+        self.at_stop = np.zeros(npas)
+        self.events: list[dict] = []
+        self.pending = sorted([b for b in brake_events if b.at is not None], key=lambda b: b.at)
+        self.conditional = [[b, False] for b in brake_events if b.when is not None]
+        self.fault: tuple[float, np.ndarray] | None = None  # (time, tilt then) once faulted
+        self.at_tilt_limit = False
+        self.record_every = int(record_every)
+        e = sim.effects
+        self.n_ticks = int(math.ceil(self.t_final / sim.dt - 1e-9))
+        self.res = np.zeros(len(names))
+        if e.tilt_encoder_counts:
+            self.res[: sim.n_tilt] = TWO_PI / e.tilt_encoder_counts
+        if e.encoder_counts:
+            self.res[sim.passive_idx] = TWO_PI / e.encoder_counts
+        self.res_safe = np.where(self.res > 0, self.res, 1.0)
+        self.quantize = bool(self.res.any())
+        self.alpha_f = (
+            1.0 - math.exp(-TWO_PI * e.velocity_cutoff * sim.dt) if e.velocity_cutoff else None
+        )
+        self.prev_meas = None
+        self.vel_est = np.zeros(len(names))
+        self.noise = (
+            sim.rng.normal(0.0, e.tilt_noise, size=(self.n_ticks + 1, sim.n_tilt))
+            if e.tilt_noise
+            else None
+        )
+        self.sat = False
+        self.last_cmd = None
+        self.active = None
+        self.cmd = (np.zeros(sim.n_tilt),) * 3
+        self.tau_rec = np.zeros(len(names))
+        self.fdata = sim.plant_model.createData()
+        self.hq, self.hv, self.ha = (np.zeros(len(names)) for _ in range(3))
+        self.tau1 = np.zeros(1)
+        self.phase = self.new_phase()
+
+    def new_phase(self) -> _Phase:
+        sim = self.sim
+        moving = (*sim.tilt, *(n for k, n in enumerate(sim.passive) if not self.stuck[k]))
+        commanded = (*sim.tilt, *(n for k, n in enumerate(sim.passive) if not self.brake[k]))
+        ph = _Phase(sim, self.q, moving, commanded)
+        ph.set_friction(sim, self.brake, self.direction)
+        ph.stuck_k = np.nonzero(self.stuck)[0]
+        caps = np.array([self.capacity(int(k)) for k in ph.stuck_k]).reshape(-1, 2)
+        ph.cap_lo, ph.cap_hi = caps[:, 0], caps[:, 1]
+        ph.any_stuck = bool(ph.stuck_k.size)
+        ph.rhs = self.make_rhs(ph)
+        ph.events = []
+        for j in range(ph.nt, len(moving)):
+            k = int(ph.pas[j - ph.nt])
+            ii = int(sim.passive_idx[k])
+            ph.events.append((j, k, moving[j], float(sim.lower[ii]), float(sim.upper[ii])))
+        return ph
+
+    def make_rhs(self, ph: _Phase, tau_t=None):
+        """f(q, v, stage) -> accelerations of the moving joints with the servo torque held in
+        ``ph.tau[:nt]`` (set here if ``tau_t`` is given).
+
+        ``stage`` picks one of four work buffers, so RK4's stage results need no copies; the
+        returned array is only valid until that buffer is used again.
+        """
+        nt = ph.nt
+        model, datas = ph.plant, ph.stage
+        tau = ph.tau
+        if tau_t is not None:
+            tau[:nt] = tau_t
+        aba = pin.aba
+        bias, cv, kh = ph.bias, ph.cv, ph.kh
+        if self.sim.servo_mode == "ideal":
+            n = len(ph.moving)
+            acc = np.zeros(n)
+            rnea, crba = pin.rnea, pin.crba
+            lower = np.tril_indices(n - nt, -1)
+            tilt_acc = self.tilt_acceleration
+
+            def rhs(qm, vm, stage=0, t=0.0):
+                a_t = tilt_acc(t, qm[:nt], vm[:nt])
+                out = np.empty(n)
+                out[:nt] = a_t
+                if n == nt:
+                    return out
+                acc[:nt] = a_t
+                acc[nt:] = 0.0
+                d = datas[stage]
+                r = rnea(model, d, qm, vm, acc)[nt:] - (bias - cv * vm[nt:] - kh * qm[nt:])
+                m = crba(model, d, qm)[nt:, nt:].copy()
+                m[lower] = m.T[lower]
+                out[nt:] = -np.linalg.solve(m, r)
+                return out
+
+            return rhs
+        if ph.scalar:
+            b0 = ph.bias0
+
+            def rhs(qm, vm, stage=0, t=0.0):
+                tau[nt] = b0 - cv * vm[nt] - kh * qm[nt]
+                return aba(model, datas[stage], qm, vm, tau)
+        else:
+
+            def rhs(qm, vm, stage=0, t=0.0):
+                tau[nt:] = bias - cv * vm[nt:] - kh * qm[nt:]
+                return aba(model, datas[stage], qm, vm, tau)
+
+        return rhs
+
+    def tilt_acceleration(self, t, phi, dphi):
+        """Ideal servo: (D.1) evaluated continuously against the active command."""
+        lam = self.sim.lam
+        drv = self.active
+        if drv is not None and drv[1] == "trajectory":
+            obj, _, t0 = drv
+            dur = getattr(obj, "duration", math.inf)
+            tl = min(t - t0, dur)
+            if hasattr(obj, "evaluate"):
+                p, dp, ddp = obj.evaluate(tl)
+            else:
+                p, dp, ddp = (
+                    np.atleast_1d(np.asarray(f(tl), float)) for f in (obj.phi, obj.dphi, obj.ddphi)
+                )
+            if t - t0 > dur:
+                dp, ddp = np.zeros_like(dp), np.zeros_like(ddp)
+        else:
+            p, dp, ddp = self.cmd
+        return ddp - 2 * lam * (dphi - dp) - lam * lam * (phi - p)
+
+    @staticmethod
+    def rk4(rhs, qm, vm, h, a1=None, t=0.0):
+        """One classical Runge-Kutta step of (q, v) with accelerations rhs(q, v, stage).
+
+        Written on Python floats: for the 2 to 5 coordinates of a phase that is twice as fast
+        as numpy on tiny arrays, and gives the same numbers.
+        """
+        if a1 is None:
+            a1 = rhs(qm, vm, 0, t)
+        arr = np.array
+        hh = 0.5 * h
+        h6 = h / 6.0
+        tm, te = t + hh, t + h
+        if len(qm) == 2:
+            q0, q1 = qm.tolist()
+            v0, v1 = vm.tolist()
+            k0, k1 = a1.tolist()
+            b0, b1 = v0 + hh * k0, v1 + hh * k1
+            c0, c1 = rhs(arr((q0 + hh * v0, q1 + hh * v1)), arr((b0, b1)), 1, tm).tolist()
+            d0, d1 = v0 + hh * c0, v1 + hh * c1
+            e0, e1 = rhs(arr((q0 + hh * b0, q1 + hh * b1)), arr((d0, d1)), 2, tm).tolist()
+            f0, f1 = v0 + h * e0, v1 + h * e1
+            g0, g1 = rhs(arr((q0 + h * d0, q1 + h * d1)), arr((f0, f1)), 3, te).tolist()
+            return (
+                arr((q0 + h6 * (v0 + 2 * (b0 + d0) + f0), q1 + h6 * (v1 + 2 * (b1 + d1) + f1))),
+                arr((v0 + h6 * (k0 + 2 * (c0 + e0) + g0), v1 + h6 * (k1 + 2 * (c1 + e1) + g1))),
+            )
+        q, v, k1 = qm.tolist(), vm.tolist(), a1.tolist()
+        r = range(len(q))
+        v2 = [v[i] + hh * k1[i] for i in r]
+        a2 = rhs(arr([q[i] + hh * v[i] for i in r]), arr(v2), 1, tm).tolist()
+        v3 = [v[i] + hh * a2[i] for i in r]
+        a3 = rhs(arr([q[i] + hh * v2[i] for i in r]), arr(v3), 2, tm).tolist()
+        v4 = [v[i] + h * a3[i] for i in r]
+        a4 = rhs(arr([q[i] + h * v3[i] for i in r]), arr(v4), 3, te).tolist()
+        return (
+            arr([q[i] + h6 * (v[i] + 2 * (v2[i] + v3[i]) + v4[i]) for i in r]),
+            arr([v[i] + h6 * (k1[i] + 2 * (a2[i] + a3[i]) + a4[i]) for i in r]),
+        )
+
+    def advance(self, t_cur: float, t_end: float, tau_t) -> None:
+        """Integrate [t_cur, t_end] with the held torque, stopping at every event.
+
+        Leaves ``self.acc_end`` (moving joints' accelerations) and ``self.hold_end`` (holding
+        torques of the passive joints, or None) at t_end, for the record.
+        """
+        sim = self.sim
+        guard = 0
+        while True:
+            guard += 1
+            if guard > 1000:
+                raise PinSnakeError(f"more than 1000 events in one step at t = {t_cur} s")
+            ph = self.phase
+            rhs = ph.rhs
+            ph.tau[: ph.nt] = tau_t
+            qa, va = self.q[ph.idx], self.v[ph.idx]
+            aa = rhs(qa, va, 0, t_cur).copy()
+            if t_cur >= t_end - 1e-15:
+                self.acc_end = aa
+                self.hold_end = self.hold_torques(ph, qa, va, aa) if ph.any_stuck else None
+                return
+            t_stop = t_end
+            if self.pending and self.pending[0].at < t_end - 1e-15:
+                t_stop = max(self.pending[0].at, t_cur)
+            if t_stop <= t_cur:
+                be = self.pending.pop(0)
+                self.brake_action(be.joint, be.action, t_cur, "scheduled")
+                continue
+            h = (t_stop - t_cur) / sim.substeps
+            qb, vb, a1 = qa, va, aa
+            for i_s in range(sim.substeps):
+                qb, vb = self.rk4(rhs, qb, vb, h, a1, t_cur + i_s * h)
+                a1 = None
+            cache = []
+
+            def ab_fn(qb=qb, vb=vb, rhs=rhs, cache=cache, t1=t_stop):
+                if not cache:
+                    cache.append(rhs(qb, vb, 0, t1).copy())
+                return cache[0]
+
+            ht1 = self.hold_torques(ph, qb, vb, ab_fn()) if ph.any_stuck else None
+            ev = self.find_event(rhs, t_cur, t_stop, qa, va, aa, qb, vb, ab_fn, ht1)
+            if ev is None:
+                self.q[ph.idx], self.v[ph.idx] = qb, vb
+                t_cur = t_stop
+                if t_stop < t_end - 1e-15 or (
+                    self.pending
+                    and self.pending[0].at <= t_cur + 1e-15
+                    and t_cur < self.t_final - 1e-15
+                ):
+                    while self.pending and self.pending[0].at <= t_cur + 1e-15:
+                        be = self.pending.pop(0)
+                        self.brake_action(be.joint, be.action, t_cur, "scheduled")
+                    continue
+                self.acc_end = ab_fn()
+                self.hold_end = ht1
+                return
+            t_ev = ev[0]
+            if t_ev > t_cur:
+                h = (t_ev - t_cur) / sim.substeps
+                qe, ve, a1 = qa, va, aa
+                for i_s in range(sim.substeps):
+                    qe, ve = self.rk4(rhs, qe, ve, h, a1, t_cur + i_s * h)
+                    a1 = None
+                self.q[ph.idx], self.v[ph.idx] = qe, ve
+            t_cur = t_ev
+            self.apply_event(ev, tau_t)
+
+    def record_torques(self, tau_t) -> None:
+        """tau of the record: servo torque, passive torques of moving joints, holding torques."""
+        sim, ph = self.sim, self.phase
+        nt = ph.nt
+        self.tau_rec[:] = 0.0
+        self.tau_rec[:nt] = tau_t
+        qm, vm = self.q[ph.idx[nt:]], self.v[ph.idx[nt:]]
+        self.tau_rec[ph.idx[nt:]] = ph.bias - ph.cv * vm - ph.kh * qm
+        if self.hold_end is not None:
+            sk = ph.stuck_k
+            self.tau_rec[sim.passive_idx[sk]] = self.hold_end[sk]
+
+    def go(self) -> SimulationResult:
+        sim = self.sim
+        t0_wall = time.perf_counter()
+        n_rec = self.n_ticks // self.record_every + 1
+        nj, npas = len(sim.names), len(sim.passive)
+        out_t = np.empty(n_rec)
+        out_q = np.empty((n_rec, nj))
+        out_v = np.empty((n_rec, nj))
+        out_tau = np.empty((n_rec, nj))
+        out_b = np.empty((n_rec, npas), bool)
+        out_s = np.empty((n_rec, npas), bool)
+        i = 0
+        # brake events scheduled at t = 0 act before the first step
+        while self.pending and self.pending[0].at <= 1e-15:
+            be = self.pending.pop(0)
+            self.brake_action(be.joint, be.action, 0.0, "scheduled")
+        self.hold_end = None
+        for k_tick in range(self.n_ticks + 1):
+            t = k_tick * sim.dt
+            meas = self.measure(t, k_tick)
+            cmd = self.command(t, meas)
+            if sim.servo_mode == "ideal":
+                tau_t = self.ideal_torque(t)
+            else:
+                tau_t = self.servo(meas, cmd, t)
+            if k_tick == 0 and self.phase.any_stuck:
+                ph = self.phase
+                qa, va = self.q[ph.idx], self.v[ph.idx]
+                self.hold_end = self.hold_torques(
+                    ph, qa, va, self.make_rhs(ph, tau_t)(qa, va, 0, t)
+                )
+            self.record_torques(tau_t)
+            if k_tick % self.record_every == 0 or k_tick == self.n_ticks:
+                out_t[i], out_q[i], out_v[i], out_tau[i] = t, self.q, self.v, self.tau_rec
+                out_b[i], out_s[i] = self.brake, self.stuck
+                i += 1
+            if k_tick == self.n_ticks:
+                break
+            self.advance(t, min((k_tick + 1) * sim.dt, self.t_final), tau_t)
+        wall = time.perf_counter() - t0_wall
+        return SimulationResult(
+            t=out_t[:i],
+            q=out_q[:i],
+            dq=out_v[:i],
+            tau=out_tau[:i],
+            brake=out_b[:i],
+            stuck=out_s[:i],
+            names=sim.names,
+            tilt_joints=sim.tilt,
+            passive_joints=sim.passive,
+            events=self.events,
+            meta={
+                "model": sim.arm.name,
+                "effects": asdict(sim.effects),
+                "dt": sim.dt,
+                "lam": sim.lam,
+                "substeps": sim.substeps,
+                "servo": sim.servo_mode,
+                "wall_time_s": wall,
+                "t_final": self.t_final,
+                "integrator": "RK4, fixed step, Hermite event location",
+            },
+        )

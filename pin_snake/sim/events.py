@@ -1,0 +1,188 @@
+"""Events inside a step: velocity zero crossings (stick, brake at rest), end stops and
+breakaways, located on the step's cubic Hermite interpolant and applied."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+
+def _hermite(t0, t1, x0, x1, d0, d1, tt):
+    h = t1 - t0
+    s = (tt - t0) / h
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * x0
+        + (s3 - 2 * s2 + s) * h * d0
+        + (-2 * s3 + 3 * s2) * x1
+        + (s3 - s2) * h * d1
+    )
+
+
+class EventMixin:
+    """Event location and application of a run (mixed into the engine's ``_Run``)."""
+
+    def find_event(self, rhs, t0, t1, qa, va, aa, qb, vb, ab_fn, ht1):
+        """Earliest event in (t0, t1] as (time, kind, passive index, extra), or None.
+
+        Cheap sign tests at the step's ends come first; the Hermite interpolant of the step and
+        brentq locate an event only where a test fires.  ``ab_fn()`` gives the accelerations at
+        t1 (computed once), ``ht1`` the holding torques at t1 (None if nothing is stuck).
+        """
+        ph = self.phase
+        best = None
+
+        def consider(tt, kind, k, extra=None):
+            nonlocal best
+            if best is None or tt < best[0]:
+                best = (tt, kind, k, extra)
+
+        for j, k, name, lo_l, hi_l in ph.events:
+            s = self.direction[k]
+            vaj, vbj, qbj = va[j], vb[j], qb[j]
+            crosses = vaj * vbj < 0 or (s != 0 and vbj * s < 0)
+            stop = qbj < lo_l or qbj > hi_l
+            if not (crosses or stop or vaj * vbj == 0):
+                continue
+            cond = [
+                c
+                for c in self.conditional
+                if not c[1]
+                and c[0].joint == name
+                and t1 >= c[0].after
+                and (c[0].until is None or t0 < c[0].until)
+            ]
+            if not (crosses or stop or cond):
+                continue
+            ab = ab_fn()
+
+            def vel(tt, j=j, ab=ab):
+                return _hermite(t0, t1, va[j], vb[j], aa[j], ab[j], tt)
+
+            def pos(tt, j=j, ab=ab):
+                return _hermite(t0, t1, qa[j], qb[j], va[j], vb[j], tt)
+
+            for c in cond:
+                be = c[0]
+                lo_t = max(t0, be.after)
+                hi_t = t1 if be.until is None else min(t1, be.until)
+                if hi_t > lo_t and vel(lo_t) * vel(hi_t) < 0:
+                    consider(brentq(vel, lo_t, hi_t, xtol=1e-13), "conditional", k, c)
+            if s != 0 and vb[j] * s < 0:
+                if va[j] * s > 0:
+                    consider(brentq(vel, t0, t1, xtol=1e-13), "zero_velocity", k)
+                else:  # slipping began at t0 with zero speed: the crossing comes after it
+                    grid = np.linspace(t0, t1, 17)[1:]
+                    ahead = [g for g in grid if vel(g) * s > 0]
+                    if ahead:
+                        consider(brentq(vel, ahead[0], t1, xtol=1e-13), "zero_velocity", k)
+            if qb[j] < lo_l <= qa[j]:
+                consider(
+                    brentq(lambda x, lo_l=lo_l: pos(x) - lo_l, t0, t1, xtol=1e-13),
+                    "end_stop",
+                    k,
+                    -1.0,
+                )
+            elif qb[j] > hi_l >= qa[j]:
+                consider(
+                    brentq(lambda x, hi_l=hi_l: pos(x) - hi_l, t0, t1, xtol=1e-13),
+                    "end_stop",
+                    k,
+                    1.0,
+                )
+        if ht1 is not None:
+            stuck_k, cap_lo, cap_hi = ph.stuck_k, ph.cap_lo, ph.cap_hi
+
+            def worst(ht):
+                hs = ht[stuck_k]
+                ex = np.maximum(hs - cap_hi, cap_lo - hs)
+                i = int(np.argmax(ex))
+                return float(ex[i]), int(stuck_k[i])
+
+            ex1, _ = worst(ht1)
+            if ex1 > 0:
+                ab = ab_fn()
+
+                def excess(tt):
+                    qm = _hermite(t0, t1, qa, qb, va, vb, tt)
+                    vm = _hermite(t0, t1, va, vb, aa, ab, tt)
+                    return worst(self.hold_torques(ph, qm, vm, rhs(qm, vm, 1, tt)))
+
+                ex0, k0 = worst(self.hold_torques(ph, qa, va, aa))
+                if ex0 > 0:
+                    consider(t0, "breakaway", k0)
+                else:
+                    tt = brentq(lambda x: excess(x)[0], t0, t1, xtol=1e-13)
+                    consider(tt, "breakaway", excess(min(t1, tt + 1e-12))[1])
+        return best
+
+    def apply_event(self, ev, tau_t) -> None:
+        t, kind, k, extra = ev
+        sim = self.sim
+        name = sim.passive[k]
+        idx = sim.names.index(name)
+        if kind == "conditional":
+            extra[1] = True
+            self.brake_action(name, extra[0].action, t, "zero_velocity")
+            return
+        if kind == "zero_velocity":
+            self.v[idx] = 0.0
+            self.stuck[k] = True
+            self.direction[k] = 0.0
+            self.phase = self.new_phase()
+            ph = self.phase
+            rhs = self.make_rhs(ph, tau_t)
+            qm, vm = self.q[ph.idx], self.v[ph.idx]
+            ht = self.hold_torques(ph, qm, vm, rhs(qm, vm, 0, t))[k]
+            lo, hi = self.capacity(k)
+            if lo <= ht <= hi:
+                self.events.append(
+                    {
+                        "t": t,
+                        "kind": "stick",
+                        "joint": name,
+                        "angle": float(self.q[idx]),
+                        "brake": bool(self.brake[k]),
+                    }
+                )
+                return
+            self.stuck[k] = False
+            self.direction[k] = -math.copysign(1.0, ht)
+            self.events.append(
+                {"t": t, "kind": "reverse", "joint": name, "angle": float(self.q[idx])}
+            )
+        elif kind == "end_stop":
+            lost = self.impulsive_stop(k)
+            self.at_stop[k] = extra
+            self.q[idx] = sim.lower[idx] if extra < 0 else sim.upper[idx]
+            self.events.append(
+                {
+                    "t": t,
+                    "kind": "end_stop",
+                    "joint": name,
+                    "angle": float(self.q[idx]),
+                    "energy_lost": lost,
+                }
+            )
+        elif kind == "breakaway":
+            ph = self.phase
+            rhs = self.make_rhs(ph, tau_t)
+            qm, vm = self.q[ph.idx], self.v[ph.idx]
+            ht = self.hold_torques(ph, qm, vm, rhs(qm, vm, 0, t))[k]
+            lo, hi = self.capacity(k)
+            self.stuck[k] = False
+            self.at_stop[k] = 0.0
+            self.direction[k] = -math.copysign(1.0, ht)
+            self.events.append(
+                {
+                    "t": t,
+                    "kind": "brake_slip" if self.brake[k] else "slip",
+                    "joint": name,
+                    "angle": float(self.q[idx]),
+                    "holding_torque_Nm": float(ht),
+                    "limit_Nm": float(hi if ht > 0 else -lo),
+                }
+            )
+        self.phase = self.new_phase()

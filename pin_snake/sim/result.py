@@ -1,0 +1,291 @@
+"""The result of a simulation: the recorded motion, torques, brakes and events, saved as
+``.npz`` and exported as CSV."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError, JointNameError, RangeError
+from .config import _angles
+
+
+@dataclass
+class SimulationResult:
+    """Time series of a simulation.  Angles [rad], velocities [rad/s], torques [N m].
+
+    Attributes:
+        t: shape (N,).
+        q, dq: every joint of the arm, shape (N, n_joints), model order ``names``.
+        tau: applied torques, shape (N, n_joints): the servo torque on the tilt joints; on a
+            moving passive joint the passive torques (friction, hose); on a locked one the
+            torque its brake or stop must supply.
+        brake: brake engaged, shape (N, n_passive).
+        stuck: joint not moving (brake holding, stiction or end stop), shape (N, n_passive).
+        names, tilt_joints, passive_joints: joint names.
+        events: list of {t, kind, joint, ...} (brake engage/release/slip, stick, slip,
+            end_stop, saturation start/end).
+        phases: list of {name, t_start, t_end, joints, target(s), reached, error, max_tilt}
+            for deployment sequences.
+        meta: what was simulated (model, effects, dt, lam, wall time).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    brake: np.ndarray
+    stuck: np.ndarray
+    names: tuple[str, ...]
+    tilt_joints: tuple[str, ...]
+    passive_joints: tuple[str, ...]
+    events: list[dict] = field(default_factory=list)
+    phases: list[dict] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    def _cols(self, joints) -> list[int]:
+        return [self.names.index(j) for j in joints]
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Tilt angle(s), shape (N, n_tilt)."""
+        return self.q[:, self._cols(self.tilt_joints)]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Passive joint angles, shape (N, n_passive)."""
+        return self.q[:, self._cols(self.passive_joints)]
+
+    @property
+    def dtheta(self) -> np.ndarray:
+        return self.dq[:, self._cols(self.passive_joints)]
+
+    @property
+    def tau_tilt(self) -> np.ndarray:
+        """Applied tilt torque(s), shape (N, n_tilt)."""
+        return self.tau[:, self._cols(self.tilt_joints)]
+
+    def joint(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise JointNameError(f"no joint {name!r} in this result; joints are {self.names}")
+        return self.q[:, self.names.index(name)]
+
+    @property
+    def tilt_magnitude(self) -> np.ndarray:
+        """|phi| (fixed axis) or sqrt(phi_x^2 + phi_y^2) (hexapod), shape (N,)."""
+        return np.sqrt(np.sum(self.phi**2, axis=1))
+
+    @property
+    def max_tilt(self) -> float:
+        return float(self.tilt_magnitude.max())
+
+    @property
+    def saturated(self) -> bool:
+        return any(e["kind"] == "saturation_start" for e in self.events)
+
+    def final_theta(self) -> dict[str, float]:
+        return {j: float(self.q[-1, self.names.index(j)]) for j in self.passive_joints}
+
+    def settle_time(self, joint: str, target: float, tol: float = math.radians(0.5)) -> float:
+        """First time after which ``joint`` stays within ``tol`` of ``target`` (nan if never)."""
+        x = self.joint(joint)
+        bad = np.abs(x - target) > tol
+        if bad[-1]:
+            return math.nan
+        idx = np.nonzero(bad)[0]
+        return float(self.t[0] if idx.size == 0 else self.t[min(idx[-1] + 1, len(self.t) - 1)])
+
+    def kinetic_energy_lost(self) -> float:
+        return float(sum(e.get("energy_lost") or 0.0 for e in self.events))
+
+    # --- files ---------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Save as ``.npz`` (arrays plus JSON for names, events, phases and meta)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            raise RangeError(f"result files end in .npz, got {path.name!r}")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        side = {
+            "names": self.names,
+            "tilt_joints": self.tilt_joints,
+            "passive_joints": self.passive_joints,
+            "events": self.events,
+            "phases": self.phases,
+            "meta": self.meta,
+        }
+        np.savez_compressed(
+            path,
+            t=self.t,
+            q=self.q,
+            dq=self.dq,
+            tau=self.tau,
+            brake=self.brake,
+            stuck=self.stuck,
+            side=np.array(json.dumps(_plain(side))),
+        )
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> SimulationResult:
+        """A result saved by :meth:`save`; any other file raises :class:`DataError`."""
+        path = Path(path)
+        try:
+            return cls._load(path)
+        except OSError as exc:
+            raise DataError(f"cannot read the result {path}: {exc.strerror or exc}") from exc
+        except (ValueError, KeyError, TypeError, EOFError) as exc:
+            what = type(exc).__name__
+            detail = " ".join(str(exc).split()) or what
+            raise DataError(
+                f"{path} is not a pin_snake result (.npz written by SimulationResult.save): "
+                f"{detail}"
+            ) from exc
+
+    @classmethod
+    def _load(cls, path: Path) -> SimulationResult:
+        import zipfile
+
+        try:
+            z = np.load(path, allow_pickle=False)
+        except zipfile.BadZipFile as exc:
+            raise ValueError(f"a truncated or corrupt archive ({exc})") from exc
+        with z:
+            side = json.loads(str(z["side"]))
+            return cls(
+                t=z["t"],
+                q=z["q"],
+                dq=z["dq"],
+                tau=z["tau"],
+                brake=z["brake"],
+                stuck=z["stuck"],
+                names=tuple(side["names"]),
+                tilt_joints=tuple(side["tilt_joints"]),
+                passive_joints=tuple(side["passive_joints"]),
+                events=side["events"],
+                phases=side["phases"],
+                meta=side["meta"],
+            )
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write one row per sample: t, each joint's angle, velocity, torque, brake flags."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(
+                ["t_s"]
+                + [f"{n}_rad" for n in self.names]
+                + [f"{n}_rad_s" for n in self.names]
+                + [f"{n}_Nm" for n in self.names]
+                + [f"{n}_brake" for n in self.passive_joints]
+            )
+            for k in range(len(self.t)):
+                w.writerow(
+                    [repr(float(self.t[k]))]
+                    + [repr(float(x)) for x in self.q[k]]
+                    + [repr(float(x)) for x in self.dq[k]]
+                    + [repr(float(x)) for x in self.tau[k]]
+                    + [int(b) for b in self.brake[k]]
+                )
+        return path
+
+    def summary(self) -> dict:
+        """The numbers the CLI prints (degrees in ``_deg`` fields).
+
+        ``events`` lists every event but the ``reverse`` ones (a free link's velocity changing
+        sign under friction: hundreds a second while the tilt servo's dither shakes a resting
+        link), which ``event_counts`` counts with the others; ``events`` on the result keeps
+        them all."""
+        counts: dict[str, int] = {}
+        for e in self.events:
+            counts[e["kind"]] = counts.get(e["kind"], 0) + 1
+        out = {
+            "final_theta_deg": {j: math.degrees(v) for j, v in self.final_theta().items()},
+            "max_tilt_deg": math.degrees(self.max_tilt),
+            "max_tilt_torque_Nm": float(np.abs(self.tau_tilt).max()),
+            "saturated": self.saturated,
+            "kinetic_energy_lost_J": self.kinetic_energy_lost(),
+            "events": [_event_deg(e) for e in self.events if e["kind"] != "reverse"],
+            "event_counts": counts,
+            "phases": [_phase_deg(p) for p in self.phases],
+            "duration_s": float(self.t[-1] - self.t[0]),
+        }
+        settle = {}
+        for p in self.phases:
+            for j, tgt in zip(p["joints"], p.get("target") or [], strict=False):
+                if tgt is not None:
+                    settle[j] = self.settle_time(j, tgt)
+        out["settle_time_s"] = settle
+        return out
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _event_deg(e: dict) -> dict:
+    out = dict(e)
+    for k in list(out):
+        if k in ("angle", "target", "excess"):
+            out[f"{k}_deg"] = math.degrees(out.pop(k))
+    return out
+
+
+def _phase_deg(p: dict) -> dict:
+    out = {
+        "name": p["name"],
+        "joints": p["joints"],
+        "t_start_s": p["t_start"],
+        "t_end_s": p["t_end"],
+        "max_tilt_deg": math.degrees(p["max_tilt"]),
+    }
+    if p.get("target") is not None:
+        out["target_deg"] = [None if x is None else math.degrees(x) for x in p["target"]]
+        out["reached_deg"] = [math.degrees(x) for x in p["reached"]]
+        out["error_deg"] = [None if x is None else math.degrees(x) for x in p["error"]]
+    out["brake_events"] = p.get("brake_events", 0)
+    return out
+
+
+def _add_phase(res: SimulationResult, name, joints, a, b, target) -> None:
+    """Append the record of one move (target, reached, error, max tilt) to ``res.phases``."""
+    tgt = None
+    if target is not None:
+        tgt = [float(x) for x in _angles(joints, target, "target").values()]
+        for x in tgt:
+            if not 0.0 <= x <= math.pi:
+                raise RangeError(f"target {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
+    sel = (res.t >= a - 1e-12) & (res.t <= b + 1e-12)
+    k_end = int(np.nonzero(sel)[0][-1])
+    reached = [float(res.joint(j)[k_end]) for j in joints]
+    n_brake = sum(
+        1 for e in res.events if e["kind"].startswith("brake") and a - 1e-12 <= e["t"] <= b + 1e-12
+    )
+    res.phases.append(
+        {
+            "name": name,
+            "joints": list(joints),
+            "t_start": a,
+            "t_end": b,
+            "target": tgt,
+            "reached": reached,
+            "error": None if tgt is None else [r - g for r, g in zip(reached, tgt, strict=True)],
+            "max_tilt": float(res.tilt_magnitude[sel].max()),
+            "brake_events": n_brake,
+        }
+    )

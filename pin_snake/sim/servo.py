@@ -1,0 +1,224 @@
+"""The tilt's command path: the controller's call (with the safe state on a fault), and
+the servo of Appendix D (digital computed torque (3.7) with the error feedback (D.1) on
+the nominal model from measurements, or the ideal servo) that turns it into a torque."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import PinSnakeError, RangeError
+from .config import SAFE_RAMP, Measurement
+
+
+class ServoMixin:
+    """The command path of a run (mixed into the engine's ``_Run``)."""
+
+    SAFE_RAMP = SAFE_RAMP
+
+    def command(self, t: float, meas: Measurement):
+        c = self._command(t, meas)
+        # the tilt joints' range (URDF) is hardware: a command beyond it is held at the limit
+        nt = self.sim.n_tilt
+        lo, hi = self.sim.lower[:nt], self.sim.upper[:nt]
+        out = (c[0] < lo) | (c[0] > hi)
+        if out.any():
+            c = (
+                np.clip(c[0], lo, hi),
+                np.where(out, 0.0, c[1]),
+                np.where(out, 0.0, c[2]),
+            )
+            if not self.at_tilt_limit:
+                self.events.append(
+                    {
+                        "t": t,
+                        "kind": "tilt_limit_start",
+                        "joint": ",".join(n for n, o in zip(self.sim.tilt, out, strict=True) if o),
+                        "limit_deg": [math.degrees(x) for x in hi],
+                    }
+                )
+            self.at_tilt_limit = True
+        elif self.at_tilt_limit:
+            self.events.append({"t": t, "kind": "tilt_limit_end", "joint": ",".join(self.sim.tilt)})
+            self.at_tilt_limit = False
+        self.cmd = c
+        return c
+
+    def _safe_command(self, t: float):
+        """Level tilt, reached by a quintic from the tilt at the fault (the safe state)."""
+        t0, phi0 = self.fault
+        r = self.SAFE_RAMP
+        s = min(max((t - t0) / r, 0.0), 1.0)
+        p = s * s * s * (10 + s * (-15 + 6 * s))
+        dp = 30 * s * s * (1 - s) ** 2
+        ddp = 60 * s * (1 - s) * (1 - 2 * s)
+        return (phi0 * (1.0 - p), -phi0 * dp / r, -phi0 * ddp / (r * r))
+
+    def enter_safe_state(self, t: float, reason: str) -> None:
+        """A non-finite or failed command: engage every brake, level the tilt, record it."""
+        if self.fault is not None:
+            return
+        nt = self.sim.n_tilt
+        self.fault = (t, self.q[:nt].copy())
+        self.events.append(
+            {
+                "t": t,
+                "kind": "fault",
+                "reason": reason,
+                "action": "brakes engaged, tilt levelled over "
+                f"{self.SAFE_RAMP:g} s; later commands ignored",
+            }
+        )
+        self.pending = [b for b in self.pending if b.action == "engage"]
+        self.conditional = [c for c in self.conditional if c[0].action == "engage"]
+        for j in self.sim.passive:
+            self.brake_action(j, "engage", t, "fault")
+
+    def _command(self, t: float, meas: Measurement):
+        nt = self.sim.n_tilt
+        zero = np.zeros(nt)
+        self.active = None
+        if self.fault is not None:
+            return self._safe_command(t)
+        for a, b, drv, kind in self.segments:
+            if a - 1e-12 <= t < b - 1e-12:
+                self.active = (drv, kind, a)
+                tl = t - a
+                if kind == "trajectory":
+                    dur = getattr(drv, "duration", math.inf)
+                    tl = min(tl, dur)
+                    if hasattr(drv, "evaluate"):
+                        c = drv.evaluate(tl)
+                        v_next = drv.evaluate(min(tl + self.sim.dt, dur))[1]
+                    else:
+                        c = (
+                            np.atleast_1d(np.asarray(drv.phi(tl), float)),
+                            np.atleast_1d(np.asarray(drv.dphi(tl), float)),
+                            np.atleast_1d(np.asarray(drv.ddphi(tl), float)),
+                        )
+                        v_next = np.atleast_1d(
+                            np.asarray(drv.dphi(min(tl + self.sim.dt, dur)), float)
+                        )
+                    # the torque is held over the period: feed forward the period's mean
+                    # acceleration, (dphi(t + dt) - dphi(t)) / dt, not phiddot(t)
+                    c = (c[0], c[1], (v_next - c[1]) / self.sim.dt)
+                else:
+                    try:
+                        out = drv(tl, meas)
+                    except PinSnakeError as exc:  # the controller refused its data
+                        self.enter_safe_state(t, f"the controller failed: {exc}")
+                        return self._safe_command(t)
+                    if isinstance(out, tuple) and len(out) == 3:
+                        c = tuple(np.atleast_1d(np.asarray(x, float)) for x in out)
+                    else:
+                        c = (np.atleast_1d(np.asarray(out, float)), zero, zero)
+                for x in c:
+                    if x.shape != (nt,):
+                        raise RangeError(
+                            f"the driver returned shape {x.shape}; {self.sim.arm.name} has "
+                            f"{nt} tilt joint(s)"
+                        )
+                    if not math.isfinite(float(x.sum())):
+                        self.enter_safe_state(
+                            t, f"the driver returned a non-finite command {x.tolist()}"
+                        )
+                        return self._safe_command(t)
+                self.last_cmd = c
+                return c
+        if self.last_cmd is None:
+            return (self.q[:nt].copy(), zero, zero)
+        return (self.last_cmd[0], zero, zero)
+
+    def ideal_torque(self, t: float) -> np.ndarray:
+        """Ideal servo: the tilt torque (3.7) that realises (D.1) on the plant, for the record."""
+        sim, ph = self.sim, self.phase
+        nt = ph.nt
+        qm, vm = self.q[ph.idx], self.v[ph.idx]
+        am = ph.rhs(qm, vm, 0, t).copy()
+        tau = pin.rnea(ph.plant, ph.pdata, qm, vm, am)[:nt].copy()
+        over = bool((np.abs(tau) > sim.effort).any() or (np.abs(vm[:nt]) > sim.vmax).any())
+        if over and not self.sat:
+            self.events.append(
+                {
+                    "t": t,
+                    "kind": "saturation_start",
+                    "joint": ",".join(sim.tilt),
+                    "torque_Nm": float(np.abs(tau).max()),
+                    "speed_rad_s": float(np.abs(vm[:nt]).max()),
+                    "enforced": False,
+                }
+            )
+        elif self.sat and not over:
+            self.events.append({"t": t, "kind": "saturation_end", "joint": ",".join(sim.tilt)})
+        self.sat = over
+        return tau
+
+    def servo(self, meas: Measurement, cmd, t: float) -> np.ndarray:
+        """Computed torque (3.7) with the feedback of (D.1), nominal model, measured state."""
+        sim, ph = self.sim, self.phase
+        nt = ph.nt
+        qc, vc = meas.q[ph.cidx], meas.dq[ph.cidx]
+        phi_d, dphi_d, ddphi_d = cmd
+        lam = sim.lam
+        mm = pin.crba(ph.ctrl, ph.cdata, qc)
+        nle = pin.nonLinearEffects(ph.ctrl, ph.cdata, qc, vc)
+        nc = mm.shape[0]
+        if nt == 1:  # fixed axis: floats
+            a = (
+                float(ddphi_d[0])
+                - 2 * lam * (float(vc[0]) - float(dphi_d[0]))
+                - lam * lam * (float(qc[0]) - float(phi_d[0]))
+            )
+            vt = float(self.v[0])
+            over = abs(vt) >= sim.vmax[0] and a * vt > 0
+            if over:
+                a = 0.0
+            if nc == 2:
+                m01 = mm[0, 1]
+                tau = mm[0, 0] * a + m01 * (-(m01 * a + nle[1]) / mm[1, 1]) + nle[0]
+            elif nc == 1:
+                tau = mm[0, 0] * a + nle[0]
+            else:
+                m = mm.copy()
+                m[ph.clower] = m.T[ph.clower]
+                aff = -np.linalg.solve(m[1:, 1:], m[1:, 0] * a + nle[1:])
+                tau = m[0, 0] * a + m[0, 1:] @ aff + nle[0]
+            lim = sim.effort[0]
+            clipped = min(max(tau, -lim), lim)
+            now = over or clipped != tau
+            out = self.tau1
+            out[0] = clipped
+            peak_tau, peak_v = abs(tau), abs(vt)
+        else:
+            a_t = ddphi_d - 2 * lam * (vc[:nt] - dphi_d) - lam * lam * (qc[:nt] - phi_d)
+            vt = self.v[:nt]
+            over_v = (np.abs(vt) >= sim.vmax) & (a_t * vt > 0)
+            over = bool(over_v.any())
+            if over:
+                a_t = np.where(over_v, 0.0, a_t)
+            m = mm.copy()
+            m[ph.clower] = m.T[ph.clower]
+            if nc > nt:
+                aff = -np.linalg.solve(m[nt:, nt:], m[nt:, :nt] @ a_t + nle[nt:])
+                tau = m[:nt, :nt] @ a_t + m[:nt, nt:] @ aff + nle[:nt]
+            else:
+                tau = m[:nt, :nt] @ a_t + nle[:nt]
+            out = np.minimum(np.maximum(tau, -sim.effort), sim.effort)
+            now = over or bool((out != tau).any())
+            peak_tau, peak_v = float(np.abs(tau).max()), float(np.abs(vt).max())
+        if now and not self.sat:
+            self.events.append(
+                {
+                    "t": t,
+                    "kind": "saturation_start",
+                    "joint": ",".join(sim.tilt),
+                    "torque_Nm": peak_tau,
+                    "speed_rad_s": peak_v,
+                }
+            )
+        elif self.sat and not now:
+            self.events.append({"t": t, "kind": "saturation_end", "joint": ",".join(sim.tilt)})
+        self.sat = now
+        return out
