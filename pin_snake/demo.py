@@ -31,7 +31,7 @@ import numpy as np
 from .control import IntermittentController
 from .deploy import law_move
 from .errors import RangeError
-from .model import load
+from .model import Arm, load
 from .planning import plan_concurrent
 from .sim import BrakeEvent, Effects, SimulationResult, Simulator
 from .trajectory import RampHoldTilt
@@ -100,6 +100,18 @@ def _concat(parts: list[tuple[float, SimulationResult]]) -> SimulationResult:
     )
 
 
+def demo_arm(model: str = "hexapod4") -> Arm:
+    """The loaded arm if the demo can run on it (a hexapod with three passive joints), else a
+    RangeError (or ModelError) saying why."""
+    arm = load(model)
+    if len(arm.tilt_joints) != 2 or len(arm.passive_joints) < 3:
+        raise RangeError(
+            f"the demo needs a hexapod arm with three passive joints; {arm.name} has tilts "
+            f"{list(arm.tilt_joints)} and passive {list(arm.passive_joints)}"
+        )
+    return arm
+
+
 def run_demo(
     model: str = "hexapod4",
     *,
@@ -110,12 +122,7 @@ def run_demo(
     """Run the deployment of the module docstring; ``quick`` does the first link, the
     concurrent move and one contraction with shorter moves (for the tests)."""
     t_wall = time.perf_counter()
-    arm = load(model)
-    if len(arm.tilt_joints) != 2 or len(arm.passive_joints) < 3:
-        raise RangeError(
-            f"the demo needs a hexapod arm with three passive joints; {arm.name} has tilts "
-            f"{list(arm.tilt_joints)} and passive {list(arm.passive_joints)}"
-        )
+    arm = demo_arm(model)
     say = progress or (lambda s: None)
     fx = effects if effects is not None else Effects()
     sim = Simulator(arm, fx, dt=1e-3)

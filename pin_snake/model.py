@@ -146,6 +146,11 @@ def _validate_xml(urdf_text: str, source: str) -> None:
                     f"URDF {source}: joint {name!r} has reversed limits: lower {lo} > upper "
                     f"{hi} rad"
                 )
+            if role and lo == hi:
+                raise ModelError(
+                    f"URDF {source}: joint {name!r} has an empty range: lower = upper = {lo} rad "
+                    "(a joint that cannot move)"
+                )
 
 
 def _check_axes(model: pin.Model, tilt, passive, source: str) -> None:
@@ -154,7 +159,10 @@ def _check_axes(model: pin.Model, tilt, passive, source: str) -> None:
     q = pin.neutral(model)
     for name in (*tilt, "azimuth", *passive):
         j = model.getJointId(name)
-        axis = _joint_axis(model, data, q, j)
+        try:
+            axis = _joint_axis(model, data, q, j)
+        except ModelError as exc:
+            raise ModelError(f"URDF {source}: {exc}") from None
         if name in tilt:
             if abs(axis[2]) > 1e-6:
                 raise ModelError(
@@ -307,10 +315,13 @@ class Arm:
             RangeError: a lock angle outside the joint's range, a tilt joint asked to be
                 locked, or a joint both free and locked.
         """
-        free = tuple(free)
+        free = (free,) if isinstance(free, str) else tuple(free)
         locked = dict(locked or {})
         for name in (*free, *locked):
             self.joint_id(name)
+        for name, value in locked.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise RangeError(f"lock angle of {name!r} = {value!r} must be a number [rad]")
         for name in free:
             if name in self.tilt_joints:
                 raise RangeError(f"{name!r} is a tilt joint: tilt joints always move")
@@ -348,6 +359,11 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
             ``joint2`` ... ``jointn``).
     """
     key = str(name_or_path)
+    if not key.strip():
+        raise ModelError(
+            f"the model name is empty: embedded models are {', '.join(EMBEDDED_MODELS)}, or give "
+            "a path to a .urdf file"
+        )
     if key in EMBEDDED_MODELS:
         path = model_path(key)
     else:
@@ -368,6 +384,11 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
     model, visual, collision = _parse(text, str(path))
     _check_inertias(model, visual, str(path))
     names = tuple(model.names[1:])
+    if not names:
+        raise ModelError(
+            f"URDF {path} has no joints (pin_snake needs a chain from the base: a tilt joint, "
+            "'azimuth' and joint2 ...; a cycle or a missing root link also leaves none)"
+        )
     tilt = next((t for t in _TILT_ROLES if all(n in names for n in t)), None)
     if tilt is None:
         raise ModelError(
@@ -452,7 +473,10 @@ def _joint_axis(model: pin.Model, data: pin.Data, q: np.ndarray, j: int) -> np.n
     """World direction of revolute joint ``j``'s axis at ``q`` (angular part of its Jacobian)."""
     pin.computeJointJacobians(model, data, q)
     col = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.WORLD)[3:, model.joints[j].idx_v]
-    return col / np.linalg.norm(col)
+    norm = float(np.linalg.norm(col))
+    if not norm > 1e-9:
+        raise ModelError(f"joint {model.names[j]!r} has a zero axis (it turns about nothing)")
+    return col / norm
 
 
 def _planar_angle(v: np.ndarray, axis: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
@@ -586,12 +610,17 @@ class Subsystem:
         return self.model.createData()
 
     def _vec(self, x, name: str) -> np.ndarray:
-        a = np.asarray(x, dtype=float)
+        try:
+            a = np.asarray(x, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise RangeError(f"{name} = {x!r} must be numbers: {exc}") from None
         if a.shape != (self.nq,):
             raise RangeError(
                 f"{name} has shape {a.shape}; this subsystem ({', '.join(self.model.names[1:])}) "
                 f"needs shape ({self.nq},)"
             )
+        if not np.all(np.isfinite(a)):
+            raise RangeError(f"{name} = {a.tolist()} has non-finite values")
         return a
 
     def configuration(self, **angles: float) -> np.ndarray:

@@ -576,6 +576,8 @@ def screenshot(
     import tempfile
     import time
 
+    if not (math.isfinite(at_s) and at_s >= 0):
+        raise RangeError(f"at_s = {at_s!r} s must be finite and >= 0")
     exe = browser or find_browser()
     if exe is None:
         raise RangeError("no Chromium found (Debian: apt-get install chromium)")
@@ -604,10 +606,17 @@ def screenshot(
             Path(html).resolve().as_uri(),
         ]
         log = Path(profile) / "stderr.txt"
-        with open(log, "wb") as err:
-            proc = subprocess.Popen(
-                cmd, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True
-            )
+        # Chromium's own scratch folders (org.chromium.Chromium.*) go inside the profile,
+        # which is removed below, not into the user's TMPDIR
+        env = {**os.environ, "TMPDIR": profile}
+        try:
+            with open(log, "wb") as err:
+                proc = subprocess.Popen(
+                    cmd, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True, env=env
+                )
+        except OSError:
+            shutil.rmtree(profile, ignore_errors=True)
+            raise
         try:
             t0, written = time.monotonic(), None
             while proc.poll() is None and time.monotonic() - t0 < timeout:

@@ -19,6 +19,27 @@ def files(tmp_path_factory):
     (d / "binary.urdf").write_bytes(bytes(range(256)))
     (d / "notxml.urdf").write_text("not xml at all")
     (d / "broken.json").write_text("{")
+    (d / "afile.txt").write_text("x")
+    (d / "nomarkers.md").write_text("# no table here\n")
+    # results of the wrong shape: the pendulum's arrays cut short, another arm's joints
+    import math
+
+    import pin_snake as ps
+    from pin_snake.trajectory import RampHoldTilt
+
+    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78), inertia=0.13)
+    res = ps.simulate(pend, RampHoldTilt(0.01, ramp=0.2, hold=0.1), 0.5, theta0=0.5)
+    res.t = res.t[:5]
+    np.savez(
+        d / "short.npz",
+        **{k: getattr(res, k) for k in ("t", "q", "dq", "tau", "brake", "stuck")},
+        side=np.array(
+            '{"names": ["phi", "theta"], "tilt_joints": ["phi"], "passive_joints": ["theta"], '
+            '"events": [], "phases": [], "meta": {"model": "fixed3"}}'
+        ),
+    )
+    sub = ps.load("hexapod4").subsystem(free=["joint2"])
+    ps.simulate(sub, RampHoldTilt(0.01, ramp=0.2, hold=0.1, n_tilt=2), 0.5).save(d / "hexa.npz")
     return d
 
 
@@ -51,6 +72,21 @@ CASES = [
         "plan sigmoid fixed3 --free joint2 --theta0 0 --thetaf 60 --tf 4 --gamma 30",
         "fixed tilt axis",
     ),
+    # the fresh census of ../shared/reviews/fuzz.md (analysis/bad_input_census.py)
+    ("simulate fixed3 --tilt 1 --seed -1", "Effects.seed = -1 must be an integer >= 0"),
+    ("simulate fixed3 --tilt 1 --lock-at-rest --lock-after nan", "lock_after = nan s must be"),
+    ("simulate fixed3 --tilt 1 --out {d}/afile.txt/x.npz", "afile.txt is a file, not a folder"),
+    ("simulate fixed3 --tilt 1 --out /proc/pin-snake-x.npz", "--out /proc/pin-snake-x.npz"),
+    ("simulate fixed3 --tilt 1 --csv {d}/adir", "--csv {d}/adir is a folder"),
+    ("simulate fixed3 --tilt 1 --csv /proc/pin-snake-x.csv", "cannot write there"),
+    ("play {d}/short.npz --html {d}/s.html", "its q has shape (501, 2), not (5, 2)"),
+    ("play {d}/hexa.npz --model fixed3 --html {d}/m.html", "are not those of fixed3"),
+    ("play {d}/hexa.npz --html {d}/a.html --png {d}/a.png --at -1", "--at -1 s must be in [0,"),
+    ("play {d}/hexa.npz --html {d}/a.html --png {d}/a.png --at nan", "--at nan s must be in"),
+    ("play {d}/hexa.npz --html {d}/a.html --png {d}/a.png --at 1e9", "(the result's duration)"),
+    ("show fixed3 --html {d}/s.html --png {d}/s.png --at -1", "(a static scene)"),
+    ("inspect ", "the model name is empty"),
+    ("reproduce --quick --out {d}/rep --readme {d}/nomarkers.md", "has no reproduce-table markers"),
 ]
 
 
@@ -59,7 +95,9 @@ CASES = [
 )
 def test_a_bad_input_gets_one_clear_line(files, capsys, argv, expected):
     before = sorted(p.name for p in files.iterdir())
-    rc = main(argv.format(d=files).split())
+    args = argv.format(d=files).split()
+    rc = main(args + ([""] if argv.endswith(" ") else []))
+    expected = expected.format(d=files)
     cap = capsys.readouterr()
     assert rc == 2, (rc, cap.err)
     assert cap.out == ""
@@ -90,3 +128,13 @@ def test_play_png_only_writes_only_the_png(tmp_path, capsys, monkeypatch):
     # with no output named, the default page beside the result is not overwritten either
     assert main(["play", str(npz)]) == 2
     assert "exists; name the page with --html" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("model", ["fixed3", "nosuch"])
+def test_a_refused_demo_makes_no_folder(tmp_path, capsys, monkeypatch, model):
+    """`demo fixed3` (not a hexapod) and `demo nosuch` used to make out/demo in the working
+    folder before refusing the model."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["demo", model]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

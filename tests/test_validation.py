@@ -67,6 +67,14 @@ BAD_URDFS = {
         _joint("joint2", '<origin xyz="', '<origin xyz="nan '),
         "joint 'joint2' origin xyz",
     ),
+    "equal limits": (
+        _joint("joint2", 'lower="0" upper="3.14159265359"', 'lower="1" upper="1"'),
+        "joint 'joint2' has an empty range: lower = upper = 1.0 rad",
+    ),
+    "zero axis": (
+        _joint("joint2", '<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>'),
+        "joint 'joint2' has a zero axis",
+    ),
 }
 
 
@@ -115,3 +123,126 @@ def test_a_bad_generator_spec_is_refused(tmp_path, case):
     with pytest.raises(ps.GeometryError, match=re.escape(expected)):
         ArmSpec.from_dict(d)
     assert not list(tmp_path.parent.glob("evil*"))
+
+
+# --- the API's bad input (the fresh census of ../shared/reviews/fuzz.md) ---------------------
+@pytest.fixture(scope="module")
+def sub30():
+    import math
+
+    return ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
+
+
+def _ramp(deg, n_tilt=1):
+    import math
+
+    from pin_snake.trajectory import RampHoldTilt
+
+    return RampHoldTilt(math.radians(deg), ramp=0.2, hold=0.2, n_tilt=n_tilt)
+
+
+@pytest.mark.parametrize(
+    "kwargs,expected",
+    [
+        ({"t_final": "3"}, "t_final = '3' must be a number [s]"),
+        ({"t_final": float("nan")}, "t_final = nan s must be > 0 and finite"),
+        ({"theta0": "abc"}, "theta0 = 'abc' must be angles [rad]"),
+        ({"lock_after": float("nan")}, "lock_after = nan s must be finite"),
+        ({"effects": "ideal"}, "effects = 'ideal' must be an Effects"),
+        ({"effects": ps.Effects(seed=3)}, None),  # a valid call runs
+    ],
+)
+def test_simulate_refuses_bad_arguments_by_name(sub30, kwargs, expected):
+    args = {"t_final": 0.5, "theta0": 0.5, **kwargs}
+    if expected is None:
+        assert ps.simulate(sub30, _ramp(1.0), **args).t[-1] == pytest.approx(0.5)
+        return
+    with pytest.raises(ps.RangeError, match=re.escape(expected)):
+        ps.simulate(sub30, _ramp(1.0), **args)
+
+
+def test_effects_seed_and_types_are_checked():
+    with pytest.raises(ps.RangeError, match="Effects.seed = -1 must be an integer >= 0"):
+        ps.Effects(seed=-1)
+    with pytest.raises(ps.RangeError, match="Effects.seed = 1.5 must be an integer"):
+        ps.Effects(seed=1.5)
+    with pytest.raises(ps.RangeError, match="Effects.viscous = 'a' must be a number"):
+        ps.Effects(viscous="a")
+
+
+def test_a_trajectory_beyond_the_tilt_range_and_a_failed_plan_are_refused(sub30):
+    """The API as the CLI: 20 deg on a +-15 deg tilt joint fails before the run (it was clipped
+    silently), and a plan that did not succeed is not run (plan.trajectory runs it)."""
+    import math
+
+    with pytest.raises(ps.RangeError, match=r"tilts 20 deg at t = .* beyond the tilt joints' "):
+        ps.simulate(sub30, _ramp(20.0), 1.0, theta0=0.5)
+    bad = ps.plan_sigmoid(sub30, math.radians(20), math.radians(50), 0.3)
+    assert not bad.success
+    with pytest.raises(ps.RangeError, match="the plan did not succeed"):
+        ps.simulate(sub30, bad, 0.3, theta0=math.radians(20))
+    res = ps.simulate(sub30, bad.trajectory, 0.3, theta0=math.radians(20))
+    assert res.t[-1] == pytest.approx(0.3)
+
+
+def test_a_non_finite_trajectory_on_the_pendulum_is_a_fault():
+    """On the pendulum as on the arm: the link is braked, the tilt levelled, a fault recorded;
+    no NaN reaches the state."""
+    import math
+
+    import numpy as np
+
+    class Bad:
+        duration = 2.0
+
+        def phi(self, t):
+            return np.array([math.nan if t > 1.0 else 0.01])
+
+        def dphi(self, t):
+            return np.zeros(1)
+
+        def ddphi(self, t):
+            return np.zeros(1)
+
+    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78), inertia=0.13)
+    res = ps.simulate(pend, Bad(), 2.0, theta0=0.5)
+    kinds = [e["kind"] for e in res.events]
+    assert kinds == ["brake_engage", "fault"] and "phi = nan" in res.events[1]["reason"]
+    assert np.all(np.isfinite(res.q)) and np.all(res.brake[res.t > 1.0])
+    assert abs(res.phi[-1, 0]) < 1e-12  # levelled
+
+
+def test_subsystem_and_terms_check_their_arguments(sub30):
+    import numpy as np
+
+    arm = ps.load("fixed3")
+    assert arm.subsystem(free="joint2").free_joints == ("joint2",)  # one name, not letters
+    with pytest.raises(ps.RangeError, match="lock angle of 'joint3' = None must be a number"):
+        arm.subsystem(free=["joint2"], locked={"joint3": None})
+    with pytest.raises(ps.RangeError, match="q = .* has non-finite values"):
+        sub30.terms(np.array([0.0, np.nan]), np.zeros(2))
+    with pytest.raises(ps.RangeError, match="dq = .* has non-finite values"):
+        sub30.forward_dynamics(np.zeros(2), np.array([np.inf, 0.0]), np.zeros(2))
+    with pytest.raises(ps.RangeError, match="must be numbers"):
+        sub30.terms("ab", np.zeros(2))
+
+
+def test_planner_angles_and_eta_are_checked():
+    import math
+
+    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78))
+    with pytest.raises(ps.RangeError, match=r"eta = \(0.3,\) must be two numbers"):
+        ps.plan_sigmoid(pend, 0.3, 0.9, 4.0, eta=(0.3,))
+    with pytest.raises(ps.RangeError, match="must satisfy 0 < eta1 < eta2 < 1"):
+        ps.plan_sigmoid(pend, 0.3, 0.9, 4.0, eta=(0.7, 0.3))
+    with pytest.raises(ps.RangeError, match="theta0 = 'a' must be an angle"):
+        ps.plan_sigmoid(pend, "a", 0.9, 4.0)
+
+
+def test_an_empty_model_name_or_a_urdf_without_joints(tmp_path):
+    with pytest.raises(ps.ModelError, match="the model name is empty"):
+        ps.load("")
+    path = tmp_path / "bare.urdf"
+    path.write_text('<robot name="bare"><link name="base"/></robot>')
+    with pytest.raises(ps.ModelError, match="has no joints"):
+        ps.load(path)

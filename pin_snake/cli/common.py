@@ -111,7 +111,9 @@ def _probe_folder(folder: Path, flag: str, named: Path) -> None:
         probe.write_text("")
         probe.unlink()
     except OSError as exc:
-        raise DataError(f"{flag} {named}: cannot write there ({exc.strerror or exc})") from exc
+        blocker = next((p for p in (folder, *folder.parents) if p.is_file()), None)
+        why = f"{blocker} is a file, not a folder" if blocker else (exc.strerror or str(exc))
+        raise DataError(f"{flag} {named}: cannot write there ({why})") from exc
 
 
 def _check_writable(path: Path, flag: str) -> None:
@@ -144,6 +146,13 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
     box = _wingbox(args)
     if not (0 < args.fps <= 240):
         raise RangeError(f"--fps {args.fps:g} must be in (0, 240] frames per second")
+    if args.at is not None:
+        end = float(result.t[-1]) if result is not None else 60.0
+        if not (math.isfinite(args.at) and 0.0 <= args.at <= end):
+            raise RangeError(
+                f"--at {args.at:g} s must be in [0, {end:g}] s "
+                + ("(the result's duration)" if result is not None else "(a static scene)")
+            )
     for flag in ("html", "png"):
         target = getattr(args, flag)
         if target is not None:
@@ -161,7 +170,10 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
         if Path(html).exists():
             raise DataError(f"{html} exists; name the page with --html OUT.html to replace it")
     if html:
-        rep = export_html(html, arm, result, q, wingbox=box, fps=args.fps)
+        try:
+            rep = export_html(html, arm, result, q, wingbox=box, fps=args.fps)
+        except OSError as exc:
+            raise DataError(f"cannot write {html}: {exc.strerror or exc}") from exc
         if scratch is None:
             out.update(rep)
     if args.png:

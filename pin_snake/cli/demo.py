@@ -33,7 +33,7 @@ def add_parser(sp) -> None:
 def cmd_demo(args) -> int:
     import time
 
-    from ..demo import run_demo
+    from ..demo import demo_arm, run_demo
     from ..visualize import export_html
 
     t0 = time.perf_counter()
@@ -41,10 +41,10 @@ def cmd_demo(args) -> int:
     def say(msg):
         print(msg, file=sys.stderr, flush=True)
 
-    _check_out_dir(Path(args.out))  # before the run, not after it
+    demo_arm(args.model)  # a bad model fails now, before any folder is made
     if not (0 < args.fps <= 240):
         raise RangeError(f"--fps {args.fps:g} must be in (0, 240] frames per second")
-    load(args.model)  # a bad model fails now, not after the run
+    _check_out_dir(Path(args.out))  # before the run, not after it
     res = run_demo(args.model, quick=args.quick, progress=say)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -36,6 +36,11 @@ def cmd_play(args) -> int:
             "(give --model NAME|URDF for a result made on a URDF)"
         )
     arm = load(name)
+    if tuple(res.names) != tuple(arm.joint_names):
+        raise RangeError(
+            f"the result's joints {list(res.names)} are not those of {arm.name} "
+            f"{list(arm.joint_names)}: give the model it was made on with --model"
+        )
     out = _visual_outputs(args, arm, res, None, str(Path(args.result).with_suffix(".html")))
     _emit_visual(out, args.json)
     return 0

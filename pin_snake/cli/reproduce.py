@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..errors import DataError
 from .common import (
     _check_out_dir,
     _check_writable,
@@ -32,9 +33,21 @@ def cmd_reproduce(args) -> int:
     analysis = (
         Path(args.analysis) if args.analysis else Path(__file__).resolve().parents[2] / "analysis"
     )
-    _check_out_dir(Path(args.out))
     if args.readme is not None:
-        _check_writable(Path(args.readme), "--readme")
+        from ..reproduce import BEGIN, END
+
+        readme = Path(args.readme)
+        _check_writable(readme, "--readme")
+        try:
+            text = readme.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise DataError(f"--readme {readme}: cannot read it ({exc})") from exc
+        i, j = text.find(BEGIN), text.find(END)
+        if i < 0 or j < i:
+            raise DataError(
+                f"--readme {readme} has no reproduce-table markers ({BEGIN} ... -->, then {END})"
+            )
+    _check_out_dir(Path(args.out))  # after the README: a refused command makes no folder
     print(f"running the analysis scripts from {analysis} ...", file=sys.stderr, flush=True)
     rep = run_reproduce(
         analysis,

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import RangeError
+from ..errors import DataError, RangeError
 from ..sim import BrakeEvent, Effects, simulate
 from ..trajectory import RampHoldTilt
 from .common import (
+    _check_writable,
     _emit,
     _model_from_args,
 )
@@ -97,6 +99,9 @@ def add_parser(sp) -> None:
 def cmd_simulate(args) -> int:
     from ..approximate import ModulatedPendulum
 
+    for flag, value in (("--out", args.out), ("--csv", args.csv)):
+        if value:  # checked before the run, not after it
+            _check_writable(Path(value), flag)
     if args.ideal and args.seed is not None:
         raise RangeError("--seed draws the plant error and noise, which --ideal switches off")
     effects = Effects.ideal() if args.ideal else Effects(seed=args.seed or 0)
@@ -234,10 +239,13 @@ def cmd_simulate(args) -> int:
             k = int(np.searchsorted(res.t, args.tf1 - 1e-9))
             out["theta_at_tf1_deg"] = math.degrees(float(x[min(k, len(x) - 1)]))
         out["settle_time_1deg_s"] = res.settle_time(j, target[0], math.radians(1.0))
-    if args.out:
-        out["out"] = str(res.save(args.out))
-    if args.csv:
-        out["csv"] = str(res.to_csv(args.csv))
+    try:
+        if args.out:
+            out["out"] = str(res.save(args.out))
+        if args.csv:
+            out["csv"] = str(res.to_csv(args.csv))
+    except OSError as exc:
+        raise DataError(f"cannot write {exc.filename}: {exc.strerror or exc}") from exc
     counts: dict[str, int] = {}
     for e in res.events:
         counts[e["kind"]] = counts.get(e["kind"], 0) + 1

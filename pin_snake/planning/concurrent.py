@@ -32,7 +32,7 @@ from .certify import (
     stop_impulse,
     verdict,
 )
-from .plan import Plan, PlanningError, certified, finish_plan, tilt_bound_message
+from .plan import Plan, PlanningError, certified, check_eta, finish_plan, tilt_bound_message
 from .sigmoid import _broyden, _grid
 
 __all__ = ["XYSigmoidTilt", "plan_concurrent"]
@@ -460,7 +460,7 @@ def plan_concurrent(
             "plan_concurrent takes a ModulatedDoublePendulum or a Subsystem, got "
             f"{type(model).__name__}"
         )
-    e1, e2 = (float(x) for x in eta)
+    e1, e2 = check_eta(eta)
     probe = SigmoidTilt(0.0, 0.0, tf, e1, e2)
     if max_tilt is not None and not max_tilt > 0:
         raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")

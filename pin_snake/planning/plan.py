@@ -8,9 +8,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import PinSnakeError
+from ..errors import PinSnakeError, RangeError
 
-__all__ = ["Plan", "PlanningError", "certified", "finish_plan", "tilt_bound_message"]
+__all__ = [
+    "Plan",
+    "PlanningError",
+    "certified",
+    "check_eta",
+    "finish_plan",
+    "tilt_bound_message",
+]
 
 
 class PlanningError(PinSnakeError, RuntimeError):
@@ -146,3 +153,14 @@ def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:
     if strict and not plan.success:
         raise PlanningError(plan.message)
     return plan
+
+
+def check_eta(eta) -> tuple[float, float]:
+    """(eta1, eta2) as floats with 0 < eta1 < eta2 < 1, or raise RangeError naming the value."""
+    try:
+        e1, e2 = (float(x) for x in eta)
+    except (TypeError, ValueError):
+        raise RangeError(f"eta = {eta!r} must be two numbers (eta1, eta2)") from None
+    if not (0.0 < e1 < e2 < 1.0):
+        raise RangeError(f"eta = ({e1!r}, {e2!r}) must satisfy 0 < eta1 < eta2 < 1")
+    return e1, e2

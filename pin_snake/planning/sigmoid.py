@@ -20,13 +20,15 @@ from scipy.optimize import root
 from ..errors import RangeError
 from ..trajectory import SigmoidTilt, SinusoidTilt
 from .certify import LANDING_TOL, STRIKE_SPEED, check_tolerance, replay_single, verdict
-from .plan import Plan, certified, finish_plan, tilt_bound_message
+from .plan import Plan, certified, check_eta, finish_plan, tilt_bound_message
 from .plants import planning_plant
 
 __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
 
 
 def _check_angle(name, x):
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.number)):
+        raise RangeError(f"{name} = {x!r} must be an angle [rad] in [0, pi]")
     v = float(x)
     if not (0.0 <= v <= math.pi) or not math.isfinite(v):
         raise RangeError(f"{name} = {x!r} rad ({math.degrees(v):.4g} deg) is outside [0, pi]")
@@ -443,7 +445,7 @@ def plan_sigmoid(
     """
     plant = planning_plant(model, friction, gamma)
     th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
-    probe = SigmoidTilt(0.0, 0.0, tf, *eta)  # validates tf and eta
+    probe = SigmoidTilt(0.0, 0.0, tf, *check_eta(eta))  # validates tf and eta
     if max_tilt is not None and not max_tilt > 0:
         raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
     e1, e2 = probe.eta1, probe.eta2

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+
+import numpy as np
 
 from ..approximate import ModulatedPendulum
 from ..errors import RangeError
@@ -57,6 +60,16 @@ def simulate(
         target: target angle(s) of the free joint(s) [rad]; ``result.phases`` then holds the
             move with its final error.
     """
+    t_final = _number("t_final", t_final, "s", positive=True)
+    dt = _number("dt", dt, "s", positive=True)
+    lock_after = _number("lock_after", lock_after, "s")
+    if effects is not None and not isinstance(effects, Effects):
+        raise RangeError(f"effects = {effects!r} must be an Effects (or None for the default)")
+    if getattr(driver, "success", True) is False:  # a Plan that failed: never run silently
+        raise RangeError(
+            f"the plan did not succeed (status {getattr(driver, 'status', '?')}: "
+            f"{getattr(driver, 'message', '')}); simulate plan.trajectory to run it anyway"
+        )
     if callable(getattr(driver, "reset", None)):
         driver.reset()  # a controller reused for another run starts fresh
     if isinstance(model, ModulatedPendulum):
@@ -109,6 +122,7 @@ def simulate(
         )
     angles = {**lock, **_angles(free, theta0, "theta0")}
     q0 = arm.configuration(angles)
+    _check_tilt_range(arm, driver, t_final)
     events = list(brake_events)
     if lock_at_rest:
         events += [BrakeEvent(j, "engage", when="zero_velocity", after=lock_after) for j in free]
@@ -124,3 +138,34 @@ def simulate(
     res.meta["free"] = list(free)
     _add_phase(res, "move", free, 0.0, float(t_final), target)
     return res
+
+
+def _number(name: str, value, unit: str, positive: bool = False) -> float:
+    """``value`` as a finite float (> 0 with ``positive``), or a RangeError naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise RangeError(f"{name} = {value!r} must be a number [{unit}]")
+    v = float(value)
+    if not math.isfinite(v) or (positive and v <= 0):
+        raise RangeError(f"{name} = {v!r} {unit} must be {'> 0 and ' if positive else ''}finite")
+    return v
+
+
+def _check_tilt_range(arm: Arm, driver, t_final: float) -> None:
+    """A tilt trajectory that asks for more than the tilt joints' range fails before the run
+    (a controller's commands are clipped at run time, and the clipping is an event)."""
+    traj = getattr(driver, "trajectory", driver)
+    if not all(hasattr(traj, k) for k in ("phi", "dphi", "ddphi")):
+        return
+    limit = min(min(abs(x) for x in arm.limits(j)) for j in arm.tilt_joints)
+    quick = getattr(traj, "max_abs", None)
+    if callable(quick) and quick() < limit - 1e-6:  # a fine sample of |phi|, well inside
+        return
+    span = min(float(getattr(traj, "duration", t_final)), t_final)
+    ts = np.linspace(0.0, span, 2001)
+    mags = [float(np.linalg.norm(np.atleast_1d(traj.phi(t)))) for t in ts]
+    k = int(np.argmax(mags))
+    if mags[k] > limit + 1e-9:
+        raise RangeError(
+            f"the trajectory tilts {math.degrees(mags[k]):.4g} deg at t = {ts[k]:.3g} s, beyond "
+            f"the tilt joints' range +-{math.degrees(limit):.4g} deg"
+        )

@@ -77,6 +77,8 @@ class Effects:
             "tilt_noise",
         ):
             v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)):
+                raise RangeError(f"Effects.{name} = {v!r} must be a number")
             if not (v >= 0 and math.isfinite(v)):
                 raise RangeError(f"Effects.{name} = {v!r} must be >= 0 and finite")
         if self.stiction < self.coulomb:
@@ -89,6 +91,10 @@ class Effects:
             v = getattr(self, name)
             if v is not None and not (int(v) == v and v > 0):
                 raise RangeError(f"Effects.{name} = {v!r} must be a positive integer or None")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise RangeError(f"Effects.seed = {self.seed!r} must be an integer >= 0")
+        if self.seed < 0:
+            raise RangeError(f"Effects.seed = {self.seed!r} must be an integer >= 0")
         if self.velocity_cutoff is not None and not self.velocity_cutoff > 0:
             raise RangeError(f"Effects.velocity_cutoff = {self.velocity_cutoff!r} Hz must be > 0")
 
@@ -236,9 +242,12 @@ class Move:
 def _angles(joints, values, what) -> dict[str, float]:
     if values is None:
         return {}
-    if isinstance(values, dict):
-        return {k: float(v) for k, v in values.items()}
-    vals = np.atleast_1d(np.asarray(values, float))
+    try:
+        if isinstance(values, dict):
+            return {k: float(v) for k, v in values.items()}
+        vals = np.atleast_1d(np.asarray(values, float))
+    except (TypeError, ValueError):
+        raise RangeError(f"{what} = {values!r} must be angles [rad]") from None
     if vals.size != len(joints):
         raise RangeError(
             f"{what} has {vals.size} value(s) for {len(joints)} joint(s) {list(joints)}"

@@ -70,7 +70,7 @@ def _simulate_pendulum(
         return round(x / r) * r if r else x
 
     def phi_of(tt, held):
-        if kind == "trajectory":
+        if kind == "trajectory" and fault is None:
             tl = min(tt, getattr(driver, "duration", math.inf))
             return float(np.atleast_1d(driver.phi(tl))[0])
         return held
@@ -83,6 +83,29 @@ def _simulate_pendulum(
     t0 = time.perf_counter()
     for k in range(n + 1):
         t = k * dt
+        if kind == "trajectory" and fault is None:
+            # a non-finite tilt (now or at the end of this period) never reaches the link:
+            # the safe state from the last finite tilt, as for a failing controller
+            ends = (t, t + dt) if k == 0 else (t + dt,)  # t itself was checked a tick ago
+            bad = [(x, p) for x in ends if not math.isfinite(p := phi_of(x, 0.0))]
+            if bad:
+                reason = f"the trajectory gave phi = {bad[0][1]!r} at t = {bad[0][0]:.6g} s"
+                fault = (t, phi_hold)
+                if not locked:
+                    events.append(
+                        {
+                            "t": t,
+                            "kind": "brake_engage",
+                            "joint": "theta",
+                            "cause": "fault",
+                            "angle": th,
+                            "energy_lost": 0.5 * (pend.inertia or 0.0) * dth * dth,
+                        }
+                    )
+                locked, dth = True, 0.0
+                events.append({"t": t, "kind": "fault", "reason": reason})
+            else:
+                phi_hold = phi_of(t, 0.0)
         qm = np.array([quant(phi_of(t, phi_hold), res_t) + noise[k], quant(th, res_p)])
         if alpha_f is None:
             dqm = np.array([0.0, dth])

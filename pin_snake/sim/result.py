@@ -156,7 +156,7 @@ class SimulationResult:
             raise ValueError(f"a truncated or corrupt archive ({exc})") from exc
         with z:
             side = json.loads(str(z["side"]))
-            return cls(
+            res = cls(
                 t=z["t"],
                 q=z["q"],
                 dq=z["dq"],
@@ -170,6 +170,24 @@ class SimulationResult:
                 phases=side["phases"],
                 meta=side["meta"],
             )
+        n, nj, npas = res.t.size, len(res.names), len(res.passive_joints)
+        shapes = {
+            "t": (res.t.shape, (n,)),
+            "q": (res.q.shape, (n, nj)),
+            "dq": (res.dq.shape, (n, nj)),
+            "tau": (res.tau.shape, (n, nj)),
+            "brake": (res.brake.shape, (n, npas)),
+            "stuck": (res.stuck.shape, (n, npas)),
+        }
+        for key, (got, want) in shapes.items():
+            if got != want:
+                raise ValueError(
+                    f"its {key} has shape {got}, not {want} for {n} samples of the joints "
+                    f"{list(res.names)}"
+                )
+        if n < 1 or not set(res.tilt_joints) | set(res.passive_joints) <= set(res.names):
+            raise ValueError(f"no samples, or joint roles not among its names {list(res.names)}")
+        return res
 
     def to_csv(self, path: str | Path) -> Path:
         """Write one row per sample: t, each joint's angle, velocity, torque, brake flags."""
