@@ -31,11 +31,11 @@ import numpy as np
 from .control import IntermittentController
 from .deploy import law_move
 from .errors import RangeError
+from .kinematics import tip_position
 from .model import Arm, load
 from .planning import plan_concurrent
 from .sim import BrakeEvent, Effects, SimulationResult, Simulator
 from .trajectory import RampHoldTilt
-from .visualize import tip_position
 
 __all__ = ["DemoPhase", "DemoResult", "run_demo", "WORKING", "SECOND"]
 

@@ -16,6 +16,7 @@ LAYERS = {
     "urdf": 1,
     "model": 2,
     "dynamics": 3,
+    "kinematics": 3,
     "appendix_a": 3,
     "calibration": 3,
     "analysis": 3,
@@ -24,7 +25,8 @@ LAYERS = {
     "sim": 4,
     "simulate": 5,  # the old address of sim, re-exported
     "deploy": 5,
-    "visualize": 5,
+    "viz": 5,
+    "visualize": 6,  # the old address of viz, re-exported
     "demo": 6,
     "reproduce": 6,
     "cli": 7,

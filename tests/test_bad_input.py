@@ -109,7 +109,7 @@ def test_a_bad_input_gets_one_clear_line(files, capsys, argv, expected):
 def test_play_png_only_writes_only_the_png(tmp_path, capsys, monkeypatch):
     """`play RUN.npz --png X.png` used to replace RUN.html beside the result.  (The renderer
     does not matter here: the matplotlib sketch, so that no headless Chromium can hang.)"""
-    monkeypatch.setattr("pin_snake.visualize.find_browser", lambda: None)
+    monkeypatch.setattr("pin_snake.viz.find_browser", lambda: None)
     import math
 
     import pin_snake as ps

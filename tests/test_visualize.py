@@ -16,7 +16,7 @@ import umsgpack
 import pin_snake as ps
 from pin_snake.cli import main
 from pin_snake.sim import Effects
-from pin_snake.visualize import (
+from pin_snake.viz import (
     Hexapod,
     WingBox,
     export_html,
@@ -187,7 +187,7 @@ def test_deployed_arm_reaches_inside_the_bay(hexapod4):
     configuration puts the end-effector at the inboard rib, the concurrent phase's second
     fastener keeps every link between the spars and the ribs."""
     from pin_snake.demo import SECOND, WORKING
-    from pin_snake.visualize import tip_position
+    from pin_snake.kinematics import tip_position
 
     box = WingBox()
     w = drawn_wingbox(hexapod4)
@@ -206,11 +206,11 @@ def test_deployed_arm_reaches_inside_the_bay(hexapod4):
 def test_matplotlib_sketch_in_the_arms_frame(tmp_path, monkeypatch, hexapod4):
     """The browser-free sketch draws the same bay: the porthole's major axis along x, the
     folded arm along it, the outline between the spars (x) and the ribs (y)."""
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     figs = []
-    with monkeypatch.context() as m:
-        m.setattr(plt, "close", figs.append)  # keep the figure to look at its lines
+    with monkeypatch.context() as m:  # keep the figure to look at its lines
+        m.setattr(Figure, "savefig", lambda self, *a, **k: figs.append(self))
         snapshot_matplotlib(tmp_path / "folded.png", hexapod4)
     lines = [np.array(ln.get_data_3d()) for ln in figs[0].axes[0].lines]
     porthole = next(xyz for xyz in lines if xyz.shape[1] == 60)
@@ -222,7 +222,6 @@ def test_matplotlib_sketch_in_the_arms_frame(tmp_path, monkeypatch, hexapod4):
     arm = next(ln for ln in figs[0].axes[0].lines if ln.get_marker() == "o")
     x, y, _ = np.array(arm.get_data_3d())
     assert np.ptp(x) > 0.3 and np.all(np.abs(y) < 0.125)
-    plt.close(figs[0])
 
 
 def test_export_is_self_contained_and_ordered(tmp_path, hexapod4, swing):

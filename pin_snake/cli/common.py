@@ -95,7 +95,7 @@ def _model_from_args(args):
 
 
 def _wingbox(args):
-    from ..visualize import WingBox
+    from ..viz import WingBox
 
     return WingBox(
         rib_spacing=args.rib_spacing, spar_spacing=args.spar_spacing, height=args.box_height
@@ -133,7 +133,7 @@ def _check_out_dir(path: Path, flag: str = "--out") -> None:
 def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
     import tempfile
 
-    from ..visualize import (
+    from ..viz import (
         configuration_at,
         export_html,
         find_browser,

@@ -34,7 +34,7 @@ def cmd_demo(args) -> int:
     import time
 
     from ..demo import demo_arm, run_demo
-    from ..visualize import export_html
+    from ..viz import export_html
 
     t0 = time.perf_counter()
 
@@ -58,13 +58,11 @@ def cmd_demo(args) -> int:
         fps=args.fps,
         title="pin_snake demo: hexapod4 in the wing-box",
     )
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot, no backend switch
 
     r = res.result
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig = Figure(figsize=(9, 4))
+    ax = fig.subplots()
     for j in r.passive_joints:
         ax.plot(r.t, np.degrees(r.joint(j)), label=j)
     ax.set_xlabel("t [s]")
@@ -73,8 +71,8 @@ def cmd_demo(args) -> int:
     ax.set_title("demo: passive joints")
     fig.tight_layout()
     fig.savefig(out_dir / "joints.png", dpi=110)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(9, 3.5))
+    fig = Figure(figsize=(9, 3.5))
+    ax = fig.subplots()
     for k, j in enumerate(r.tilt_joints):
         ax.plot(r.t, np.degrees(r.q[:, k]), label=j)
     ax.set_xlabel("t [s]")
@@ -83,7 +81,6 @@ def cmd_demo(args) -> int:
     ax.set_title("demo: table tilt")
     fig.tight_layout()
     fig.savefig(out_dir / "tilt.png", dpi=110)
-    plt.close(fig)
     rows = [
         {
             "phase": p.name,

@@ -1,0 +1,107 @@
+"""Headless Chromium: find it, and take a PNG of an exported page."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..errors import RangeError
+
+
+def find_browser() -> str | None:
+    """A headless-capable Chromium on this machine (Debian ``chromium``), or None."""
+    import shutil
+
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(
+    html,
+    png,
+    at_s: float = 1.0,
+    size=(960, 640),
+    browser: str | None = None,
+    timeout: float = 30.0,
+    attempts: int = 3,
+) -> Path:
+    """Render ``html`` in headless Chromium with the network cut off and save a PNG taken
+    ``at_s`` seconds (virtual time) after loading.
+
+    Each attempt uses a fresh profile directory and no /dev/shm (a container's small /dev/shm
+    and a shared profile are the usual causes of a headless Chromium that never returns).  An
+    attempt that has written its PNG but not exited two seconds later is stopped and counts;
+    one that has written nothing after ``timeout`` seconds is stopped and tried again, up to
+    ``attempts`` times.  A shot normally takes 4-9 s here; about one in five hung before."""
+    import os
+    import shutil
+    import signal
+    import subprocess
+    import tempfile
+    import time
+
+    if not (math.isfinite(at_s) and at_s >= 0):
+        raise RangeError(f"at_s = {at_s!r} s must be finite and >= 0")
+    exe = browser or find_browser()
+    if exe is None:
+        raise RangeError("no Chromium found (Debian: apt-get install chromium)")
+    out = Path(png).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    errors = []
+    for _ in range(max(1, int(attempts))):
+        out.unlink(missing_ok=True)
+        profile = tempfile.mkdtemp(prefix="pin-snake-chromium-")
+        cmd = [
+            exe,
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            f"--user-data-dir={profile}",
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--hide-scrollbars",
+            "--mute-audio",
+            "--no-first-run",
+            f"--window-size={int(size[0])},{int(size[1])}",
+            "--host-resolver-rules=MAP * ~NOTFOUND",  # nothing may come from the network
+            f"--virtual-time-budget={int(1000 * at_s)}",
+            f"--screenshot={out}",
+            Path(html).resolve().as_uri(),
+        ]
+        log = Path(profile) / "stderr.txt"
+        # Chromium's own scratch folders (org.chromium.Chromium.*) go inside the profile,
+        # which is removed below, not into the user's TMPDIR
+        env = {**os.environ, "TMPDIR": profile}
+        try:
+            with open(log, "wb") as err:
+                proc = subprocess.Popen(
+                    cmd, stdout=subprocess.DEVNULL, stderr=err, start_new_session=True, env=env
+                )
+        except OSError:
+            shutil.rmtree(profile, ignore_errors=True)
+            raise
+        try:
+            t0, written = time.monotonic(), None
+            while proc.poll() is None and time.monotonic() - t0 < timeout:
+                if written is None and out.exists() and out.stat().st_size > 0:
+                    written = time.monotonic()
+                if written is not None and time.monotonic() - written > 2.0:
+                    break  # written, then hung on the way out
+                time.sleep(0.2)
+            if out.exists() and out.stat().st_size > 0 and proc.poll() in (None, 0):
+                return out
+            if proc.poll() is None:
+                errors.append(f"no screenshot after {timeout:g} s")
+            else:
+                tail = log.read_bytes().decode(errors="replace")[-300:]
+                errors.append(f"exit {proc.returncode}: {tail}")
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+            shutil.rmtree(profile, ignore_errors=True)
+    raise RangeError(f"Chromium failed {len(errors)} time(s): {'; '.join(errors)}")
