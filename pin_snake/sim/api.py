@@ -63,6 +63,8 @@ def simulate(
     t_final = _number("t_final", t_final, "s", positive=True)
     dt = _number("dt", dt, "s", positive=True)
     lock_after = _number("lock_after", lock_after, "s")
+    if lock_after < 0:
+        raise RangeError(f"lock_after = {lock_after!r} s must be >= 0 (the brake arms then)")
     if effects is not None and not isinstance(effects, Effects):
         raise RangeError(f"effects = {effects!r} must be an Effects (or None for the default)")
     if getattr(driver, "success", True) is False:  # a Plan that failed: never run silently

@@ -73,9 +73,14 @@ def screenshot(
             Path(html).resolve().as_uri(),
         ]
         log = Path(profile) / "stderr.txt"
-        # Chromium's own scratch folders (org.chromium.Chromium.*) go inside the profile,
-        # which is removed below, not into the user's TMPDIR
-        env = {**os.environ, "TMPDIR": profile}
+        # Chromium's own scratch folders (org.chromium.Chromium.*) go into a folder of ours,
+        # removed below, not into the user's TMPDIR; it must be short, for Chromium's unix
+        # sockets in it (108 bytes at most), so a long TMPDIR falls back to /tmp
+        scratch = tempfile.mkdtemp(prefix="psc-")
+        if len(scratch) > 48:
+            shutil.rmtree(scratch, ignore_errors=True)
+            scratch = tempfile.mkdtemp(prefix="psc-", dir="/tmp")
+        env = {**os.environ, "TMPDIR": scratch}
         try:
             with open(log, "wb") as err:
                 proc = subprocess.Popen(
@@ -83,6 +88,7 @@ def screenshot(
                 )
         except OSError:
             shutil.rmtree(profile, ignore_errors=True)
+            shutil.rmtree(scratch, ignore_errors=True)
             raise
         try:
             t0, written = time.monotonic(), None
@@ -104,4 +110,5 @@ def screenshot(
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
             shutil.rmtree(profile, ignore_errors=True)
+            shutil.rmtree(scratch, ignore_errors=True)
     raise RangeError(f"Chromium failed {len(errors)} time(s): {'; '.join(errors)}")
