@@ -15,6 +15,7 @@ from .conftest import REPO
 def _load(path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up while it loads
     spec.loader.exec_module(mod)
     return mod
 
@@ -197,3 +198,12 @@ def test_plan_landing_share_study_runs():
     assert len(out["rows"]) == 7 and all(r["tried"] == 2 for r in out["rows"])
     assert out["landed"] == out["successes"]
     assert "| planner | model |" in mod.markdown(out)
+
+
+def test_bad_input_census_runs(tmp_path):
+    """analysis/bad_input_census.py (the fuzz review's 432 rows re-run; full run about 12 min,
+    README): its URDF section here, every row a clear error or a correct load."""
+    mod = _load(REPO / "analysis" / "bad_input_census.py")
+    out = mod.main(["--section", "urdf", "--out", str(tmp_path / "c.md")])
+    assert out["rows"] == 54 and out["counts"]["OK"] == 54, out
+    assert "| **total** |" in (tmp_path / "c.md").read_text()
