@@ -14,11 +14,13 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..approximate import ModulatedPendulum
+from ..approximate import ModulatedDoublePendulum, ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
 
 __all__ = ["PendulumPlant", "ExactPlant", "planning_plant"]
+# the two-link plants of the concurrent planner (4.2) are _DoublePendulumPlant (3.22) and
+# _ExactTwoLinkPlant (3.14): accel and mass_bias, floats in, floats out
 
 
 class PendulumPlant:
@@ -139,3 +141,71 @@ def planning_plant(model, friction: float = 0.0, gamma: float | None = None):
     raise RangeError(
         f"a planner takes a ModulatedPendulum or a Subsystem, got {type(model).__name__}"
     )
+
+
+class _DoublePendulumPlant:
+    """(3.22) with the tilts combined by (4.17)-(4.18); floats in, floats out."""
+
+    def __init__(self, dp: ModulatedDoublePendulum, friction: float = 0.0):
+        self.dp = dp
+        self.b = float(friction)
+        self.describe = "ModulatedDoublePendulum (3.22)" + (
+            f" + viscous {friction:g} N m s" if friction else ""
+        )
+        self.default_steps = 90
+
+    #: (3.22) has no end stops: a path that leaves [0, 180] deg fails
+    stops = None
+
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of the free links, M ddq = r: M as (m22, m23, m33), r as (r2, r3)."""
+        dp = self.dp
+        phi, gamma = math.hypot(px, py), math.atan2(py, px)
+        h = dp.mass_matrix((q2, q3))
+        c = dp.coriolis((q2, q3), (d2, d3))
+        g = dp.gravity((q2, q3), phi, gamma)
+        r0, r1 = -(c[0] + g[0]) - self.b * d2, -(c[1] + g[1]) - self.b * d3
+        return (h[0, 0], h[0, 1], h[1, 1]), (r0, r1)
+
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        (a, b, d), (r0, r1) = self.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
+        det = a * d - b * b
+        return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
+
+
+class _ExactTwoLinkPlant:
+    """(3.14) on the hexapod subsystem with two free joints; floats in, floats out."""
+
+    def __init__(self, sub: Subsystem, friction: float = 0.0):
+        if sub.n_tilt != 2 or len(sub.free_joints) != 2:
+            raise RangeError(
+                "the concurrent planner needs the hexapod's two tilts and two free joints; got "
+                f"tilts {list(sub.tilt_joints)}, free {list(sub.free_joints)}"
+            )
+        self.sub = sub
+        self.model = sub.model
+        self.data = sub.model.createData()
+        self.q, self.v, self.a = np.zeros(4), np.zeros(4), np.zeros(4)
+        self.b = float(friction)
+        self.describe = f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)" + (
+            f" + viscous {friction:g} N m s" if friction else ""
+        )
+        self.default_steps = 90
+        #: the free joints' end stops [rad] (URDF): the certifying replay stops the links there
+        self.stops = tuple(sub.arm.limits(j) for j in sub.free_joints)
+
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of the free links, M ddq = r: M as (m22, m23, m33), r as (r2, r3)."""
+        q, v, a = self.q, self.v, self.a
+        q[0], q[1], q[2], q[3] = px, py, q2, q3
+        v[0], v[1], v[2], v[3] = dpx, dpy, d2, d3
+        a[0], a[1] = ddpx, ddpy
+        a[2] = a[3] = 0.0
+        r = pin.rnea(self.model, self.data, q, v, a)
+        m = pin.crba(self.model, self.data, q)
+        return (m[2, 2], m[2, 3], m[3, 3]), (-(r[2] + self.b * d2), -(r[3] + self.b * d3))
+
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        (ma, mb, md), (r0, r1) = self.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
+        det = ma * md - mb * mb
+        return (md * r0 - mb * r1) / det, (ma * r1 - mb * r0) / det
