@@ -80,6 +80,24 @@ def _simulate_pendulum(
             return 0.0
         return float(pend.acceleration(x, v, phi, friction=e.viscous))
 
+    def go_safe(t, reason):
+        """The safe state: brake the link, level the tilt from where it is (recorded)."""
+        nonlocal fault, locked, dth
+        fault = (t, phi_hold)
+        if not locked:
+            events.append(
+                {
+                    "t": t,
+                    "kind": "brake_engage",
+                    "joint": "theta",
+                    "cause": "fault",
+                    "angle": th,
+                    "energy_lost": 0.5 * (pend.inertia or 0.0) * dth * dth,
+                }
+            )
+        locked, dth = True, 0.0
+        events.append({"t": t, "kind": "fault", "reason": reason})
+
     t0 = time.perf_counter()
     for k in range(n + 1):
         t = k * dt
@@ -90,20 +108,7 @@ def _simulate_pendulum(
             bad = [(x, p) for x in ends if not math.isfinite(p := phi_of(x, 0.0))]
             if bad:
                 reason = f"the trajectory gave phi = {bad[0][1]!r} at t = {bad[0][0]:.6g} s"
-                fault = (t, phi_hold)
-                if not locked:
-                    events.append(
-                        {
-                            "t": t,
-                            "kind": "brake_engage",
-                            "joint": "theta",
-                            "cause": "fault",
-                            "angle": th,
-                            "energy_lost": 0.5 * (pend.inertia or 0.0) * dth * dth,
-                        }
-                    )
-                locked, dth = True, 0.0
-                events.append({"t": t, "kind": "fault", "reason": reason})
+                go_safe(t, reason)
             else:
                 phi_hold = phi_of(t, 0.0)
         qm = np.array([quant(phi_of(t, phi_hold), res_t) + noise[k], quant(th, res_p)])
@@ -128,20 +133,7 @@ def _simulate_pendulum(
             if reason is None:
                 phi_hold = cmd
             else:  # the safe state: lock the link, level the tilt
-                fault = (t, phi_hold)
-                if not locked:
-                    events.append(
-                        {
-                            "t": t,
-                            "kind": "brake_engage",
-                            "joint": "theta",
-                            "cause": "fault",
-                            "angle": th,
-                            "energy_lost": 0.5 * (pend.inertia or 0.0) * dth * dth,
-                        }
-                    )
-                locked, dth = True, 0.0
-                events.append({"t": t, "kind": "fault", "reason": reason})
+                go_safe(t, reason)
         if fault is not None:
             s_ = min(max((t - fault[0]) / SAFE_RAMP, 0.0), 1.0)
             phi_hold = fault[1] * (1.0 - s_ * s_ * s_ * (10 + s_ * (-15 + 6 * s_)))
