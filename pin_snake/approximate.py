@@ -138,8 +138,8 @@ class ModulatedPendulum:
     def singular_theta(self, gamma: float | None = None) -> np.ndarray:
         """Joint readings in [0, pi] where g_i = 0, the tilt axis at ``gamma`` [rad] (3.29)."""
         base = self.axis_sign * self.resolve_gamma(gamma) - self.alpha
-        cands = np.sort(np.mod(base + math.pi * np.arange(2), 2 * math.pi))
-        cands = np.where(cands > 2 * math.pi - 1e-12, 0.0, cands)
+        cands = np.mod(base + math.pi * np.arange(2), 2 * math.pi)
+        cands = np.sort(np.where(cands > 2 * math.pi - 1e-12, 0.0, cands))  # wrap, then sort
         return cands[cands <= math.pi + 1e-12]
 
 
