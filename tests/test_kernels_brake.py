@@ -300,3 +300,59 @@ def test_conditional_brake_locks_only_inside_its_window(fixed3):
     res = simulate(fixed3, Tilt(phi), 1.5, brake_events=[early], **kw)
     assert not [e for e in res.events if e["kind"] == "brake_engage"]
     assert [e["kind"] for e in res.events] == ["slip", "reverse"]
+
+
+def test_the_upper_end_stop_at_pi_holds_one_way_too(fixed3):
+    """The open stop at 180 deg, the mirror of the fold's (a gap the mutation run found): tilted
+    to -3 deg from 170 deg the link swings onto pi and stays there; at +3 deg it leaves."""
+    fx = replace(IDEAL, coulomb=0.001, stiction=0.002)
+    res = simulate(
+        fixed3,
+        Tilt(D(-3.0), D(3.0), 2.0, 2.5),
+        4.0,
+        free=["joint2"],
+        locked={"joint3": 0.0, "tilt": D(-3.0)},
+        theta0=D(170.0),
+        effects=fx,
+        servo="ideal",
+        dt=1e-2,
+    )
+    i = res.names.index("joint2")
+    stops = [e for e in res.events if e["kind"] == "end_stop"]
+    assert len(stops) == 1 and stops[0]["angle"] == pytest.approx(math.pi)
+    assert stops[0]["energy_lost"] > 0 and stops[0]["t"] < 2.0
+    slips = [e for e in res.events if e["kind"] == "slip" and e["t"] > stops[0]["t"]]
+    assert len(slips) == 1 and slips[0]["t"] > 2.0
+    on = (res.t > stops[0]["t"]) & (res.t < slips[0]["t"])
+    assert np.all(res.q[on, i] == fixed3.limits("joint2")[1]) and np.all(res.dq[on, i] == 0.0)
+    top = fixed3.limits("joint2")[1]  # the URDF's 3.14159265359
+    assert res.joint("joint2").max() <= top and res.q[-1, i] < top - 0.01
+
+
+def test_a_conditional_brake_on_one_of_two_moving_links_locks_only_that_one(fixed3):
+    """Links 2 and 3 swing together (4 deg tilt, from 114.6 and 45.8 deg); a zero-velocity lock
+    on joint2 alone engages at joint2's turning point (1.31 s) and leaves joint3 swinging on
+    towards its stop (a gap the mutation run found: the event loop over several moving
+    joints)."""
+    phi = D(4.0)
+    be = BrakeEvent("joint2", "engage", when="zero_velocity", after=0.2)
+    res = simulate(
+        fixed3,
+        Tilt(phi),
+        2.0,
+        free=["joint2", "joint3"],
+        locked={"tilt": phi},
+        theta0=[2.0, 0.8],
+        effects=IDEAL,
+        servo="ideal",
+        brake_events=[be],
+        dt=1e-2,
+    )
+    eng = [e for e in res.events if e["kind"] == "brake_engage"]
+    assert len(eng) == 1 and eng[0]["joint"] == "joint2" and eng[0]["cause"] == "zero_velocity"
+    assert eng[0]["t"] == pytest.approx(1.31, abs=0.01)
+    i2, i3 = res.names.index("joint2"), res.names.index("joint3")
+    after = res.t > eng[0]["t"] + 1e-9
+    assert np.all(res.dq[after, i2] == 0.0)
+    soon = after & (res.t < eng[0]["t"] + 0.1)
+    assert np.min(np.abs(res.dq[soon, i3])) > 0.05  # joint3 still swings
