@@ -571,3 +571,18 @@ def test_move_into_the_fold_is_the_way_out_reversed(sub30):
     )
     assert abs(res.joint("joint2")[-1]) < math.radians(1e-3)
     assert all(e["energy_lost"] < 1e-6 for e in res.events if e["kind"] == "end_stop")
+
+
+def test_axis_plans_are_certified_like_every_plan(hexapod4):
+    """4.1.4's plan succeeds only when a replay of the swing (DOP853 under the constant tilt,
+    locked at the first zero of the velocity) lands: the exact rotation inversion within 1e-8
+    deg; (4.17)-(4.18) misses by about phi0^2 and fails at 5 deg (0.043 deg off)."""
+    from pin_snake.planning import plan_axis
+
+    sub = hexapod4.subsystem(free=["joint3"], locked={"joint2": math.radians(70)})
+    p = plan_axis(sub, math.radians(20), math.radians(100))
+    assert p.success and p.status == 0 and "certified" in p.message
+    assert abs(p.landing_error[0]) < math.radians(1e-8)
+    approx = plan_axis(sub, math.radians(20), math.radians(100), math.radians(5.0), exact=False)
+    assert not approx.success and approx.status == 3 and "misses" in approx.message
+    assert math.radians(0.03) < abs(approx.landing_error[0]) < math.radians(0.06)

@@ -102,7 +102,10 @@ def cmd_plan(args) -> int:
     if args.kind == "axis":
         ap = plan_axis(model, th0, thf, math.radians(args.tilt))
         out = {
-            "success": True,
+            "success": ap.success,
+            "status": ap.status,
+            "message": ap.message,
+            "landing_error_deg": [math.degrees(float(x)) for x in ap.landing_error],
             "gamma_deg": math.degrees(ap.gamma),
             "phi0_deg": math.degrees(ap.phi0),
             "phi_x_deg": math.degrees(ap.phi_xy[0]),
@@ -129,12 +132,12 @@ def cmd_plan(args) -> int:
         text = (
             f"axis plan (4.1.4): tilt {out['phi0_deg']:.4f} deg about gamma = "
             f"{out['gamma_deg']:.4f} deg (phi_x {out['phi_x_deg']:.4f}, phi_y "
-            f"{out['phi_y_deg']:.4f} deg), swing {ap.swing_time:.3f} s\n"
+            f"{out['phi_y_deg']:.4f} deg), swing {ap.swing_time:.3f} s; {ap.message}\n"
         )
         if "replay_error_deg" in out:
             text += f"  replayed on the nominal arm: error {out['replay_error_deg']:+.4f} deg\n"
         _emit(out, args.json, text)
-        return 0
+        return 0 if ap.success else 1
     common = dict(
         friction=args.friction,
         gamma=None if args.gamma is None else math.radians(args.gamma),

@@ -26,11 +26,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
+from .certify import LANDING_TOL, check_tolerance
 
 __all__ = ["AxisPlan", "plan_axis"]
 
@@ -45,6 +47,12 @@ class AxisPlan:
         [rad]; exact: whether phi_xy inverts the exact rotation (else (4.17)-(4.18));
         swing_time: predicted time from release to lock [s] (the pendulum's half period);
         A, alpha, axis_sign: the link's pendulum parameters; solve_time [s].
+        success, status, message: as every plan: certified (0) when an independent replay of
+            the swing under the constant tilt (scipy DOP853, rtol 1e-10, from theta0 at rest
+            to the first zero of the velocity, where the brake locks) lands within
+            ``tolerance``; 3 when it misses.
+        landing_error: the replay's theta(lock) - thetaf [rad] and its rate there [rad/s];
+        tolerance: (angle [rad], velocity [rad/s]); replay_time [s].
     """
 
     joint: str
@@ -59,6 +67,12 @@ class AxisPlan:
     alpha: float
     axis_sign: int
     solve_time: float
+    success: bool = False
+    status: int = 4
+    message: str = "not replayed"
+    landing_error: np.ndarray | None = None
+    tolerance: tuple = LANDING_TOL
+    replay_time: float = 0.0
 
     @property
     def realized(self) -> tuple[float, float]:
@@ -82,6 +96,7 @@ def plan_axis(
     phi0: float = math.radians(1.0),
     *,
     exact: bool = True,
+    landing_tol=LANDING_TOL,
 ) -> AxisPlan:
     """Tilt axis and tilt for a move of the subsystem's single free joint (4.1.4), (4.12).
 
@@ -93,7 +108,9 @@ def plan_axis(
         phi0: tilt magnitude [rad] (> 0; the sign is chosen by the rule above).
         exact: invert the exact two-axis rotation for (phi_x, phi_y); else (4.17)-(4.18)
             (the pendulum always uses (4.17)-(4.18)).
+        landing_tol: the replay's landing tolerance (angle [rad], velocity [rad/s]).
     """
+    landing_tol = check_tolerance(landing_tol)
     t0 = time.perf_counter()
     approx = isinstance(sub, ModulatedPendulum)
     if not approx and not isinstance(sub, Subsystem):
@@ -137,6 +154,25 @@ def plan_axis(
         phi_xy = sol.x
     amp = 0.5 * abs(thetaf - theta0)
     swing = _half_period(pend.A * math.sin(abs(phi)), amp)
+    solve_time = time.perf_counter() - t0
+    if approx:
+
+        def acc(th, dth):
+            return pend.acceleration(th, dth, phi, gamma)
+    else:
+        ddphi = np.zeros(sub.n_tilt)
+
+        def acc(th, dth):
+            return float(sub.free_acceleration(np.r_[phi_xy, th], np.r_[0.0, 0.0, dth], ddphi)[0])
+
+    err, replay_time = _replay_swing(acc, float(theta0), float(thetaf), swing)
+    ok = abs(err[0]) <= landing_tol[0] and abs(err[1]) <= landing_tol[1]
+    text = (
+        f"replay (DOP853, rtol 1e-10) locks {math.degrees(abs(err[0])):.3g} deg off at zero "
+        f"velocity (tolerance {math.degrees(landing_tol[0]):.3g} deg)"
+    )
+    if theta0 == thetaf:
+        ok, text = True, "no motion: theta0 = thetaf"
     return AxisPlan(
         joint="theta" if approx else sub.free_joints[0],
         theta0=float(theta0),
@@ -149,5 +185,38 @@ def plan_axis(
         A=pend.A,
         alpha=pend.alpha,
         axis_sign=s,
-        solve_time=time.perf_counter() - t0,
+        solve_time=solve_time,
+        success=ok,
+        status=0 if ok else 3,
+        message=("certified: " if ok else "the swing misses: ") + text,
+        landing_error=np.asarray(err, float),
+        tolerance=landing_tol,
+        replay_time=replay_time,
     )
+
+
+def _replay_swing(acc, theta0: float, thetaf: float, swing: float):
+    """([theta(lock) - thetaf, theta_dot(lock)], wall time): DOP853 from theta0 at rest to the
+    first zero of the velocity (the brake's lock), at most three predicted swings."""
+    t_wall = time.perf_counter()
+    if theta0 == thetaf:
+        return [0.0, 0.0], 0.0
+    way = 1.0 if thetaf > theta0 else -1.0
+
+    def turn(t, y):
+        return y[1]
+
+    turn.terminal, turn.direction = True, -way
+    sol = solve_ivp(
+        lambda t, y: (y[1], acc(y[0], y[1])),
+        (0.0, 3.0 * swing + 1.0),
+        [theta0, 0.0],
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12,
+        events=turn,
+    )
+    if sol.status != 1:  # never turned back: a miss by the whole way
+        return [float(sol.y[0, -1]) - thetaf, float(sol.y[1, -1])], time.perf_counter() - t_wall
+    th, dth = sol.y_events[0][0]
+    return [float(th) - thetaf, float(dth)], time.perf_counter() - t_wall
