@@ -234,3 +234,45 @@ def test_held_link_dynamics_match_the_inverse_dynamics():
             assert v_plus[k] == 0.0
             assert (m @ (v_plus - v_minus))[o] == pytest.approx(0.0, abs=1e-12)
             assert v_plus @ m @ v_plus <= v_minus @ m @ v_minus + 1e-15
+
+
+def test_the_two_link_replay_at_zero_stop_force_and_with_two_contacts():
+    """From the review of the stop model: (a) at zero tilt every passive torque is zero, and a
+    null move from the fold used to release and re-catch the link until the replay gave up
+    (1000 switches); it rests.  (b) When a second link lands while the first is held, the
+    first is let go if its stop would have to pull (it stayed stuck).  (c) A link that starts
+    moving into its stop is stopped by the same impulse as later on (and it is a strike)."""
+    from pin_snake.planning import plan_concurrent
+    from pin_snake.planning.certify import replay_double
+
+    h23 = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
+    p = plan_concurrent(h23, np.radians([0.0, 80.0]), np.radians([0.0, 80.0]), 8.0)
+    assert p.success, p.message
+
+    class Plant:  # M = [[1, -0.5], [-0.5, 1]], constant r: the review's two-contact case
+        stops = ((0.0, 3.0), (0.0, 3.0))
+
+        def mass_bias(self, q2, q3, d2, d3, *tilt):
+            return (1.0, -0.5, 1.0), (-1.0, 0.3)
+
+        def accel(self, q2, q3, d2, d3, *tilt):
+            (a, b, d), (r0, r1) = self.mass_bias(q2, q3, d2, d3)
+            det = a * d - b * b
+            return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
+
+    class Level:
+        def evaluate(self, t):
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+
+    # joint3 starts on its stop and is pressed (a3 free = (0.3 - 0.5) / 0.75 < 0); joint2
+    # falls onto its stop at 0.3 s, after which joint3's stop would pull: it is let go,
+    # and its acceleration is then a3 = r3 / M33 = 0.3
+    rep = replay_double(Plant(), Level(), (0.05, 0.0), (-0.1, 0.0), 3.0, (0.0, 0.0))
+    kinds = [(c["joint"], c["kind"]) for c in rep.contacts]
+    assert (1, "hold") in kinds and (0, "reach") in kinds and (1, "release") in kinds
+    t_rel = next(c["t"] for c in rep.contacts if c == {**c, "joint": 1, "kind": "release"})
+    assert rep.q[-1, 1] == pytest.approx(0.5 * 0.3 * (3.0 - t_rel) ** 2, rel=1e-6)
+    # (c) moving into the stop at t = 0: the impulse moves the other link, and it is a strike
+    rep = replay_double(Plant(), Level(), (0.0, 1.0), (-0.5, 0.3), 1e-3, (0.0, 1.0))
+    assert rep.strike == pytest.approx(0.5)
+    assert rep.contacts[0]["kind"] == "reach" and rep.contacts[0]["joint"] == 0

@@ -246,3 +246,30 @@ def test_an_empty_model_name_or_a_urdf_without_joints(tmp_path):
     path.write_text('<robot name="bare"><link name="base"/></robot>')
     with pytest.raises(ps.ModelError, match="has no joints"):
         ps.load(path)
+
+
+def test_a_non_finite_tilt_between_ticks_is_a_fault_too():
+    """A NaN on (0.5002, 0.5008) s falls between the 1 ms ticks, inside the RK4 substeps: the
+    step is dropped and the arm goes safe (it returned theta = NaN with no fault)."""
+    import math
+
+    import numpy as np
+
+    class Gap:
+        duration = 1.0
+
+        def phi(self, t):
+            return np.array([math.nan if 0.5002 < t < 0.5008 else 0.01])
+
+        def dphi(self, t):
+            return np.zeros(1)
+
+        def ddphi(self, t):
+            return np.zeros(1)
+
+    pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78), inertia=0.13)
+    res = ps.simulate(pend, Gap(), 1.0, theta0=0.5, substeps=4)
+    assert np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.dq))
+    faults = [e for e in res.events if e["kind"] == "fault"]
+    assert len(faults) == 1 and 0.5 <= faults[0]["t"] < 0.5008
+    assert ps.simulate(pend, Gap(), np.array(0.3), theta0=0.5).t[-1] == pytest.approx(0.3)

@@ -54,4 +54,5 @@ __all__ = [
     "porthole_margin",
     "deployed_reach",
     "PORTHOLE_AXES",
+    "combine",
 ]

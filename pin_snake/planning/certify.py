@@ -36,6 +36,9 @@ __all__ = [
 
 #: Speed [rad/s] above which a link reaching its end stop is a strike, not a landing.
 STRIKE_SPEED = 0.01
+#: Stop force [N m] below which a held link is let go (a stop never pulls; a zero force, as at
+#: zero tilt, keeps the link resting there instead of releasing and re-catching it at once).
+PRESS_EPS = 1e-9
 #: Default landing tolerance of a plan: (angle [rad], velocity [rad/s]) = 0.01 deg, 0.01 deg/s.
 LANDING_TOL = (math.radians(0.01), math.radians(0.01))
 RTOL, ATOL = 1e-10, 1e-12
@@ -261,19 +264,38 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
         """> 0 while the stop must push joint k into place (the link pressed into it)."""
         return -held[k] * parts(t, y, held)[1][k]
 
+    def consistent(t, y, held):
+        """The held set with every link released whose stop would have to pull (its force
+        below -PRESS_EPS in the mode), the most pulled first, until the rest push."""
+        held = dict(held)
+        while held:
+            force = {k: pressed(t, y, held, k) for k in held}
+            k = min(force, key=force.get)
+            if force[k] >= -PRESS_EPS:
+                break
+            del held[k]
+        return held
+
     y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
     t = 0.0
     held: dict[int, float] = {}  # joint index -> side (-1 low stop, +1 high stop)
+    contacts: list[dict] = []  # t, joint (0 or 1), stop [rad], kind (reach/hold/release), speed
+    strike, nfev = 0.0, 0
     for k in (0, 1):  # a link that starts on its stop, at rest or moving into it
         for side, stop in ((-1.0, lims[k][0]), (1.0, lims[k][1])):
             if abs(y[k] - stop) < 1e-12 and y[2 + k] * side >= 0.0:
+                speed = abs(y[2 + k])
+                if speed > 0.0:  # arriving: the same plastic impulse as later on
+                    strike = max(strike, speed)
+                    if 1 - k not in held:
+                        y[2], y[3] = stop_impulse(plant, k, y[0], y[1], y[2], y[3], tilt(t))
+                    contacts.append(
+                        {"t": 0.0, "joint": k, "stop": stop, "kind": "reach", "speed": speed}
+                    )
                 y[k], y[2 + k] = stop, 0.0
-                trial = {**held, k: side}
-                if pressed(t, y, trial, k) >= 0.0:
-                    held = trial
+                held = {**held, k: side}
+    held = consistent(t, y, held)
     ts, ys = [0.0], [list(y)]
-    contacts: list[dict] = []  # t, joint (0 or 1), stop [rad], kind (reach/hold/release), speed
-    strike, nfev = 0.0, 0
     for k in held:
         contacts.append({"t": 0.0, "joint": k, "stop": y[k], "kind": "hold", "speed": 0.0})
 
@@ -293,8 +315,8 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
         for k in (0, 1):
             if k in mode:
 
-                def ev(tt, yy, k=k, mode=mode):
-                    return pressed(tt, yy, mode, k)
+                def ev(tt, yy, k=k, mode=mode):  # released once the stop would pull
+                    return pressed(tt, yy, mode, k) + PRESS_EPS
 
                 ev.terminal, ev.direction = True, -1.0
                 events.append(ev)
@@ -325,6 +347,10 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
         if kind == "release":  # pulled off the stop: free, after a nudge past the event
             del held[k]
             contacts.append({"t": t, "joint": k, "stop": y[k], "kind": "release", "speed": 0.0})
+            rest = consistent(t, y, held)  # the other link's force changes with this one
+            for j in sorted(set(held) - set(rest)):
+                contacts.append({"t": t, "joint": j, "stop": y[j], "kind": "release", "speed": 0.0})
+            held = rest
             nudge = solve_ivp(
                 rhs_of(dict(held)),
                 (t, min(tf, t + 1e-6)),
@@ -348,9 +374,11 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
             y[2], y[3] = stop_impulse(plant, k, y[0], y[1], y[2], y[3], tilt(t))
         y[k], y[2 + k] = stop, 0.0
         contacts.append({"t": t, "joint": k, "stop": stop, "kind": "reach", "speed": speed})
-        trial = {**held, k: side}
-        if pressed(t, y, trial, k) >= 0.0:
-            held = trial
+        before = dict(held)
+        held = consistent(t, y, {**held, k: side})  # the other link may be let go now
+        for j in sorted(set(before) - set(held)):
+            contacts.append({"t": t, "joint": j, "stop": y[j], "kind": "release", "speed": 0.0})
+        if k in held:
             contacts.append({"t": t, "joint": k, "stop": stop, "kind": "hold", "speed": 0.0})
         ys[-1] = list(y)  # the event's point, on the stop (not the integrator's hair past it)
     if t < tf - 1e-9:

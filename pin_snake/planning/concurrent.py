@@ -24,6 +24,7 @@ from ..model import Subsystem
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
 from .certify import (
     LANDING_TOL,
+    PRESS_EPS,
     STRIKE_SPEED,
     check_tolerance,
     held_dynamics,
@@ -185,20 +186,29 @@ def _shoot_stops(plant, tilt, grid, q0, dq0):
         return -held[k] * held_dynamics(plant, held, *y, *f)[1][k]
 
     def settle(held, y, f):
-        """Stop every free link at or past its stop; hold the ones pressed into it."""
+        """Stop every free link at or past its stop (a plastic impulse); hold the ones pressed
+        into it, and let go any held link whose stop would have to pull (as the replay)."""
         for k in (0, 1):
             if k in held:
                 continue
             lo, hi = lims[k]
             side = -1.0 if y[k] <= lo else (1.0 if y[k] >= hi else 0.0)
-            if not side or y[2 + k] * side < 0.0:
+            if not side:
+                continue
+            stop = lo if side < 0 else hi
+            if y[2 + k] * side < 0.0:  # past the stop, already moving away: back on it
+                y[k] = stop
                 continue
             if 1 - k not in held:
                 y[2], y[3] = stop_impulse(plant, k, *y, f)
-            y[k], y[2 + k] = (lo if side < 0 else hi), 0.0
-            trial = {**held, k: side}
-            if pressed(trial, y, f, k) >= 0.0:
-                held = trial
+            y[k], y[2 + k] = stop, 0.0
+            held = {**held, k: side}
+        while held:
+            force = {k: pressed(held, y, f, k) for k in held}
+            k = min(force, key=force.get)
+            if force[k] >= -PRESS_EPS:
+                break
+            del held[k]
         return held
 
     y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
@@ -211,7 +221,8 @@ def _shoot_stops(plant, tilt, grid, q0, dq0):
         if held:
             turns = []
             for k in held:
-                p0, p1 = pressed(held, y, f0, k), pressed(held, y1, f1, k)
+                p0 = pressed(held, y, f0, k) + PRESS_EPS
+                p1 = pressed(held, y1, f1, k) + PRESS_EPS
                 if p1 < 0.0 or p0 < 0.0:
                     turns.append((0.0 if p0 <= 0.0 else p0 / (p0 - p1), k))
             if turns:

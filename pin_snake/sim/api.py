@@ -67,7 +67,7 @@ def simulate(
         raise RangeError(f"lock_after = {lock_after!r} s must be >= 0 (the brake arms then)")
     if effects is not None and not isinstance(effects, Effects):
         raise RangeError(f"effects = {effects!r} must be an Effects (or None for the default)")
-    if getattr(driver, "success", True) is False:  # a Plan that failed: never run silently
+    if not bool(getattr(driver, "success", True)):  # a Plan that failed: never run silently
         raise RangeError(
             f"the plan did not succeed (status {getattr(driver, 'status', '?')}: "
             f"{getattr(driver, 'message', '')}); simulate plan.trajectory to run it anyway"
@@ -144,6 +144,8 @@ def simulate(
 
 def _number(name: str, value, unit: str, positive: bool = False) -> float:
     """``value`` as a finite float (> 0 with ``positive``), or a RangeError naming it."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
         raise RangeError(f"{name} = {value!r} must be a number [{unit}]")
     v = float(value)

@@ -80,6 +80,8 @@ def _simulate_pendulum(
             return 0.0
         return float(pend.acceleration(x, v, phi, friction=e.viscous))
 
+    next_phi = 0.0  # a trajectory's tilt at the next tick (checked one tick ahead)
+
     def go_safe(t, reason):
         """The safe state: brake the link, level the tilt from where it is (recorded)."""
         nonlocal fault, locked, dth
@@ -105,12 +107,16 @@ def _simulate_pendulum(
             # a non-finite tilt (now or at the end of this period) never reaches the link:
             # the safe state from the last finite tilt, as for a failing controller
             ends = (t, t + dt) if k == 0 else (t + dt,)  # t itself was checked a tick ago
-            bad = [(x, p) for x in ends if not math.isfinite(p := phi_of(x, 0.0))]
+            vals = [(x, phi_of(x, 0.0)) for x in ends]
+            now = vals[0][1] if k == 0 else next_phi
+            bad = [(x, p) for x, p in vals if not math.isfinite(p)]
+            if math.isfinite(now):
+                phi_hold = now  # the safe state levels from the tilt at this tick
             if bad:
                 reason = f"the trajectory gave phi = {bad[0][1]!r} at t = {bad[0][0]:.6g} s"
                 go_safe(t, reason)
             else:
-                phi_hold = phi_of(t, 0.0)
+                next_phi = vals[-1][1]
         qm = np.array([quant(phi_of(t, phi_hold), res_t) + noise[k], quant(th, res_p)])
         if alpha_f is None:
             dqm = np.array([0.0, dth])
@@ -159,6 +165,12 @@ def _simulate_pendulum(
             k4 = f(ta + h, th + h * k3[0], dth + h * k3[1])
             nth = th + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
             ndth = dth + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            if not (math.isfinite(nth) and math.isfinite(ndth)) and fault is None:
+                # a non-finite tilt between the ticks (the RK4 stages): the step is dropped
+                go_safe(
+                    ta, f"the trajectory gave a non-finite tilt within [{ta:.6g}, {ta + h:.6g}] s"
+                )
+                break
             if lock_at_rest and not locked and ta >= lock_after and dth * ndth < 0:
                 # locate the zero of the velocity on the Hermite interpolant and lock there
                 a0, a1 = k1[1], acc(nth, ndth, phi_of(ta + h, phi_hold))
