@@ -29,9 +29,11 @@ __all__ = [
     "Replay",
     "check_tolerance",
     "held_dynamics",
+    "release_pulled",
     "replay_double",
     "replay_single",
     "stop_impulse",
+    "stop_push",
 ]
 
 #: Speed [rad/s] above which a link reaching its end stop is a strike, not a landing.
@@ -226,6 +228,25 @@ def held_dynamics(plant, held, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
     return (a2, 0.0), {1: m23 * a2 - r3}
 
 
+def stop_push(plant, held, k: int, y, tl) -> float:
+    """The stop force on held link k, signed > 0 while the stop must push it into place (the
+    link pressed into it); ``y`` = (q2, q3, d2, d3), ``tl`` the tilt row (px, py, dpx, ...)."""
+    return -held[k] * held_dynamics(plant, held, *y, *tl)[1][k]
+
+
+def release_pulled(plant, held, y, tl) -> dict:
+    """``held`` with every link let go whose stop would have to pull (its force below
+    -PRESS_EPS in the mode), the most pulled first, until the rest push."""
+    held = dict(held)
+    while held:
+        force = {k: stop_push(plant, held, k, y, tl) for k in held}
+        k = min(force, key=force.get)
+        if force[k] >= -PRESS_EPS:
+            break
+        del held[k]
+    return held
+
+
 def stop_impulse(plant, k, q2, q3, d2, d3, tl) -> tuple[float, float]:
     """Rates (d2, d3) after a plastic impulse on link k stops it (the other link free):
     iota = -d_k / (M^-1)_kk, d_o += (M^-1)_ok iota."""
@@ -261,20 +282,10 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
         return held_dynamics(plant, held, *y, *tilt(t))
 
     def pressed(t, y, held, k):
-        """> 0 while the stop must push joint k into place (the link pressed into it)."""
-        return -held[k] * parts(t, y, held)[1][k]
+        return stop_push(plant, held, k, y, tilt(t))
 
     def consistent(t, y, held):
-        """The held set with every link released whose stop would have to pull (its force
-        below -PRESS_EPS in the mode), the most pulled first, until the rest push."""
-        held = dict(held)
-        while held:
-            force = {k: pressed(t, y, held, k) for k in held}
-            k = min(force, key=force.get)
-            if force[k] >= -PRESS_EPS:
-                break
-            del held[k]
-        return held
+        return release_pulled(plant, held, y, tilt(t))
 
     y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
     t = 0.0

@@ -28,8 +28,10 @@ from .certify import (
     STRIKE_SPEED,
     check_tolerance,
     held_dynamics,
+    release_pulled,
     replay_double,
     stop_impulse,
+    stop_push,
     verdict,
 )
 from .plan import Plan, PlanningError, certified, check_eta, finish_plan, tilt_bound_message
@@ -183,7 +185,7 @@ def _shoot_stops(plant, tilt, grid, q0, dq0):
     lims = [tuple(map(float, st)) for st in plant.stops]
 
     def pressed(held, y, f, k):
-        return -held[k] * held_dynamics(plant, held, *y, *f)[1][k]
+        return stop_push(plant, held, k, y, f)
 
     def settle(held, y, f):
         """Stop every free link at or past its stop (a plastic impulse); hold the ones pressed
@@ -203,13 +205,7 @@ def _shoot_stops(plant, tilt, grid, q0, dq0):
                 y[2], y[3] = stop_impulse(plant, k, *y, f)
             y[k], y[2 + k] = stop, 0.0
             held = {**held, k: side}
-        while held:
-            force = {k: pressed(held, y, f, k) for k in held}
-            k = min(force, key=force.get)
-            if force[k] >= -PRESS_EPS:
-                break
-            del held[k]
-        return held
+        return release_pulled(plant, held, y, f)
 
     y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
     held = settle({}, y, tilt[0])
