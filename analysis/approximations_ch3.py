@@ -17,7 +17,7 @@ import json
 import math
 
 import pin_snake as ps
-from pin_snake.dynamics import double_pendulum_error, pendulum_error, sigmoid_bounds
+from pin_snake.reports import double_pendulum_error, pendulum_error, sigmoid_bounds
 
 
 def main(argv: list[str] | None = None) -> dict:

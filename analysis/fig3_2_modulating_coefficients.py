@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import pin_snake as ps
-from pin_snake.dynamics import modulating_report, sigmoid_bounds
+from pin_snake.reports import modulating_report, sigmoid_bounds
 
 
 def main(argv: list[str] | None = None) -> dict:

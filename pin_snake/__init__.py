@@ -8,7 +8,7 @@ holds the rule):
    and double pendulum (3.22), pure numpy), ``trajectory`` (tilt profiles), ``urdf`` (data)
 2. ``model``: ``load``, ``Arm``, ``Subsystem`` (brakes = locked joints, exact H, F, G from
    Pinocchio, parameters of the approximate models extracted from the model)
-3. ``dynamics`` (modulating coefficients, approximation errors), ``appendix_a`` (the closed
+3. ``reports`` (modulating coefficients, approximation errors), ``appendix_a`` (the closed
    forms of Appendix A, independent of Pinocchio), ``calibration``, ``analysis``
    (controllability, Lyapunov function, regions of attraction), ``planning`` (Ch. 4)
 4. ``control`` (Ch. 5 feedback), ``simulate`` (the actual system); neither imports the other

@@ -15,7 +15,8 @@ LAYERS = {
     "trajectory": 1,
     "urdf": 1,
     "model": 2,
-    "dynamics": 3,
+    "reports": 3,
+    "dynamics": 4,  # the old address of reports, re-exported
     "kinematics": 3,
     "appendix_a": 3,
     "calibration": 3,

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.controllability import singular_free_angles
-from ..dynamics import modulating_report
+from ..reports import modulating_report
 from ..errors import DataError, RangeError
 from ..model import load
 

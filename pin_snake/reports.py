@@ -1,0 +1,198 @@
+"""Reports on the exact dynamics of Ch. 3: modulating coefficients and approximation errors.
+
+Above :mod:`pin_snake.model` (which owns the exact terms) and
+:mod:`pin_snake.approximate` (the approximate models); every number here is computed from a
+loaded model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import RangeError
+from .model import Subsystem
+
+__all__ = [
+    "PseudoInputBounds",
+    "sigmoid_bounds",
+    "modulating_report",
+    "pendulum_error",
+    "double_pendulum_error",
+    "tilt_small_angle",
+    "tilt_exact",
+]
+
+
+@dataclass(frozen=True)
+class PseudoInputBounds:
+    """Bounds on the pseudo-input of (3.6): |phi| <= phi, |phidot| <= dphi, |phiddot| <= ddphi."""
+
+    phi: float
+    dphi: float
+    ddphi: float
+
+
+def sigmoid_bounds(amplitude: float, segment: float) -> PseudoInputBounds:
+    """Peak tilt, rate and acceleration of a quintic sigmoid (4.8) of ``amplitude`` [rad] over
+    ``segment`` [s]: rate 15/8 a/T, acceleration 10/sqrt(3) a/T^2."""
+    if not segment > 0:
+        raise RangeError(f"segment duration {segment} s must be > 0")
+    a = abs(amplitude)
+    return PseudoInputBounds(a, 1.875 * a / segment, 10 / math.sqrt(3) * a / segment**2)
+
+
+def modulating_report(sub: Subsystem, n: int = 181, gamma: float | None = None) -> dict:
+    """The modulating coefficients of (3.6) over [0, pi] and the ordering claimed for Fig. 3-2.
+
+    Returns ``theta`` [rad], the coefficient arrays (see
+    :meth:`Subsystem.modulating_coefficients`), their maxima, and ``ordering_holds``: whether
+    max |g2/H22| > max |H12/H22| > max |f2/H22|.  g2/H22 is in 1/m (times g sin(phi) it is
+    an acceleration), the other two are dimensionless (times phiddot and phidot^2), so the
+    ordering compares magnitudes of coefficients as Fig. 3-2 does, not of accelerations.
+    """
+    theta = np.linspace(0.0, math.pi, n)
+    c = sub.modulating_coefficients(theta, gamma)
+    maxima = {k: float(np.max(np.abs(v))) for k, v in c.items()}
+    holds = maxima["gravity"] > maxima["inertial"] > maxima["centrifugal"]
+    return {
+        "theta": theta,
+        **c,
+        "max": maxima,
+        "ratio_gravity_to_inertial": maxima["gravity"] / maxima["inertial"],
+        "ratio_inertial_to_centrifugal": maxima["inertial"] / maxima["centrifugal"],
+        "ordering_holds": bool(holds),
+    }
+
+
+def pendulum_error(
+    sub: Subsystem,
+    bounds: PseudoInputBounds,
+    n: int = 2000,
+    seed: int = 0,
+) -> dict:
+    """Error of the modulated pendulum (3.9) against the exact free-link acceleration (3.6).
+
+    Samples states with theta_i in [0, pi], free-link velocity in +-1 rad/s and the
+    pseudo-input inside ``bounds`` (fixed axis), and returns:
+
+    * ``gravity_rel``: max |exact gravity term - pendulum| / A sin(phi_max): the gravity term
+      itself (a rigid body about a fixed axis gives exactly -A sin(theta) sin(phi)).
+    * ``accel_rel``: max |pendulum - exact| / max |exact|: what neglecting the inertial and
+      centrifugal terms costs at these pseudo-input bounds.
+    * ``accel_rms_rel``: the same in RMS.
+    """
+    k = sub.n_tilt
+    pend = sub.pendulum()
+    rng = np.random.default_rng(seed)
+    u = sub.tilt_direction(0.0)
+    exact = np.empty(n)
+    approx = np.empty(n)
+    grav_err = 0.0
+    for i in range(n):
+        th = rng.uniform(0, math.pi)
+        phi = rng.uniform(-bounds.phi, bounds.phi)
+        dphi = rng.uniform(-bounds.dphi, bounds.dphi)
+        ddphi = rng.uniform(-bounds.ddphi, bounds.ddphi)
+        dth = rng.uniform(-1, 1)
+        q = np.zeros(sub.nq)
+        dq = np.zeros(sub.nq)
+        q[: sub.n_tilt] = phi * u
+        q[k] = th
+        dq[: sub.n_tilt] = dphi * u
+        dq[k] = dth
+        exact[i] = sub.free_acceleration(q, dq, ddphi * u)[0]
+        approx[i] = pend.acceleration(th, dth, phi)
+        h, _, g = sub.terms(q, dq)
+        grav_err = max(grav_err, abs(-g[k] / h[k, k] - approx[i]))
+    peak = np.max(np.abs(exact))
+    return {
+        "A": pend.A,
+        "alpha": pend.alpha,
+        "gravity_rel": grav_err / (pend.A * math.sin(bounds.phi)),
+        "accel_rel": float(np.max(np.abs(approx - exact)) / peak),
+        "accel_rms_rel": float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
+        "bounds": bounds,
+        "samples": n,
+    }
+
+
+def tilt_small_angle(phi_x: float, phi_y: float) -> tuple[float, float]:
+    """(phi, gamma) from the table tilts by (4.17)-(4.18)."""
+    return math.hypot(phi_x, phi_y), math.atan2(phi_y, phi_x)
+
+
+def tilt_exact(sub: Subsystem, phi_x: float, phi_y: float) -> tuple[float, float]:
+    """Exact (phi, gamma) of link 1 for table tilts (phi_x, phi_y) (tilt_x then tilt_y)."""
+    q = np.zeros(sub.nq)
+    q[:2] = (phi_x, phi_y)
+    return sub.tilt_state(q)
+
+
+def double_pendulum_error(
+    sub: Subsystem,
+    bounds: PseudoInputBounds,
+    n: int = 500,
+    seed: int = 0,
+) -> dict:
+    """Errors of the modulated double pendulum (3.22) against the exact two-free-link hexapod
+    subsystem.
+
+    Returns:
+        ``mass_matrix_rel``, ``coriolis_rel``: the free-free block of H and the in-plane
+        Coriolis terms at zero tilt rate (exact in the model: should be round-off);
+        ``gravity_rel``: the exact gravity against (3.21) with the exact (phi, gamma);
+        ``gravity_small_angle_rel``: the same with (4.17)-(4.18);
+        ``accel_rel``, ``accel_rms_rel``: the free-link accelerations of (3.22) against the
+        exact ones with the pseudo-input inside ``bounds`` (what neglecting the coupling
+        with link 1 and the non-commuting tilts costs).
+    """
+    if sub.n_tilt != 2 or len(sub.free_joints) != 2:
+        raise RangeError("double_pendulum_error needs the hexapod subsystem with two free joints")
+    dp = sub.double_pendulum()
+    rng = np.random.default_rng(seed)
+    e_h = e_c = e_g = e_gs = 0.0
+    scale_h = scale_c = scale_g = 0.0
+    exact, approx = [], []
+    for _ in range(n):
+        qf = rng.uniform(0, math.pi, 2)
+        dqf = rng.uniform(-1, 1, 2)
+        ang = rng.uniform(0, 2 * math.pi)
+        mag = rng.uniform(0, bounds.phi)
+        phi_xy = mag * np.array([math.cos(ang), math.sin(ang)])
+        dphi = rng.uniform(-bounds.dphi, bounds.dphi, 2)
+        ddphi = rng.uniform(-bounds.ddphi, bounds.ddphi, 2)
+        q0 = np.r_[0.0, 0.0, qf]
+        dq0 = np.r_[0.0, 0.0, dqf]
+        h, f, _ = sub.terms(q0, dq0)
+        hd = dp.mass_matrix(qf)
+        e_h = max(e_h, np.abs(h[2:, 2:] - hd).max())
+        scale_h = max(scale_h, np.abs(h[2:, 2:]).max())
+        e_c = max(e_c, np.abs(f[2:] - dp.coriolis(qf, dqf)).max())
+        scale_c = max(scale_c, np.abs(f[2:]).max())
+        q = np.r_[phi_xy, qf]
+        g_exact = sub.gravity(q)[2:]
+        phi, gamma = sub.tilt_state(q)
+        ps, gs = tilt_small_angle(*phi_xy)
+        e_g = max(e_g, np.abs(g_exact - dp.gravity(qf, phi, gamma)).max())
+        e_gs = max(e_gs, np.abs(g_exact - dp.gravity(qf, ps, gs)).max())
+        scale_g = max(scale_g, np.abs(g_exact).max())
+        dq = np.r_[dphi, dqf]
+        exact.append(sub.free_acceleration(q, dq, ddphi))
+        approx.append(dp.acceleration(qf, dqf, ps, gs))
+    exact = np.array(exact)
+    approx = np.array(approx)
+    peak = np.abs(exact).max()
+    return {
+        "double_pendulum": dp,
+        "mass_matrix_rel": e_h / scale_h,
+        "coriolis_rel": e_c / scale_c,
+        "gravity_rel": e_g / scale_g,
+        "gravity_small_angle_rel": e_gs / scale_g,
+        "accel_rel": float(np.abs(approx - exact).max() / peak),
+        "accel_rms_rel": float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
+        "bounds": bounds,
+        "samples": n,
+    }
