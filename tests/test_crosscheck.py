@@ -19,8 +19,8 @@ from scipy.integrate import solve_ivp
 
 import pin_snake as ps
 from pin_snake import appendix_a
-from pin_snake.reports import sigmoid_bounds, tilt_small_angle
 from pin_snake.model import double_pendulum_from_pinocchio
+from pin_snake.reports import sigmoid_bounds, tilt_small_angle
 
 from .conftest import REPO, perturbed_urdf
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.controllability import singular_free_angles
-from ..reports import modulating_report
 from ..errors import DataError, RangeError
 from ..model import load
+from ..reports import modulating_report
 
 
 def _parse_locks(items: list[str] | None) -> dict[str, float]:
