@@ -1474,7 +1474,7 @@ def build_assets(folder: Path, scratch: Ctx) -> None:
 
     import numpy as np
 
-    from pin_snake.generator import ArmSpec, build_urdf
+    from pin_snake.models import ArmSpec, build_urdf
 
     folder.mkdir(parents=True)
     (folder / "dir").mkdir()

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import root
 
 from .errors import PinSnakeError
-from .generator import ArmSpec, build_urdf
+from .models import ArmSpec, build_urdf
 from .model import load
 
 __all__ = ["FIXED3_TARGET", "CalibrationResult", "pendulum_of", "calibrate_fixed3"]

@@ -1,4 +1,4 @@
-"""Generate the embedded arm models (urdf/fixed3.*, urdf/hexapod4.*) from their design values.
+"""Generate the embedded arm models (pin_snake/models/data/fixed3.*, hexapod4.*) from their design values.
 
 The nominal design values below are ours: the thesis does not publish the prototypes'
 dimensions.  They are chosen so that the folded arm passes the 0.46 m x 0.25 m porthole, the
@@ -12,7 +12,7 @@ the calibration solves the lengths of links 2 and 3 for that.
     python scripts/generate_models.py --check    # exit 1 if the committed files differ
     python scripts/generate_models.py --out DIR  # write elsewhere
     python scripts/generate_models.py --spec my_arm.json --out DIR   # any arm, from its
-                                                  # parameter file (see urdf/hexapod4.json)
+                                                  # parameter file (see pin_snake/models/data/hexapod4.json)
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from pin_snake.calibration import calibrate_fixed3
-from pin_snake.generator import (
+from pin_snake.models import (
     ArmSpec,
     BaseBody,
     Channel,
@@ -121,7 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--out", type=Path, default=REPO / "urdf", help="output folder")
+    parser.add_argument(
+        "--out", type=Path, default=REPO / "pin_snake" / "models" / "data", help="output folder"
+    )
     parser.add_argument("--check", action="store_true", help="compare with the files in --out")
     parser.add_argument("--spec", type=Path, help="generate this parameter file's arm only")
     args = parser.parse_args(argv)

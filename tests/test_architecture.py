@@ -10,11 +10,11 @@ from .conftest import REPO
 #: rank of each top-level module or subpackage of pin_snake (lower imports nothing higher)
 LAYERS = {
     "errors": 0,
-    "generator": 1,
+    "models": 1,
     "approximate": 1,
     "trajectory": 1,
-    "urdf": 1,
     "model": 2,
+    "generator": 2,  # the old address of models, re-exported
     "reports": 3,
     "dynamics": 4,  # the old address of reports, re-exported
     "kinematics": 3,

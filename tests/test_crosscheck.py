@@ -52,7 +52,7 @@ def _assert_appendix_a_matches(sub, p, rng, n=50):
 def test_appendix_a_against_pinocchio_on_fixed3(fixed3, lock_deg):
     lock = {"joint3": math.radians(lock_deg)}
     sub = fixed3.subsystem(free=["joint2"], locked=lock)
-    p = appendix_a.dh_parameters(REPO / "urdf" / "fixed3.urdf", lock)
+    p = appendix_a.dh_parameters(REPO / "pin_snake" / "models" / "data" / "fixed3.urdf", lock)
     rng = np.random.default_rng(int(lock_deg))
     _assert_appendix_a_matches(sub, p, rng)
     a, alpha = appendix_a.pendulum_parameters(p)
@@ -64,7 +64,7 @@ def test_appendix_a_against_pinocchio_on_fixed3(fixed3, lock_deg):
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_appendix_a_against_pinocchio_every_term(tmp_path, seed):
     """Perturbed inertials (z offsets, products of inertia) exercise zc2, Ixz2, Iyz2, Ixy2."""
-    path = perturbed_urdf(REPO / "urdf" / "fixed3.urdf", seed, tmp_path / f"p{seed}.urdf")
+    path = perturbed_urdf(REPO / "pin_snake" / "models" / "data" / "fixed3.urdf", seed, tmp_path / f"p{seed}.urdf")
     arm = ps.load(path)
     lock = {"joint3": math.radians(45)}
     sub = arm.subsystem(free=["joint2"], locked=lock)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pin_snake.errors import GeometryError
-from pin_snake.generator import (
+from pin_snake.models import (
     ArmSpec,
     Primitive,
     build_urdf,
@@ -25,8 +25,8 @@ from .conftest import REPO
 
 @pytest.mark.parametrize("name", ["fixed3", "hexapod4"])
 def test_committed_files_equal_generator_output(name):
-    spec = ArmSpec.from_json((REPO / "urdf" / f"{name}.json").read_text())
-    assert (REPO / "urdf" / f"{name}.urdf").read_text() == build_urdf(spec)
+    spec = ArmSpec.from_json((REPO / "pin_snake" / "models" / "data" / f"{name}.json").read_text())
+    assert (REPO / "pin_snake" / "models" / "data" / f"{name}.urdf").read_text() == build_urdf(spec)
     # and the spec round-trips through JSON unchanged
     assert ArmSpec.from_json(spec.to_json()) == spec
     # the installed package data is the same file
@@ -35,7 +35,7 @@ def test_committed_files_equal_generator_output(name):
 
 @pytest.mark.parametrize("name", ["fixed3", "hexapod4"])
 def test_folded_arm_passes_porthole_and_deployed_arm_reaches_a_rib(name):
-    spec = ArmSpec.from_json((REPO / "urdf" / f"{name}.json").read_text())
+    spec = ArmSpec.from_json((REPO / "pin_snake" / "models" / "data" / f"{name}.json").read_text())
     assert porthole_margin(spec) <= 1.0  # inside the 0.46 m x 0.25 m ellipse
     assert deployed_reach(spec) >= 0.6  # half of a 1.2 m bay: reaches either rib
 
@@ -51,7 +51,7 @@ def _grid_mass_properties(prim: Primitive, n: int = 40):
 
 
 def test_composite_inertia_matches_brute_force_integration():
-    spec = ArmSpec.from_json((REPO / "urdf" / "fixed3.json").read_text())
+    spec = ArmSpec.from_json((REPO / "pin_snake" / "models" / "data" / "fixed3.json").read_text())
     boxes = [p for p in link_primitives(spec)["link2"] if p.kind == "box"]
     mp = combine(boxes)
     ws, pts = zip(*[_grid_mass_properties(p) for p in boxes], strict=True)
@@ -76,7 +76,7 @@ def test_cylinder_inertia_closed_form():
 
 
 def test_channels_that_do_not_nest_are_rejected():
-    spec = ArmSpec.from_json((REPO / "urdf" / "hexapod4.json").read_text())
+    spec = ArmSpec.from_json((REPO / "pin_snake" / "models" / "data" / "hexapod4.json").read_text())
     with pytest.raises(GeometryError, match=r"link3 web 0\.2 m does not nest in link2: at most"):
         spec.with_channel(3, web=0.2)
     with pytest.raises(GeometryError, match="link3 leg"):
@@ -93,9 +93,9 @@ def test_generator_builds_a_new_arm_that_loads(tmp_path):
     """A 5-link arm made from hexapod4's parameters: loads, has joint2..joint5, and the
     zigzag axes alternate."""
     import pin_snake as ps
-    from pin_snake.generator import Channel, JointHardware, write_model
+    from pin_snake.models import Channel, JointHardware, write_model
 
-    base = ArmSpec.from_json((REPO / "urdf" / "hexapod4.json").read_text())
+    base = ArmSpec.from_json((REPO / "pin_snake" / "models" / "data" / "hexapod4.json").read_text())
     ch = (*base.channels, Channel(length=0.21, web=0.065, leg=0.06, wall=0.003))
     js = (*base.joints, JointHardware(0.3, 0.05, 0.05, radius=0.02, brake_rating=8.0))
     spec = replace(base, name="arm5", channels=ch, joints=js, payload=None)

@@ -33,7 +33,7 @@ def test_embedded_models_have_their_roles(fixed3, hexapod4):
 
 
 def test_load_by_path_equals_load_by_name(fixed3):
-    arm = ps.load(REPO / "urdf" / "fixed3.urdf")
+    arm = ps.load(REPO / "pin_snake" / "models" / "data" / "fixed3.urdf")
     q = fixed3.configuration(tilt=0.01, joint2=0.3)
     np.testing.assert_allclose(
         pin.crba(arm.model, arm.model.createData(), q),
@@ -49,7 +49,7 @@ def test_load_errors(tmp_path):
     bad.write_text("<robot name='x'><link name='a'>")
     with pytest.raises(ModelError, match="cannot parse URDF"):
         ps.load(bad)
-    text = (REPO / "urdf" / "fixed3.urdf").read_text()
+    text = (REPO / "pin_snake" / "models" / "data" / "fixed3.urdf").read_text()
     # strip the inertial of link2 (it has geometry): missing inertia is an error
     start = text.index('<link name="link2">')
     i0 = text.index("<inertial>", start)

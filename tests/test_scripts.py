@@ -88,7 +88,7 @@ def test_generate_any_arm_from_a_parameter_file(tmp_path):
 
     import pin_snake as ps
 
-    d = json.loads((REPO / "urdf" / "hexapod4.json").read_text())
+    d = json.loads((REPO / "pin_snake" / "models" / "data" / "hexapod4.json").read_text())
     d["name"] = "mine"
     d["payload"] = None
     (tmp_path / "mine.json").write_text(json.dumps(d))

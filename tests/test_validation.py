@@ -9,12 +9,12 @@ import re
 import pytest
 
 import pin_snake as ps
-from pin_snake.generator import ArmSpec
+from pin_snake.models import ArmSpec
 
 from .conftest import REPO
 
-URDF = (REPO / "urdf" / "fixed3.urdf").read_text()
-SPEC = json.loads((REPO / "urdf" / "fixed3.json").read_text())
+URDF = (REPO / "pin_snake" / "models" / "data" / "fixed3.urdf").read_text()
+SPEC = json.loads((REPO / "pin_snake" / "models" / "data" / "fixed3.json").read_text())
 
 
 def _link2_inertia(attr: str, value: str) -> str:

@@ -14,7 +14,7 @@ from ..errors import JointNameError, ModelError, RangeError
 from .subsystem import Subsystem
 from .validate import _check_axes, _check_inertias, _parse
 
-#: Names of the models shipped in ``pin_snake.urdf``.
+#: Names of the models shipped in ``pin_snake/models/data``.
 EMBEDDED_MODELS = ("fixed3", "hexapod4")
 
 
@@ -37,7 +37,7 @@ def model_path(name: str) -> Path:
             f"unknown model {name!r}: embedded models are {', '.join(EMBEDDED_MODELS)}, "
             "or give a path to a .urdf file"
         )
-    return Path(str(resources.files("pin_snake.urdf").joinpath(f"{name}.urdf")))
+    return Path(str(resources.files("pin_snake.models").joinpath("data", f"{name}.urdf")))
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ class WingBox:
     The porthole is centred on the tilt pivot (x = y = 0) with its major axis along x, the
     folded arm's direction (the folded links, about 0.4 m long from the mast, overhang its far
     end by some 0.16 m; centred on them it would contain them, see
-    :func:`pin_snake.generator.porthole_margin`).  Chordwise is world x: the front spar at
+    :func:`pin_snake.models.porthole_margin`).  Chordwise is world x: the front spar at
     ``x = front_spar_x`` (behind the mast), the rear spar ``spar_spacing`` further along +x.
     Spanwise is world y: the inboard rib at ``y = +rib_spacing / 2`` (the side the links swing
     out to; the demo's fasteners are on its flange), the outboard rib at
