@@ -21,8 +21,8 @@ import numpy as np
 from scipy.optimize import root
 
 from .errors import PinSnakeError
-from .models import ArmSpec, build_urdf
 from .model import load
+from .models import ArmSpec, build_urdf
 
 __all__ = ["FIXED3_TARGET", "CalibrationResult", "pendulum_of", "calibrate_fixed3"]
 

@@ -1,4 +1,5 @@
-"""Generate the embedded arm models (pin_snake/models/data/fixed3.*, hexapod4.*) from their design values.
+"""Generate the embedded arm models (pin_snake/models/data/fixed3.*, hexapod4.*) from their
+design values.
 
 The nominal design values below are ours: the thesis does not publish the prototypes'
 dimensions.  They are chosen so that the folded arm passes the 0.46 m x 0.25 m porthole, the
@@ -11,8 +12,8 @@ the calibration solves the lengths of links 2 and 3 for that.
     python scripts/generate_models.py            # calibrate fixed3, write both models
     python scripts/generate_models.py --check    # exit 1 if the committed files differ
     python scripts/generate_models.py --out DIR  # write elsewhere
-    python scripts/generate_models.py --spec my_arm.json --out DIR   # any arm, from its
-                                                  # parameter file (see pin_snake/models/data/hexapod4.json)
+    python scripts/generate_models.py --spec my_arm.json --out DIR   # any arm, from
+                                                  # its parameter file
 """
 
 from __future__ import annotations

@@ -124,7 +124,7 @@ def slow() -> dict:
         for ph in d.phases
     ]
     with tempfile.TemporaryDirectory() as tmp:
-        rep = run_reproduce(HERE.parent / "analysis", Path(tmp), quick=True)
+        rep = run_reproduce(None, Path(tmp), quick=True)
     out["reproduce quick comparisons"] = [
         {k: c.get(k) for k in ("figure", "quantity", "ours")} for c in rep["comparisons"]
     ]

@@ -31,6 +31,7 @@ LAYERS = {
     "demo": 6,
     "reproduce": 6,
     "cli": 7,
+    "studies": 7,  # the scripts behind reproduce: they may use all of pin_snake
 }
 
 

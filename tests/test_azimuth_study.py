@@ -1,4 +1,4 @@
-"""The azimuth study of a fixed tilt axis (analysis/azimuth_fixed_axis.py): the physics it rests
+"""The azimuth study of a fixed tilt axis (scripts/azimuth_fixed_axis.py): the physics it rests
 on ((3.18) with gamma = -a at azimuth a) and its bookkeeping, on a few azimuths and moves."""
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ BOUND = math.radians(2.0)
 
 @pytest.fixture(scope="module")
 def study():
-    path = REPO / "analysis" / "azimuth_fixed_axis.py"
+    path = REPO / "scripts" / "azimuth_fixed_axis.py"
     spec = importlib.util.spec_from_file_location(path.stem, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

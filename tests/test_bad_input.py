@@ -72,7 +72,7 @@ CASES = [
         "plan sigmoid fixed3 --free joint2 --theta0 0 --thetaf 60 --tf 4 --gamma 30",
         "fixed tilt axis",
     ),
-    # the fresh census of ../shared/reviews/fuzz.md (analysis/bad_input_census.py)
+    # the fresh census of ../shared/reviews/fuzz.md (scripts/bad_input_census.py)
     ("simulate fixed3 --tilt 1 --seed -1", "Effects.seed = -1 must be an integer >= 0"),
     ("simulate fixed3 --tilt 1 --lock-at-rest --lock-after nan", "lock_after = nan s must be"),
     ("simulate fixed3 --tilt 1 --out {d}/afile.txt/x.npz", "afile.txt is a file, not a folder"),

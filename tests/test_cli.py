@@ -369,7 +369,11 @@ def test_simulate_release_after_tilts_with_the_brake_on(capsys):
 
 
 def test_generate_writes_a_valid_arm_and_refuses_bad_specs(tmp_path, capsys):
-    spec = json.loads((Path(__file__).resolve().parents[1] / "pin_snake" / "models" / "data" / "hexapod4.json").read_text())
+    spec = json.loads(
+        (
+            Path(__file__).resolve().parents[1] / "pin_snake" / "models" / "data" / "hexapod4.json"
+        ).read_text()
+    )
     spec["name"] = "my_arm"
     good = tmp_path / "my_arm.json"
     good.write_text(json.dumps(spec))

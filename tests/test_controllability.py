@@ -57,7 +57,9 @@ def test_brackets_at_the_singular_state(sub_fixed3):
 
 def test_brackets_with_products_of_inertia(tmp_path):
     """Asymmetric inertias do not rescue (3.32): g and [f,[f,g]] stay parallel."""
-    path = perturbed_urdf(REPO / "pin_snake" / "models" / "data" / "fixed3.urdf", 2, tmp_path / "p.urdf")
+    path = perturbed_urdf(
+        REPO / "pin_snake" / "models" / "data" / "fixed3.urdf", 2, tmp_path / "p.urdf"
+    )
     sub = ps.load(path).subsystem(free=["joint2"], locked={"joint3": math.radians(45)})
     th = C.singular_free_angles(sub)[0]
     r = C.lie_bracket_report(sub, th)

@@ -64,7 +64,9 @@ def test_appendix_a_against_pinocchio_on_fixed3(fixed3, lock_deg):
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_appendix_a_against_pinocchio_every_term(tmp_path, seed):
     """Perturbed inertials (z offsets, products of inertia) exercise zc2, Ixz2, Iyz2, Ixy2."""
-    path = perturbed_urdf(REPO / "pin_snake" / "models" / "data" / "fixed3.urdf", seed, tmp_path / f"p{seed}.urdf")
+    path = perturbed_urdf(
+        REPO / "pin_snake" / "models" / "data" / "fixed3.urdf", seed, tmp_path / f"p{seed}.urdf"
+    )
     arm = ps.load(path)
     lock = {"joint3": math.radians(45)}
     sub = arm.subsystem(free=["joint2"], locked=lock)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pin_snake.errors import GeometryError
+from pin_snake.model import model_path
 from pin_snake.models import (
     ArmSpec,
     Primitive,
@@ -18,7 +19,6 @@ from pin_snake.models import (
     link_primitives,
     porthole_margin,
 )
-from pin_snake.model import model_path
 
 from .conftest import REPO
 

@@ -1,4 +1,4 @@
-"""Every script in analysis/ and scripts/ runs (short mode), so none rots (STYLE 8)."""
+"""Every script in pin_snake/studies/ and scripts/ runs (short mode), so none rots (STYLE 8)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def _load(path):
 
 
 def test_fig3_2(tmp_path):
-    res = _load(REPO / "analysis" / "fig3_2_modulating_coefficients.py").main(
+    res = _load(REPO / "pin_snake" / "studies" / "fig3_2_modulating_coefficients.py").main(
         ["--quick", "--out", str(tmp_path)]
     )
     assert (tmp_path / "fig3-2.png").stat().st_size > 10_000
@@ -31,7 +31,7 @@ def test_fig3_2(tmp_path):
 
 
 def test_controllability_script(tmp_path):
-    res = _load(REPO / "analysis" / "controllability_3_3.py").main(
+    res = _load(REPO / "pin_snake" / "studies" / "controllability_3_3.py").main(
         ["--quick", "--out", str(tmp_path)]
     )
     assert (tmp_path / "controllability-3-3.png").exists()
@@ -40,7 +40,7 @@ def test_controllability_script(tmp_path):
 
 
 def test_approximations_script():
-    res = _load(REPO / "analysis" / "approximations_ch3.py").main(["--quick"])
+    res = _load(REPO / "pin_snake" / "studies" / "approximations_ch3.py").main(["--quick"])
     assert res["pendulum"]["gravity_term_rel_error"] < 1e-12
     assert 0 < res["pendulum"]["accel_max_rel_error"] < 0.2
     assert res["double_pendulum"]["mass_matrix_rel_error"] < 1e-12
@@ -126,7 +126,9 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
 
 
 def test_convergence_map_script(tmp_path):
-    res = _load(REPO / "analysis" / "convergence_map.py").main(["--quick", "--out", str(tmp_path)])
+    res = _load(REPO / "pin_snake" / "studies" / "convergence_map.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
     assert (tmp_path / "convergence-map.png").exists()
     # moves on one side of the singular angle (93.22 deg) converge; the two-parameter plans of
     # moves that start or end next to it, or cross it far, do not
@@ -137,7 +139,9 @@ def test_convergence_map_script(tmp_path):
 
 
 def test_planners_ch4_script(tmp_path):
-    res = _load(REPO / "analysis" / "planners_ch4.py").main(["--quick", "--out", str(tmp_path)])
+    res = _load(REPO / "pin_snake" / "studies" / "planners_ch4.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
     assert (tmp_path / "planners-ch4.png").exists()
     assert res["fig4-1"]["ddphi"]["success"]
     assert abs(res["6.2.1"]["error_deg"]) < 0.1
@@ -145,7 +149,9 @@ def test_planners_ch4_script(tmp_path):
 
 
 def test_lyapunov_ch5_script(tmp_path):
-    res = _load(REPO / "analysis" / "lyapunov_ch5.py").main(["--quick", "--out", str(tmp_path)])
+    res = _load(REPO / "pin_snake" / "studies" / "lyapunov_ch5.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
     for f in ("fig5-1.png", "fig5-2.png", "fig5-3.png"):
         assert (tmp_path / f).stat().st_size > 10_000
     assert res["V_closed_form_vs_quadrature_max"] < 1e-10
@@ -164,7 +170,9 @@ def test_lyapunov_ch5_script(tmp_path):
 
 
 def test_feedback_ch5_script(tmp_path):
-    res = _load(REPO / "analysis" / "feedback_ch5.py").main(["--quick", "--out", str(tmp_path)])
+    res = _load(REPO / "pin_snake" / "studies" / "feedback_ch5.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
     for f in ("fig5-4.png", "fig5-5.png", "fig6-3.png", "fig6-4.png"):
         assert (tmp_path / f).exists()
     for v in res["fig5-4"].values():
@@ -179,7 +187,9 @@ def test_feedback_ch5_script(tmp_path):
 
 
 def test_intermittent_script(tmp_path):
-    res = _load(REPO / "analysis" / "intermittent_5_2.py").main(["--quick", "--out", str(tmp_path)])
+    res = _load(REPO / "pin_snake" / "studies" / "intermittent_5_2.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
     for fig in ("fig5-8", "fig5-9"):
         assert (tmp_path / f"{fig}.png").exists()
         m = res[fig]["model"]
@@ -191,9 +201,9 @@ def test_intermittent_script(tmp_path):
 
 
 def test_plan_landing_share_study_runs():
-    """analysis/plan_landing_share.py, two random moves per planner and model: every success
+    """scripts/plan_landing_share.py, two random moves per planner and model: every success
     lands in the study's own replay (the full study: 680 moves, README)."""
-    mod = _load(REPO / "analysis" / "plan_landing_share.py")
+    mod = _load(REPO / "scripts" / "plan_landing_share.py")
     out = mod.run(0.005, seed=3)
     assert len(out["rows"]) == 7 and all(r["tried"] == 2 for r in out["rows"])
     assert out["landed"] == out["successes"]
@@ -201,9 +211,9 @@ def test_plan_landing_share_study_runs():
 
 
 def test_bad_input_census_runs(tmp_path):
-    """analysis/bad_input_census.py (the fuzz review's 432 rows re-run; full run about 12 min,
+    """scripts/bad_input_census.py (the fuzz review's 432 rows re-run; full run about 12 min,
     README): its URDF section here, every row a clear error or a correct load."""
-    mod = _load(REPO / "analysis" / "bad_input_census.py")
+    mod = _load(REPO / "scripts" / "bad_input_census.py")
     out = mod.main(["--section", "urdf", "--out", str(tmp_path / "c.md")])
     assert out["rows"] == 54 and out["counts"]["OK"] == 54, out
     assert "| **total** |" in (tmp_path / "c.md").read_text()

@@ -247,8 +247,8 @@ def test_brake_on_a_moving_link_stops_it_and_energy_is_recorded(fixed3):
 @pytest.fixture(scope="module")
 def weak_brakes(tmp_path_factory):
     """hexapod4 with 0.3 N m brakes, to make them slip."""
-    from pin_snake.models import ArmSpec, write_model
     from pin_snake.model import model_path
+    from pin_snake.models import ArmSpec, write_model
 
     spec = ArmSpec.from_json(model_path("hexapod4").with_suffix(".json").read_text())
     js = tuple(replace(j, brake_rating=0.3) for j in spec.joints)

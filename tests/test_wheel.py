@@ -74,6 +74,10 @@ def test_wheel_installs_and_loads_both_models(tmp_path):
             out[name] = [arm.source, len(arm.passive_joints)]
         sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
         out["A"] = sub.pendulum().A
+        # reproduce's study scripts ship, so `pin-snake reproduce` runs from the wheel
+        from pin_snake.reproduce import SCRIPTS, studies_dir
+        out["studies"] = [str(studies_dir() / f"{s}.py") for s in SCRIPTS]
+        out["studies_exist"] = all((studies_dir() / f"{s}.py").is_file() for s in SCRIPTS)
         # every module of the source tree must come from the wheel (an editable install on
         # the dependency path would otherwise supply what the wheel lacks)
         import importlib
@@ -100,6 +104,7 @@ def test_wheel_installs_and_loads_both_models(tmp_path):
     assert out["fixed3"][0].startswith(str(env_dir)) and out["fixed3"][1] == 2
     assert out["hexapod4"][0].startswith(str(env_dir)) and out["hexapod4"][1] == 3
     assert abs(out["A"] - 32.8) < 1e-6
+    assert out["studies_exist"] and all(f.startswith(str(env_dir)) for f in out["studies"])
     assert len(out["modules"]) == len(modules) > 20
     stray = {k: v for k, v in out["modules"].items() if not v.startswith(str(env_dir))}
     assert not stray, f"modules not from the wheel: {stray}"

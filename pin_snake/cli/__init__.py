@@ -1,7 +1,7 @@
 """The ``pin-snake`` console script.
 
     pin-snake demo [--quick] [--out DIR] [--json]         (the main job)
-    pin-snake reproduce [--quick] [--out DIR] [--json]    (analysis/ -> report.md, .json)
+    pin-snake reproduce [--quick] [--out DIR] [--json]    (studies/ -> report.md, .json)
     pin-snake models [--json]
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]

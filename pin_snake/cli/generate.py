@@ -16,7 +16,8 @@ def add_parser(sp) -> None:
     """Add the ``generate`` subcommand to the subparsers ``sp``."""
     p = sp.add_parser(
         "generate",
-        help="a nested-channel arm's URDF from its parameter file (see pin_snake/models/data/hexapod4.json)",
+        help="a nested-channel arm's URDF from its parameter file "
+        "(see pin_snake/models/data/hexapod4.json)",
     )
     p.add_argument("--spec", required=True, type=Path, metavar="SPEC.json", help="parameters")
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder")

@@ -17,22 +17,26 @@ def add_parser(sp) -> None:
     """Add the ``reproduce`` subcommand to the subparsers ``sp``."""
     p = sp.add_parser(
         "reproduce",
-        help="run analysis/ and write report.md, report.json: the thesis's numbers beside ours",
+        help="run pin_snake/studies/ and write report.md, report.json: the thesis's numbers "
+        "beside ours",
     )
     p.add_argument("--out", default="out/reproduce", help="output folder")
     p.add_argument("--quick", action="store_true", help="the scripts' short modes")
-    p.add_argument("--analysis", help="the analysis/ folder (default: the checkout's)")
+    p.add_argument(
+        "--studies",
+        "--analysis",
+        dest="studies",
+        help="a folder of study scripts (default: the package's pin_snake/studies)",
+    )
     p.add_argument("--readme", metavar="README.md", help="also update its reproduce table")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_reproduce)
 
 
 def cmd_reproduce(args) -> int:
-    from ..reproduce import run_reproduce
+    from ..reproduce import run_reproduce, studies_dir
 
-    analysis = (
-        Path(args.analysis) if args.analysis else Path(__file__).resolve().parents[2] / "analysis"
-    )
+    analysis = Path(args.studies) if args.studies else studies_dir()
     if args.readme is not None:
         from ..reproduce import BEGIN, END
 
@@ -48,7 +52,7 @@ def cmd_reproduce(args) -> int:
                 f"--readme {readme} has no reproduce-table markers ({BEGIN} ... -->, then {END})"
             )
     _check_out_dir(Path(args.out))  # after the README: a refused command makes no folder
-    print(f"running the analysis scripts from {analysis} ...", file=sys.stderr, flush=True)
+    print(f"running the study scripts from {analysis} ...", file=sys.stderr, flush=True)
     rep = run_reproduce(
         analysis,
         args.out,

@@ -4,7 +4,7 @@ Fig. 4-9 (out of phase, 0 -> 80, 0 -> 90 deg), 8 s, run open loop on the simulat
 experiment.  The plans are made on the double pendulum (3.22) with b_v = 0.2 N m s (Fig. 4-9's
 by continuation, see plan_concurrent).  Writes fig6-9.png and prints one JSON object.
 
-    python analysis/concurrent_6_2_2.py [--quick] [--out DIR]
+    python -m pin_snake.studies.concurrent_6_2_2 [--quick] [--out DIR]
 """
 
 from __future__ import annotations

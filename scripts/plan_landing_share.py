@@ -15,8 +15,8 @@ A success "lands" when its replay ends within the plan's tolerance (0.01 deg, 0.
 axis planner (4.1.4) is not here: its plan is a constant tilt and a brake at rest, not a
 landing claim (``deploy_axis`` reports its landings).
 
-    python analysis/plan_landing_share.py            # about 10 min on 2 cores
-    python analysis/plan_landing_share.py --quick    # about 1 min
+    python scripts/plan_landing_share.py            # about 10 min on 2 cores
+    python scripts/plan_landing_share.py --quick    # about 1 min
 """
 
 from __future__ import annotations

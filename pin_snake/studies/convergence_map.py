@@ -10,7 +10,7 @@ arbitrary-axis plan (4.1.4) has a closed form and the concurrent plan a four-dim
 domain; they are not mapped here.  Writes
 convergence-map.png and prints the solved fractions.
 
-    python analysis/convergence_map.py [--quick] [--out DIR] [--max-tilt DEG]
+    python -m pin_snake.studies.convergence_map [--quick] [--out DIR] [--max-tilt DEG]
 """
 
 from __future__ import annotations

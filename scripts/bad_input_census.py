@@ -29,7 +29,7 @@ REJECTED   a valid input refused
 Prints a markdown table of every row and a count by section (or writes them to ``--out``).
 Writes nothing outside its temporary folders and the ``--out`` file.
 
-    python analysis/bad_input_census.py [--quick] [--section cli,urdf] [--out census.md]
+    python scripts/bad_input_census.py [--quick] [--section cli,urdf] [--out census.md]
 """
 
 from __future__ import annotations
@@ -1535,13 +1535,13 @@ def build_assets(folder: Path, scratch: Ctx) -> None:
     np.savez(folder / "shortt.npz", **{**arrays, "t": arrays["t"][:5]})
     np.savez(folder / "nan.npz", **{**arrays, "q": np.full_like(arrays["q"], np.nan)})
     # URDFs
-    f3 = (ir.files("pin_snake.urdf") / "fixed3.urdf").read_text()
-    hx = (ir.files("pin_snake.urdf") / "hexapod4.urdf").read_text()
+    f3 = (ir.files("pin_snake.models") / "data" / "fixed3.urdf").read_text()
+    hx = (ir.files("pin_snake.models") / "data" / "hexapod4.urdf").read_text()
     ud = folder / "urdf"
     ud.mkdir()
     for name, text in urdf_variants(f3, hx).items():
         (ud / f"{name}.urdf").write_text(text)
-    base = json.loads((ir.files("pin_snake.urdf") / "hexapod4.json").read_text())
+    base = json.loads((ir.files("pin_snake.models") / "data" / "hexapod4.json").read_text())
     spec20 = ArmSpec.from_dict(arm20_spec(base))
     (ud / "arm20.urdf").write_text(build_urdf(spec20))
     # generator specs
@@ -2343,7 +2343,7 @@ def misc_cases() -> list[Case]:
     def load_path(ctx):
         import importlib.resources as ir
 
-        arm = ps.load(Path(str(ir.files("pin_snake.urdf") / "fixed3.urdf")))
+        arm = ps.load(Path(str(ir.files("pin_snake.models") / "data" / "fixed3.urdf")))
         return _Returned(arm, f"{type(arm).__name__} {arm.name}")
 
     rows = [

@@ -12,7 +12,7 @@ the estimates of its domain of attraction (Fig. 5-1, 5-2, 5-3).
 Every number is computed.  Writes fig5-1.png, fig5-2.png, fig5-3.png and prints one JSON
 object.
 
-    python analysis/lyapunov_ch5.py [--quick] [--out DIR]
+    python -m pin_snake.studies.lyapunov_ch5 [--quick] [--out DIR]
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@
 
 Writes controllability-3-3.png.
 
-    python analysis/controllability_3_3.py [--quick] [--out DIR]
+    python -m pin_snake.studies.controllability_3_3 [--quick] [--out DIR]
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ receding horizon.
 
 Writes fig5-8.png, fig5-9.png and prints one JSON object.
 
-    python analysis/intermittent_5_2.py [--quick] [--out DIR]
+    python -m pin_snake.studies.intermittent_5_2 [--quick] [--out DIR]
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@
   two-free-link subsystem: its free-free terms, its gravity with the exact and with the
   small-angle tilt (4.17)-(4.18), and its accelerations.
 
-    python analysis/approximations_ch3.py [--quick]
+    python -m pin_snake.studies.approximations_ch3 [--quick]
 """
 
 from __future__ import annotations

@@ -57,7 +57,7 @@ time vs azimuth, per move and the total; singular angle vs azimuth with the move
 the best marked) and azimuth-fixed-axis.json; prints a table; returns the results
 (JSON-serialisable, None for NaN).
 
-    python analysis/azimuth_fixed_axis.py [--quick] [--out DIR] [--max-tilt DEG] [--jobs N]
+    python scripts/azimuth_fixed_axis.py [--quick] [--out DIR] [--max-tilt DEG] [--jobs N]
         [--azimuths A,B,...] [--moves 0-60,30-60,...] [--joint3 30,0]
 
 Measured on the 2-core machine (wall time; another job was using up to a core meanwhile):

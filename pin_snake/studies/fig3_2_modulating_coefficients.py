@@ -10,7 +10,7 @@ their ordering depends on the unit of length: here max|g2/H22| / max|H12/H22| is
 contributions to the free link's acceleration, g g2/H22 sin(phi), H12/H22 phiddot and
 f2/H22 phidot^2, at the pseudo-input bounds of a sigmoid plan (1.5 deg over 1.32 s).
 
-    python analysis/fig3_2_modulating_coefficients.py [--quick] [--out DIR]
+    python -m pin_snake.studies.fig3_2_modulating_coefficients [--quick] [--out DIR]
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ the simulated prototype (6.1.2), our numbers beside the thesis's.
 Thesis values are quoted for comparison only (``THESIS``).  Writes fig5-4.png, fig5-5.png,
 fig6-3.png, fig6-4.png and prints one JSON object.
 
-    python analysis/feedback_ch5.py [--quick] [--out DIR]
+    python -m pin_snake.studies.feedback_ch5 [--quick] [--out DIR]
 """
 
 from __future__ import annotations

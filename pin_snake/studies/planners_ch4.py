@@ -20,7 +20,7 @@
 Thesis values are quoted for comparison only (``THESIS``); every number of ours is computed.
 Writes planners-ch4.png (Fig. 4-1's comparison) and prints one JSON object.
 
-    python analysis/planners_ch4.py [--quick] [--out DIR]
+    python -m pin_snake.studies.planners_ch4 [--quick] [--out DIR]
 """
 
 from __future__ import annotations
