@@ -26,10 +26,11 @@ Quick tour::
 """
 
 from .approximate import G0, ModulatedDoublePendulum, ModulatedPendulum
-from .control import LyapunovController
+from .control import IntermittentController, LyapunovController, sigmoid_reference
 from .errors import GeometryError, JointNameError, ModelError, PinSnakeError, RangeError
 from .model import DEFAULT_MODEL, EMBEDDED_MODELS, Arm, Subsystem, embedded_models, load
 from .planning import (
+    AxisPlan,
     Plan,
     PlanningError,
     plan_axis,
@@ -42,7 +43,14 @@ from .planning import (
 # the simulator's old address, a module named like the function below: imported first, so a
 # later ``import pin_snake.simulate`` finds it loaded and does not rebind ``pin_snake.simulate``
 from . import simulate as _simulate_module  # noqa: F401  (isort: skip)
-from .sim import Effects, SimulationResult, simulate  # noqa: E402
+from .sim import (  # noqa: E402
+    BrakeEvent,
+    Effects,
+    Move,
+    SimulationResult,
+    simulate,
+    simulate_sequence,
+)
 
 __version__ = "0.1.0"
 
@@ -62,8 +70,11 @@ __all__ = [
     "embedded_models",
     "load",
     "Effects",
+    "BrakeEvent",
+    "Move",
     "SimulationResult",
     "simulate",
+    "simulate_sequence",
     "Plan",
     "PlanningError",
     "plan_sigmoid",
@@ -71,6 +82,9 @@ __all__ = [
     "plan_optimal",
     "plan_axis",
     "plan_concurrent",
+    "AxisPlan",
     "LyapunovController",
+    "IntermittentController",
+    "sigmoid_reference",
     "__version__",
 ]

@@ -93,3 +93,29 @@ def test_the_import_reader_sees_known_imports():
     assert ("sim", "model") in edges
     assert ("planning", "trajectory") in edges
     assert ("cli", "sim") in edges
+
+
+def test_top_level_names_the_readme_uses():
+    """What the README and DESIGN §5 use is importable from ``pin_snake`` itself (review §3.1:
+    ``simulate_sequence``, ``Move``, ``BrakeEvent``, ``IntermittentController``, ``AxisPlan``
+    and ``sigmoid_reference`` were only in subpackages)."""
+    import pin_snake as ps
+
+    for name in (
+        "load",
+        "ModulatedPendulum",
+        "plan_sigmoid",
+        "plan_axis",
+        "AxisPlan",
+        "simulate",
+        "simulate_sequence",
+        "Move",
+        "BrakeEvent",
+        "Effects",
+        "LyapunovController",
+        "IntermittentController",
+        "sigmoid_reference",
+    ):
+        assert name in ps.__all__ and getattr(ps, name) is not None, name
+    assert ps.simulate_sequence is __import__("pin_snake.sim", fromlist=["x"]).simulate_sequence
+    assert sorted(set(ps.__all__)) == sorted(ps.__all__)  # no name twice
