@@ -1,5 +1,7 @@
-"""Tilt trajectories: the quintic sigmoid (4.8), the three-segment sigmoid (4.9), the sin^3
-tilt (4.10)-(4.11), the quintic patch (5.17)-(5.23) and a ramp-hold-return profile.
+"""Tilt trajectories: the sigmoids (4.8), (4.9), the sin^3 tilt (4.10)-(4.11), the patch (5.17).
+
+The quintic sigmoid (4.8), the three-segment sigmoid (4.9), the sin^3 tilt (4.10)-(4.11), the
+quintic patch (5.17)-(5.23) and a ramp-hold-return profile.
 
 Pure numpy, below the planners and the simulator.  A trajectory has ``evaluate(t)`` giving
 (phi, dphi, ddphi), ``phi(t)``, ``dphi(t)``, ``ddphi(t)`` (arrays of shape (n_tilt,): (1,) for
@@ -28,19 +30,55 @@ __all__ = [
 
 
 class TiltTrajectory:
-    """Base of tilt trajectories: ``evaluate(t)`` gives (phi, dphi, ddphi); the single-value
-    accessors are derived from it."""
+    """Base of tilt trajectories: ``evaluate(t)`` gives (phi, dphi, ddphi).
+
+    The single-value accessors :meth:`phi`, :meth:`dphi` and :meth:`ddphi` are derived from it.
+    Subclasses also have a ``duration`` [s].
+    """
 
     def evaluate(self, t):
+        """Tilt, tilt rate and tilt acceleration at one time.
+
+        Args:
+            t: time [s] from the start of the trajectory.
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each an array of shape (n_tilt,):
+            (1,) for the fixed axis, (2,) = (x, y) components for the hexapod.
+        """
         raise NotImplementedError
 
     def phi(self, t):
+        """Tilt at one time.
+
+        Args:
+            t: time [s].
+
+        Returns:
+            phi [rad], shape (n_tilt,).
+        """
         return self.evaluate(t)[0]
 
     def dphi(self, t):
+        """Tilt rate at one time.
+
+        Args:
+            t: time [s].
+
+        Returns:
+            dphi/dt [rad/s], shape (n_tilt,).
+        """
         return self.evaluate(t)[1]
 
     def ddphi(self, t):
+        """Tilt acceleration at one time.
+
+        Args:
+            t: time [s].
+
+        Returns:
+            d^2 phi/dt^2 [rad/s^2], shape (n_tilt,).
+        """
         return self.evaluate(t)[2]
 
 
@@ -57,8 +95,14 @@ def _smooth(s: float) -> tuple[float, float, float]:
 
 
 def smoothstep(s):
-    """The quintic sigmoid 10 s^3 - 15 s^4 + 6 s^5 of (4.8), its first and second derivative
-    with respect to s, for s clipped to [0, 1]."""
+    """The quintic sigmoid 10 s^3 - 15 s^4 + 6 s^5 of (4.8) and its derivatives in s.
+
+    Args:
+        s: normalised time (dimensionless), scalar or array of any shape; clipped to [0, 1].
+
+    Returns:
+        (p, dp/ds, d^2p/ds^2), each of the shape of ``s`` (dimensionless).
+    """
     s = np.clip(s, 0.0, 1.0)
     p = s * s * s * (10 + s * (-15 + 6 * s))
     dp = 30 * s * s * (1 - s) ** 2
@@ -74,8 +118,15 @@ class RampHoldTilt(TiltTrajectory):
     phi(t) (``gamma`` must then be 0 or pi).
 
     Attributes:
-        phi0: tilt [rad]; ramp: ramp duration [s]; hold: time at phi0 [s]; gamma: axis [rad];
+        phi0: tilt held [rad].
+        ramp: duration of each ramp [s], > 0.
+        hold: time at phi0 [s], >= 0.
+        gamma: azimuth of the tilt axis [rad].
         n_tilt: 1 (fixed axis) or 2 (hexapod).
+
+    Raises:
+        RangeError: a non-finite value, ramp <= 0, hold < 0, n_tilt not 1 or 2, or a fixed
+            axis with gamma not 0 or pi.
     """
 
     phi0: float
@@ -99,6 +150,7 @@ class RampHoldTilt(TiltTrajectory):
 
     @property
     def duration(self) -> float:
+        """Total duration [s]: two ramps and the hold, 2 ramp + hold."""
         return 2 * self.ramp + self.hold
 
     def _scalar(self, t):
@@ -113,7 +165,16 @@ class RampHoldTilt(TiltTrajectory):
         return self.phi0 * p, -self.phi0 * dp / r, self.phi0 * ddp / r**2
 
     def evaluate(self, t):
-        """(phi, dphi, ddphi) at t in one call, each of shape (n_tilt,)."""
+        """Tilt, rate and acceleration at t in one call.
+
+        Args:
+            t: time [s]; before 0 and after ``duration`` the ramps are clamped at rest.
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (n_tilt,): for
+            n_tilt = 1 the signed scalar profile (sign of cos gamma), for n_tilt = 2 the profile
+            times (cos gamma, sin gamma).
+        """
         p, dp, ddp = self._scalar(t)
         if self.n_tilt == 1:
             c = math.copysign(1.0, math.cos(self.gamma))
@@ -150,27 +211,48 @@ class _LinearTilt(TiltTrajectory):
         return x * self.direction
 
     def evaluate(self, t):
-        """(phi, dphi, ddphi) at t, each of shape (1,) or (2,) with a direction."""
+        """Tilt, rate and acceleration at t in one call.
+
+        Args:
+            t: time [s].
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (1,), or (2,) = profile
+            times ``direction`` when a direction is set.
+        """
         p, dp, ddp = self._scalar(t)
         return self._out(p), self._out(dp), self._out(ddp)
 
     def max_abs(self) -> float:
-        """max |phi| [rad]: the larger of |phi_a| and |phi_b| (each segment is monotone)."""
+        """Largest tilt magnitude over the trajectory.
+
+        Returns:
+            max |phi| [rad]: the larger of |phi_a| and |phi_b| (each segment is monotone).
+        """
         return max(abs(self.phi_a), abs(self.phi_b))
 
 
 class SigmoidTilt(_LinearTilt):
-    """The three-segment sigmoid tilt of (4.9): phi goes 0 -> phi_a on [0, eta1 tf], phi_a ->
-    phi_b on [eta1 tf, eta2 tf], phi_b -> 0 on [eta2 tf, tf], each by the quintic (4.8), so
-    phi is C2 with zero rate and acceleration at 0, eta1 tf, eta2 tf and tf.
+    """The three-segment sigmoid tilt of (4.9): 0 -> phi_a -> phi_b -> 0, each by the quintic (4.8).
+
+    phi goes 0 -> phi_a on [0, eta1 tf], phi_a -> phi_b on [eta1 tf, eta2 tf], phi_b -> 0 on
+    [eta2 tf, tf], so phi is C2 with zero rate and acceleration at 0, eta1 tf, eta2 tf and tf.
 
     phi(t) = phi_a a(t) + phi_b b(t) is linear in the parameters; :meth:`basis` gives a, b and
     their derivatives.  For the hexapod the tilt is along ``direction`` (a unit 2-vector:
     phi_x, phi_y = phi(t) * direction).
 
-    Attributes:
-        phi_a, phi_b: peak and trough [rad]; tf: duration [s]; eta1, eta2: switching fractions,
-        0 < eta1 < eta2 < 1.
+    Args:
+        phi_a: tilt at the end of the first segment, t = eta1 tf [rad].
+        phi_b: tilt at the end of the second segment, t = eta2 tf [rad].
+        tf: duration [s], > 0.
+        eta1: first switching fraction (dimensionless).
+        eta2: second switching fraction, 0 < eta1 < eta2 < 1.
+        direction: None for the fixed axis (outputs of shape (1,)), or a unit 2-vector
+            (phi_x, phi_y) per unit tilt for the hexapod (outputs of shape (2,)).
+
+    Raises:
+        RangeError: tf not > 0, or the etas out of order.
     """
 
     def __init__(
@@ -192,14 +274,24 @@ class SigmoidTilt(_LinearTilt):
 
     @property
     def duration(self) -> float:
+        """Duration tf [s]."""
         return self.tf
 
     @property
     def breakpoints(self) -> tuple[float, float]:
+        """Switching times (eta1 tf, eta2 tf) [s]."""
         return self.eta1 * self.tf, self.eta2 * self.tf
 
     def basis(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-        """((a, a', a''), (b, b', b'')) at t, with phi = phi_a a + phi_b b."""
+        """The two basis functions of (4.9) and their time derivatives at t.
+
+        Args:
+            t: time [s]; both functions vanish outside (0, tf).
+
+        Returns:
+            ((a, a', a''), (b, b', b'')) with phi(t) = phi_a a(t) + phi_b b(t): a, b
+            dimensionless, a', b' [1/s], a'', b'' [1/s^2].
+        """
         t1, t2 = self.breakpoints
         tf = self.tf
         if t <= 0.0 or t >= tf:
@@ -216,7 +308,14 @@ class SigmoidTilt(_LinearTilt):
         return (0.0, 0.0, 0.0), (p, -dp / d, ddp / d**2)
 
     def basis_array(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`basis`: shape (6, len(t)) rows a, a', a'', b, b', b''."""
+        """Vectorised :meth:`basis`.
+
+        Args:
+            t: times [s], shape (m,).
+
+        Returns:
+            Array of shape (6, m), rows a, a', a'', b, b', b'' (units as in :meth:`basis`).
+        """
         t = np.asarray(t, float)
         t1, t2 = self.breakpoints
         tf = self.tf
@@ -236,18 +335,36 @@ class SigmoidTilt(_LinearTilt):
         return out
 
     def reversed(self) -> SigmoidTilt:
-        """phi'(t) = phi(tf - t) (4.1.2): for eta1 = 1 - eta2 its parameters are (phi_b, phi_a)
-        with the same etas; otherwise the etas become (1 - eta2, 1 - eta1)."""
+        """The time-reversed tilt phi'(t) = phi(tf - t) of 4.1.2 (the retraction).
+
+        For eta1 = 1 - eta2 its parameters are (phi_b, phi_a) with the same etas; otherwise the
+        etas become (1 - eta2, 1 - eta1).
+
+        Returns:
+            A new :class:`SigmoidTilt` with the same tf and direction.
+        """
         return SigmoidTilt(
             self.phi_b, self.phi_a, self.tf, 1.0 - self.eta2, 1.0 - self.eta1, self.direction
         )
 
 
 class SinusoidTilt(_LinearTilt):
-    """The sin^3 tilt of Remark 4.1.1, (4.10)-(4.11): phi = phi_a sin^3(w1 t) on [0, tf1],
-    phi_b sin^3(w2 (t - tf1)) on [tf1, tf2], w1 tf1 = pi, w2 (tf2 - tf1) = pi.
+    """The sin^3 tilt of Remark 4.1.1, (4.10)-(4.11): two sin^3 lobes of heights phi_a, phi_b.
 
-    phi, phi' and phi'' vanish at 0, tf1 and tf2, so phi is C2.
+    phi = phi_a sin^3(w1 t) on [0, tf1], phi_b sin^3(w2 (t - tf1)) on [tf1, tf2], with
+    w1 tf1 = pi and w2 (tf2 - tf1) = pi.  phi, phi' and phi'' vanish at 0, tf1 and tf2, so phi
+    is C2.
+
+    Args:
+        phi_a: amplitude of the first lobe [rad].
+        phi_b: amplitude of the second lobe [rad].
+        tf1: end of the first lobe [s], > 0.
+        tf2: end of the second lobe, the duration [s], > tf1.
+        direction: None for the fixed axis (outputs of shape (1,)), or a unit 2-vector for the
+            hexapod (outputs of shape (2,)).
+
+    Raises:
+        RangeError: tf1 or tf2 not > 0, or tf2 <= tf1.
     """
 
     def __init__(self, phi_a: float, phi_b: float, tf1: float, tf2: float, direction=None):
@@ -260,6 +377,7 @@ class SinusoidTilt(_LinearTilt):
 
     @property
     def duration(self) -> float:
+        """Duration tf2 [s]."""
         return self.tf2
 
     @staticmethod
@@ -268,6 +386,16 @@ class SinusoidTilt(_LinearTilt):
         return s**3, 3 * s * s * c * w, w * w * (6 * s * c * c - 3 * s**3)
 
     def basis(self, t: float):
+        """The two basis functions of (4.10)-(4.11) and their time derivatives at t.
+
+        Args:
+            t: time [s]; both functions vanish outside (0, tf2).
+
+        Returns:
+            ((a, a', a''), (b, b', b'')) with phi(t) = phi_a a(t) + phi_b b(t):
+            a = sin^3(w1 t) on [0, tf1], b = sin^3(w2 (t - tf1)) on [tf1, tf2]; a, b
+            dimensionless, a', b' [1/s], a'', b'' [1/s^2].
+        """
         if t <= 0.0 or t >= self.tf2:
             return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if t <= self.tf1:
@@ -277,7 +405,14 @@ class SinusoidTilt(_LinearTilt):
         return (0.0, 0.0, 0.0), self._s3(w * (t - self.tf1), w)
 
     def basis_array(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`basis`: shape (6, len(t))."""
+        """Vectorised :meth:`basis`.
+
+        Args:
+            t: times [s], shape (m,).
+
+        Returns:
+            Array of shape (6, m), rows a, a', a'', b, b', b'' (units as in :meth:`basis`).
+        """
         t = np.asarray(t, float)
         out = np.zeros((6, t.size))
         for row, sel, w, t0 in (
@@ -293,9 +428,26 @@ class SinusoidTilt(_LinearTilt):
 
 
 def quintic_patch(phi_c, w_c, a_c, phi_f, w_f, a_f, dt: float) -> np.ndarray:
-    """Coefficients a_0..a_5 of the patch (5.17)-(5.23): phi(t) = sum a_i (t / dt)^i matches
-    (phi_c, w_c, a_c) at t = 0 and (phi_f, w_f, a_f) at t = dt (positions [rad], rates [rad/s],
-    accelerations [rad/s^2])."""
+    """Coefficients a_0..a_5 of the quintic patch (5.17)-(5.23) between two tilt states.
+
+    phi(t) = sum a_i (t / dt)^i matches (phi_c, w_c, a_c) at t = 0 and (phi_f, w_f, a_f) at
+    t = dt.
+
+    Args:
+        phi_c: tilt at the start [rad].
+        w_c: tilt rate at the start [rad/s].
+        a_c: tilt acceleration at the start [rad/s^2].
+        phi_f: tilt at the end [rad].
+        w_f: tilt rate at the end [rad/s].
+        a_f: tilt acceleration at the end [rad/s^2].
+        dt: duration of the patch [s], > 0.
+
+    Returns:
+        Coefficients (a_0, ..., a_5) [rad], shape (6,), of the polynomial in s = t / dt.
+
+    Raises:
+        RangeError: dt not > 0.
+    """
     dt = _check_time("dt", dt)
     d = phi_f - phi_c
     a5 = 6 * d - 3 * (w_f + w_c) * dt + 0.5 * (a_f - a_c) * dt**2
@@ -313,7 +465,14 @@ def _quintic(c, s: float, dt: float) -> tuple[float, float, float]:
 
 
 class QuinticPatch(TiltTrajectory):
-    """A tilt segment given by :func:`quintic_patch`, starting at ``t0``."""
+    """A tilt segment given by :func:`quintic_patch` (5.17)-(5.23), starting at ``t0``.
+
+    Args:
+        start: (phi [rad], dphi [rad/s], ddphi [rad/s^2]) at t0.
+        end: (phi [rad], dphi [rad/s], ddphi [rad/s^2]) at t0 + dt.
+        dt: duration [s], > 0.
+        t0: start time [s]; before t0 and after t0 + dt the patch is clamped at its ends.
+    """
 
     def __init__(self, start, end, dt: float, t0: float = 0.0):
         self.coef = quintic_patch(*start, *end, dt)
@@ -322,6 +481,7 @@ class QuinticPatch(TiltTrajectory):
 
     @property
     def duration(self) -> float:
+        """Duration dt [s]."""
         return self.dt
 
     def _scalar(self, t):
@@ -329,19 +489,40 @@ class QuinticPatch(TiltTrajectory):
         return _quintic(self.coef, s, self.dt)
 
     def evaluate(self, t):
+        """Tilt, rate and acceleration at t in one call.
+
+        Args:
+            t: time [s]; clamped to [t0, t0 + dt].
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (1,).
+        """
         p, dp, ddp = self._scalar(t)
         return np.array([p]), np.array([dp]), np.array([ddp])
 
 
 class PatchedSigmoidTilt(SigmoidTilt):
-    """The three-segment sigmoid (4.9) whose first segment starts from a moving tilt: on
-    [0, eta1 tf] the quintic patch (5.17)-(5.23) from ``start`` = (phi_c, omega_c, alpha_c) to
-    (phi_a, 0, 0), then phi_a -> phi_b -> 0 as in (4.9).  This is the updated trajectory of
+    """The three-segment sigmoid (4.9) whose first segment starts from a moving tilt.
+
+    On [0, eta1 tf] the quintic patch (5.17)-(5.23) from ``start`` = (phi_c, omega_c, alpha_c)
+    to (phi_a, 0, 0), then phi_a -> phi_b -> 0 as in (4.9).  This is the updated trajectory of
     5.2.1 (Fig. 5-7): it joins the running one with phi, phi' and phi'' continuous.
 
     phi(t) = c(t) + phi_a a(t) + phi_b b(t) stays affine in the parameters: the patch from
     (phi_c, omega_c, alpha_c) to (phi_a, 0, 0) is the patch from the start to rest at 0, c(t),
     plus phi_a times the quintic sigmoid (4.8), which is a(t) on the first segment.
+
+    Args:
+        start: (phi_c [rad], omega_c [rad/s], alpha_c [rad/s^2]) at t = 0.
+        phi_a: tilt at t = eta1 tf [rad].
+        phi_b: tilt at t = eta2 tf [rad].
+        tf: duration [s], > 0.
+        eta1: first switching fraction (dimensionless).
+        eta2: second switching fraction, 0 < eta1 < eta2 < 1.
+        direction: None for the fixed axis, or a unit 2-vector for the hexapod.
+
+    Raises:
+        RangeError: as :class:`SigmoidTilt`, or ``start`` not three finite numbers.
     """
 
     def __init__(
@@ -362,14 +543,28 @@ class PatchedSigmoidTilt(SigmoidTilt):
         self.offset_coef = quintic_patch(*st, 0.0, 0.0, 0.0, self.eta1 * self.tf)
 
     def offset(self, t: float) -> tuple[float, float, float]:
-        """(c, c', c'') at t: the patch from the start to rest at 0 over [0, eta1 tf]."""
+        """The offset c(t): the patch from the start to rest at 0 over [0, eta1 tf].
+
+        Args:
+            t: time [s]; the offset is zero outside [0, eta1 tf).
+
+        Returns:
+            (c [rad], c' [rad/s], c'' [rad/s^2]).
+        """
         t1 = self.eta1 * self.tf
         if t < 0.0 or t >= t1:
             return 0.0, 0.0, 0.0
         return _quintic(self.offset_coef, t / t1, t1)
 
     def offset_array(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`offset`: shape (3, len(t))."""
+        """Vectorised :meth:`offset`.
+
+        Args:
+            t: times [s], shape (m,).
+
+        Returns:
+            Array of shape (3, m), rows c [rad], c' [rad/s], c'' [rad/s^2].
+        """
         t = np.asarray(t, float)
         return np.array([self.offset(float(x)) for x in t]).T.reshape(3, t.size)
 
@@ -379,9 +574,18 @@ class PatchedSigmoidTilt(SigmoidTilt):
         return p + c, dp + dc, ddp + ddc
 
     def max_abs(self) -> float:
-        """max |phi| [rad], sampled (the patched segment need not be monotone)."""
+        """Largest tilt magnitude, sampled at 801 points (the patch need not be monotone).
+
+        Returns:
+            max |phi| [rad] over [0, tf].
+        """
         t = np.linspace(0.0, self.tf, 801)
         return float(max(abs(self._scalar(x)[0]) for x in t))
 
     def reversed(self):
+        """Not available: a patched sigmoid starts from a moving tilt, so it has no retraction.
+
+        Raises:
+            NotImplementedError: always.
+        """
         raise NotImplementedError("a patched sigmoid starts from a moving tilt: no retraction")
