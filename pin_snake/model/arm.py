@@ -26,12 +26,26 @@ _TILT_ROLES = (("tilt",), ("tilt_x", "tilt_y"))
 
 
 def embedded_models() -> tuple[str, ...]:
-    """Names of the embedded models."""
+    """Names of the models shipped with the package.
+
+    Returns:
+        The embedded model names, ``("fixed3", "hexapod4")``, each accepted by :func:`load`.
+    """
     return EMBEDDED_MODELS
 
 
 def model_path(name: str) -> Path:
-    """Path of an embedded model's URDF (inside the installed package)."""
+    """Path of an embedded model's URDF (inside the installed package).
+
+    Args:
+        name: an embedded model name, one of :func:`embedded_models`.
+
+    Returns:
+        Path of ``pin_snake/models/data/<name>.urdf``.
+
+    Raises:
+        ModelError: ``name`` is not an embedded model.
+    """
     if name not in EMBEDDED_MODELS:
         raise ModelError(
             f"unknown model {name!r}: embedded models are {', '.join(EMBEDDED_MODELS)}, "
@@ -74,13 +88,26 @@ class Arm:
 
     @property
     def n_links(self) -> int:
+        """Number of links n of the snake: the passive joints plus link 1."""
         return len(self.passive_joints) + 1
 
     @property
     def joint_names(self) -> tuple[str, ...]:
+        """Names of all joints of the full model, in Pinocchio order (the universe excluded)."""
         return tuple(self.model.names[1:])
 
     def joint_id(self, name: str) -> int:
+        """Pinocchio joint index of a named joint.
+
+        Args:
+            name: joint name, one of :attr:`joint_names`.
+
+        Returns:
+            The index into ``model.joints`` (1-based: 0 is the universe).
+
+        Raises:
+            JointNameError: the model has no joint ``name``.
+        """
         if not self.model.existJointName(name):
             raise JointNameError(
                 f"model {self.name!r} has no joint {name!r}; its joints are "
@@ -89,13 +116,35 @@ class Arm:
         return self.model.getJointId(name)
 
     def limits(self, name: str) -> tuple[float, float]:
-        """Position limits (lower, upper) [rad] of a joint."""
+        """Position limits of a joint.
+
+        Args:
+            name: joint name.
+
+        Returns:
+            (lower, upper) [rad], from the URDF's ``<limit>``.
+
+        Raises:
+            JointNameError: the model has no joint ``name``.
+        """
         j = self.joint_id(name)
         i = self.model.joints[j].idx_q
         return float(self.model.lowerPositionLimit[i]), float(self.model.upperPositionLimit[i])
 
     def check_angle(self, name: str, value: float) -> float:
-        """Return ``value`` if it is a finite angle inside the joint's limits, else raise."""
+        """Check that an angle is finite and inside a joint's limits (1e-12 rad slack).
+
+        Args:
+            name: joint name.
+            value: angle [rad].
+
+        Returns:
+            ``value`` as a float [rad].
+
+        Raises:
+            JointNameError: the model has no joint ``name``.
+            RangeError: ``value`` is not finite or lies outside the limits.
+        """
         lo, hi = self.limits(name)
         v = float(value)
         if not math.isfinite(v) or v < lo - 1e-12 or v > hi + 1e-12:
@@ -107,7 +156,19 @@ class Arm:
         return v
 
     def configuration(self, angles: dict[str, float] | None = None, **kw: float) -> np.ndarray:
-        """Full configuration vector q [rad]; joints not named are at 0 (folded, untilted)."""
+        """Full configuration vector; joints not named are at 0 (folded, untilted).
+
+        Args:
+            angles: {joint name: angle [rad]}.
+            **kw: more joint angles [rad] by name; they override ``angles``.
+
+        Returns:
+            q [rad], shape (model.nq,).
+
+        Raises:
+            JointNameError: a name the model lacks.
+            RangeError: an angle outside its joint's limits.
+        """
         q = pin.neutral(self.model)
         for name, value in {**(angles or {}), **kw}.items():
             j = self.joint_id(name)
@@ -115,7 +176,17 @@ class Arm:
         return q
 
     def angles(self, q) -> dict[str, float]:
-        """Map a full configuration vector to {joint name: angle [rad]}."""
+        """Map a full configuration vector to joint angles by name.
+
+        Args:
+            q: configuration [rad], shape (model.nq,).
+
+        Returns:
+            {joint name: angle [rad]} for every joint.
+
+        Raises:
+            RangeError: ``q`` has the wrong shape.
+        """
         q = np.asarray(q, float)
         if q.shape != (self.model.nq,):
             raise RangeError(f"q has shape {q.shape}, expected ({self.model.nq},)")
@@ -134,6 +205,10 @@ class Arm:
         Args:
             free: passive (or azimuth) joints whose brakes are released.
             locked: lock angles [rad] of locked joints; joints not named are locked at 0.
+
+        Returns:
+            The :class:`Subsystem` on the reduced Pinocchio model whose joints are the tilt
+            joint(s) then the free joints (in the arm's order).
 
         Raises:
             JointNameError: a name the model lacks.
@@ -177,6 +252,12 @@ class Arm:
 
 def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
     """Load an embedded model by name (``"fixed3"``, ``"hexapod4"``) or a URDF by path.
+
+    Args:
+        name_or_path: an embedded model name, or the path of a ``.urdf`` file.
+
+    Returns:
+        The :class:`Arm`, with its joint roles and its ``uphill`` direction.
 
     Raises:
         ModelError: unknown name, unreadable or malformed URDF, missing inertias, or joints

@@ -1,5 +1,8 @@
-"""The braked arm: :class:`Subsystem` (exact H, F, G from Pinocchio; the parameters of the
-approximate models), the tilt from gravity, and (3.22) from a Pinocchio model."""
+"""The braked arm: :class:`Subsystem`, the tilt from gravity, and (3.22) from a Pinocchio model.
+
+:class:`Subsystem` gives the exact H, F, G of (3.1) from Pinocchio and the parameters of the
+approximate models.
+"""
 
 from __future__ import annotations
 
@@ -25,6 +28,14 @@ def tilt_from_gravity(gravity_local: np.ndarray, reference=(0.0, 1.0, 0.0)) -> t
     orientation of the tilt axis in link 1's x-y plane, so that a point at planar angle psi
     (from ``reference``, about +z; :attr:`Arm.uphill`) and radius r is raised by
     r sin(phi) cos(psi - gamma).
+
+    Args:
+        gravity_local: gravity direction (any scale) in the link-1 frame, shape (3,).
+        reference: planar direction in link 1's frame from which gamma is measured, shape
+            (3,) (only x and y are used); usually :attr:`Arm.uphill`.
+
+    Returns:
+        (phi [rad] in [0, pi], gamma [rad] in (-pi, pi]); gamma is 0 when phi = 0.
     """
     gx, gy, gz = gravity_local
     phi = math.atan2(math.hypot(gx, gy), -gz)
@@ -61,9 +72,20 @@ def double_pendulum_from_pinocchio(
 
     Args:
         model: a model in which ``joint_b``'s parent is ``joint_a``, both revolute, axes parallel.
-        q: configuration at which joint readings are zero-referenced (default neutral).
-        reference: world direction from which planar angles are measured (default: from
-            joint a to joint b, so that beta = 0).
+        joint_a: Pinocchio joint index of link "2"'s joint.
+        joint_b: Pinocchio joint index of link "3"'s joint, a child of ``joint_a``.
+        q: configuration [rad], shape (model.nq,), at which joint readings are zero-referenced
+            (default neutral).
+        reference: world direction, shape (3,), from which planar angles are measured (default:
+            from joint a to joint b, so that beta = 0).
+        g: gravitational acceleration [m/s^2].
+
+    Returns:
+        The :class:`ModulatedDoublePendulum` with masses [kg], lengths [m], angles [rad] and
+        centroidal inertias [kg m^2].
+
+    Raises:
+        ModelError: ``joint_b`` is not a child of ``joint_a``, or their axes are not parallel.
     """
     if model.parents[joint_b] != joint_a:
         raise ModelError(
@@ -148,22 +170,30 @@ class Subsystem:
     # --- sizes and indices ------------------------------------------------------------
     @property
     def nq(self) -> int:
+        """Size of the reduced configuration: tilt joints plus free joints."""
         return self.model.nq
 
     @property
     def n_tilt(self) -> int:
+        """Number of tilt joints: 1 (fixed axis) or 2 (hexapod)."""
         return len(self.tilt_joints)
 
     @property
     def tilt_index(self) -> slice:
+        """Slice of the tilt joints in the reduced q, ``0:n_tilt``."""
         return slice(0, self.n_tilt)
 
     @property
     def free_index(self) -> slice:
+        """Slice of the free joints in the reduced q, ``n_tilt:nq``."""
         return slice(self.n_tilt, self.nq)
 
     def new_data(self) -> pin.Data:
-        """A fresh work buffer (for use from another thread)."""
+        """A fresh work buffer (for use from another thread).
+
+        Returns:
+            ``model.createData()``, a new Pinocchio data for the reduced model.
+        """
         return self.model.createData()
 
     def _vec(self, x, name: str) -> np.ndarray:
@@ -181,7 +211,18 @@ class Subsystem:
         return a
 
     def configuration(self, **angles: float) -> np.ndarray:
-        """Reduced q from named angles [rad]; joints not named are 0."""
+        """Reduced configuration from named angles; joints not named are 0.
+
+        Args:
+            **angles: {joint name: angle [rad]} of the subsystem's moving joints.
+
+        Returns:
+            q [rad], shape (nq,).
+
+        Raises:
+            JointNameError: a joint that does not move in this subsystem.
+            RangeError: an angle outside its joint's limits.
+        """
         q = np.zeros(self.nq)
         names = list(self.model.names[1:])
         for n, v in angles.items():
@@ -194,7 +235,17 @@ class Subsystem:
         return q
 
     def full_configuration(self, q) -> np.ndarray:
-        """The arm's full configuration for a reduced q."""
+        """The arm's full configuration for a reduced q, the locked joints at their locks.
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+
+        Returns:
+            Full configuration [rad], shape (arm.model.nq,).
+
+        Raises:
+            RangeError: ``q`` has the wrong shape or non-finite values.
+        """
         q = self._vec(q, "q")
         angles = dict(self.locked)
         angles.update(zip(self.model.names[1:], q, strict=True))
@@ -205,22 +256,45 @@ class Subsystem:
 
     # --- exact dynamics (3.1) -------------------------------------------------------
     def _crba(self, q: np.ndarray) -> np.ndarray:
-        """crba with its lower triangle filled (Pinocchio fills the upper one), a copy."""
+        """H from ``crba`` with the lower triangle filled (Pinocchio fills the upper), a copy."""
         h = pin.crba(self.model, self.data, q).copy()
         lo = self._lower
         h[lo] = h.T[lo]
         return h
 
     def mass_matrix(self, q) -> np.ndarray:
-        """H(q), shape (nq, nq) [kg m^2], symmetric (3.1)."""
+        """Joint-space mass matrix H(q) of (3.1).
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+
+        Returns:
+            H [kg m^2], shape (nq, nq), symmetric.
+        """
         return self._crba(self._vec(q, "q"))
 
     def gravity(self, q) -> np.ndarray:
-        """G(q), shape (nq,) [N m] (3.1), (3.4)."""
+        """Generalised gravity G(q) of (3.1), (3.4).
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+
+        Returns:
+            G [N m], shape (nq,).
+        """
         return pin.computeGeneralizedGravity(self.model, self.data, self._vec(q, "q")).copy()
 
     def terms(self, q, dq) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Exact (H, F, G) of ``H qdd + F + G = tau`` (3.1) [kg m^2, N m, N m]."""
+        """Exact terms of ``H qdd + F + G = tau`` (3.1).
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+            dq: reduced velocity [rad/s], shape (nq,).
+
+        Returns:
+            (H [kg m^2] of shape (nq, nq), F [N m] of shape (nq,): Coriolis and centrifugal,
+            G [N m] of shape (nq,)).
+        """
         q = self._vec(q, "q")
         dq = self._vec(dq, "dq")
         h = self._crba(q)
@@ -229,7 +303,16 @@ class Subsystem:
         return h, f, g
 
     def forward_dynamics(self, q, dq, tau) -> np.ndarray:
-        """qdd [rad/s^2] from joint torques tau [N m] (free joints' torque is friction etc.)."""
+        """Forward dynamics of (3.1) (Pinocchio's ABA).
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+            dq: reduced velocity [rad/s], shape (nq,).
+            tau: joint torques [N m], shape (nq,); on the free joints this is friction etc.
+
+        Returns:
+            qdd [rad/s^2], shape (nq,).
+        """
         return pin.aba(
             self.model, self.data, self._vec(q, "q"), self._vec(dq, "dq"), self._vec(tau, "tau")
         ).copy()
@@ -240,9 +323,14 @@ class Subsystem:
         ``qdd_f = -H_ff^-1 (H_ft ddphi + F_f + G_f - tau_f)``.
 
         Args:
-            q, dq: reduced state.
+            q: reduced configuration [rad], shape (nq,).
+            dq: reduced velocity [rad/s], shape (nq,).
             ddphi: tilt acceleration(s), shape (n_tilt,) [rad/s^2].
-            tau_free: torques on the free joints (friction, cables), default 0.
+            tau_free: torques on the free joints (friction, cables) [N m], shape
+                (nq - n_tilt,); default 0.
+
+        Returns:
+            qdd_f [rad/s^2], shape (nq - n_tilt,).
         """
         q = self._vec(q, "q")
         dq = self._vec(dq, "dq")
@@ -267,7 +355,20 @@ class Subsystem:
         return -np.linalg.solve(hff, rhs)
 
     def tilt_torque(self, q, dq, ddphi, tau_free=None) -> np.ndarray:
-        """Tilt torque(s) [N m] that realise the tilt acceleration ``ddphi``, (3.7)."""
+        """Tilt torque(s) that realise the tilt acceleration ``ddphi``, (3.7).
+
+        ``tau_t = H_tt ddphi + H_tf qdd_f + F_t + G_t`` with qdd_f from
+        :meth:`free_acceleration`.
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+            dq: reduced velocity [rad/s], shape (nq,).
+            ddphi: tilt acceleration(s) [rad/s^2], shape (n_tilt,) (a scalar for one tilt joint).
+            tau_free: torques on the free joints [N m], shape (nq - n_tilt,); default 0.
+
+        Returns:
+            Tilt torque(s) [N m], shape (n_tilt,).
+        """
         h, f, g = self.terms(q, dq)
         t, fr = self.tilt_index, self.free_index
         ddphi = np.atleast_1d(np.asarray(ddphi, float))
@@ -276,14 +377,28 @@ class Subsystem:
 
     # --- tilt geometry -----------------------------------------------------------------
     def link1_rotation(self, q) -> np.ndarray:
-        """World orientation of link 1 (3x3)."""
+        """World orientation of link 1.
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+
+        Returns:
+            Rotation matrix from link 1's frame to the world, shape (3, 3).
+        """
         pin.forwardKinematics(self.model, self.data, self._vec(q, "q"))
         fid = self.model.getFrameId("link1")
         pin.updateFramePlacement(self.model, self.data, fid)
         return self.data.oMf[fid].rotation.copy()
 
     def tilt_state(self, q) -> tuple[float, float]:
-        """Exact (phi, gamma) [rad] of link 1 (see :func:`tilt_from_gravity`)."""
+        """Exact tilt of link 1 (see :func:`tilt_from_gravity`).
+
+        Args:
+            q: reduced configuration [rad], shape (nq,).
+
+        Returns:
+            (phi [rad] >= 0, gamma [rad]), gamma measured from :attr:`Arm.uphill`.
+        """
         r = self.link1_rotation(q)
         return tilt_from_gravity(r.T @ np.array([0.0, 0.0, -1.0]), self.arm.uphill)
 
@@ -310,7 +425,17 @@ class Subsystem:
         return 0.0
 
     def resolve_gamma(self, gamma: float | None) -> float:
-        """``gamma`` [rad], or the subsystem's own axis (:attr:`gamma`) when None."""
+        """A tilt-axis angle, defaulting to the subsystem's own axis.
+
+        Args:
+            gamma: tilt axis [rad], or None for :attr:`gamma`.
+
+        Returns:
+            gamma [rad] as a float.
+
+        Raises:
+            RangeError: ``gamma`` is not finite.
+        """
         if gamma is None:
             return self.gamma
         g = float(gamma)
@@ -323,7 +448,15 @@ class Subsystem:
 
         Fixed axis: only gamma = -azimuth (or that plus pi) is reachable; returns [1] (or [-1]).
         Hexapod: [cos(gamma'), sin(gamma')] with gamma' = gamma + the locked azimuth.
-        ``gamma`` None: the subsystem's own axis (:attr:`gamma`).
+
+        Args:
+            gamma: tilt axis [rad]; None: the subsystem's own axis (:attr:`gamma`).
+
+        Returns:
+            Unit tilt-joint velocity (dimensionless), shape (n_tilt,).
+
+        Raises:
+            RangeError: a fixed axis asked for a gamma it cannot reach.
         """
         gamma = self.resolve_gamma(gamma)
         az = self.azimuth_angle
@@ -354,6 +487,18 @@ class Subsystem:
         With the tilt about the axis at ``gamma`` (default the subsystem's own): H12/H22 (inertial,
         dimensionless), f2/H22 (centrifugal, dimensionless; F2 = f2 phidot^2, (3.3)),
         g2/H22 (gravity [1/m]; G2 = g2 g sin(phi), (3.4)) and g*g2/H22 [s^-2].
+
+        Args:
+            theta: free-joint readings [rad], scalar or shape (m,).
+            gamma: tilt axis [rad]; None: the subsystem's own (:attr:`gamma`).
+
+        Returns:
+            {"inertial", "centrifugal", "gravity", "gravity_accel"}: the four coefficients
+            above, each of shape (m,).
+
+        Raises:
+            RangeError: the subsystem does not free exactly one joint, or ``gamma`` is not
+                reachable (:meth:`tilt_direction`).
         """
         k = self._single_free()
         u = self.tilt_direction(gamma)
@@ -382,6 +527,13 @@ class Subsystem:
         (:attr:`Arm.uphill`) about the joint's own axis; H_ii from ``crba``.  The pendulum's
         ``gamma`` is the subsystem's own axis (:attr:`gamma`, -azimuth), so that a fixed axis
         at any azimuth is (3.18) with gamma = -a.
+
+        Returns:
+            The :class:`ModulatedPendulum`: A [rad/s^2], alpha [rad], inertia H_ii [kg m^2],
+            mass M [kg], radius r [m], axis_sign, gamma [rad].
+
+        Raises:
+            RangeError: the subsystem does not free exactly one joint.
         """
         k = self._single_free()
         j = k + 1  # joint id in the reduced model
@@ -409,12 +561,30 @@ class Subsystem:
         )
 
     def singular_angles(self, gamma: float | None = None) -> np.ndarray:
-        """Free-joint readings in [0, pi] where g_i = 0, tilt axis at ``gamma`` [rad] (3.29)."""
+        """Free-joint readings in [0, pi] where g_i = 0, (3.29).
+
+        Args:
+            gamma: tilt axis [rad]; None: the subsystem's own (:attr:`gamma`).
+
+        Returns:
+            The singular readings theta [rad] (see :meth:`ModulatedPendulum.singular_theta`).
+
+        Raises:
+            RangeError: the subsystem does not free exactly one joint.
+        """
         return self.pendulum().singular_theta(gamma)
 
     # --- two free links: the double pendulum --------------------------------------------
     def double_pendulum(self) -> ModulatedDoublePendulum:
-        """The modulated double pendulum (3.20)-(3.22) of two consecutive free links."""
+        """The modulated double pendulum (3.20)-(3.22) of two consecutive free links.
+
+        Returns:
+            The :class:`ModulatedDoublePendulum` (:func:`double_pendulum_from_pinocchio`),
+            angles measured from link 1's uphill direction.
+
+        Raises:
+            RangeError: the subsystem does not free exactly two joints.
+        """
         if len(self.free_joints) != 2:
             raise RangeError(
                 f"the double pendulum needs two free joints; the subsystem frees "

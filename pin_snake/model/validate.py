@@ -21,10 +21,12 @@ def _floats(text: str | None, n: int, what: str, source: str) -> list[float]:
 
 
 def _validate_xml(urdf_text: str, source: str) -> None:
-    """Per-link and per-joint checks on the URDF text, naming the link or joint and the value:
-    masses, inertias (finite, positive definite, the triangle inequality of the principal
+    """Per-link and per-joint checks on the URDF text, naming the link or joint and the value.
+
+    Masses, inertias (finite, positive definite, the triangle inequality of the principal
     moments), origins, joint types and limits.  Pinocchio merges the links behind fixed
-    joints, so these are checked on the file itself."""
+    joints, so these are checked on the file itself.
+    """
     import xml.etree.ElementTree as ET
 
     try:
