@@ -1,5 +1,6 @@
-"""The arm models: the generator of nested C-channel arms as URDF (Ch. 2.3, Fig. 1-2 and 2-4)
-and the embedded models it wrote.
+"""The arm models: the URDF generator of nested C-channel arms, and the embedded models it wrote.
+
+The generator follows Ch. 2.3, Fig. 1-2 and 2-4.
 
 The lowest layer of pin_snake: pure geometry and mass properties, no Pinocchio.  The folder
 ``data/`` holds the embedded models, ``fixed3`` and ``hexapod4``: each parameter file

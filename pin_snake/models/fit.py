@@ -24,7 +24,15 @@ def _link_frames_folded(spec: ArmSpec) -> dict[str, np.ndarray]:
 
 
 def folded_footprint(spec: ArmSpec) -> np.ndarray:
-    """Horizontal outline points (k, 2) [m] of everything that passes the porthole, folded."""
+    """Horizontal outline of everything that passes the porthole, at the folded configuration.
+
+    Args:
+        spec: the arm description.
+
+    Returns:
+        Outline points (x, y) [m] in the table frame, shape (k, 2): the vertices of every
+        primitive of the neck and the links.
+    """
     prims = link_primitives(spec)
     origins = _link_frames_folded(spec)
     pts = []
@@ -39,6 +47,14 @@ def porthole_margin(spec: ArmSpec, axes: tuple[float, float] = PORTHOLE_AXES) ->
 
     The porthole's major axis is along the folded links (x). A value <= 1 means the folded
     arm passes; the footprint is centred on its bounding box.
+
+    Args:
+        spec: the arm description.
+        axes: full axes (major along x, minor along y) of the elliptical porthole [m] (2.1).
+
+    Returns:
+        max (x/a)^2 + (y/b)^2 over :func:`folded_footprint` (dimensionless), with a, b the
+        half axes.
     """
     pts = folded_footprint(spec)
     c = (pts.max(axis=0) + pts.min(axis=0)) / 2
@@ -48,7 +64,15 @@ def porthole_margin(spec: ArmSpec, axes: tuple[float, float] = PORTHOLE_AXES) ->
 
 
 def deployed_reach(spec: ArmSpec) -> float:
-    """Horizontal distance [m] from the azimuth axis to the tip of the last link, all links
-    extended (theta_i = pi): the radius the arm sweeps with the azimuth."""
+    """Horizontal distance from the azimuth axis to the tip of the last link, all links extended.
+
+    All links extended means theta_i = pi: the radius the arm sweeps with the azimuth.
+
+    Args:
+        spec: the arm description.
+
+    Returns:
+        The reach [m]: the lengths of channels 2 .. n plus ``end_margin``.
+    """
     m = spec.end_margin
     return sum(c.length for c in spec.channels[1:]) + m

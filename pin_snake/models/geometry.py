@@ -16,7 +16,16 @@ from .spec import ArmSpec
 # --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Primitive:
-    """A box (``size`` = x, y, z) or a z-axis cylinder (``size`` = radius, length)."""
+    """A box (``size`` = x, y, z) or a z-axis cylinder (``size`` = radius, length).
+
+    Attributes:
+        name: the primitive's name (also the URDF visual and collision names).
+        kind: ``"box"`` or ``"cylinder"``.
+        size: box edge lengths (x, y, z) [m], or cylinder (radius, length) [m].
+        origin: centre in the link frame [m]; the primitive is axis-aligned.
+        mass: mass [kg], uniform density.
+        material: name of the URDF material.
+    """
 
     name: str
     kind: str
@@ -26,7 +35,11 @@ class Primitive:
     material: str
 
     def inertia(self) -> np.ndarray:
-        """Centroidal inertia tensor [kg m^2], 3x3."""
+        """Centroidal inertia tensor of the uniform solid, in the link frame's axes.
+
+        Returns:
+            Inertia [kg m^2], shape (3, 3), diagonal.
+        """
         m = self.mass
         if self.kind == "box":
             a, b, c = self.size
@@ -36,13 +49,26 @@ class Primitive:
         return np.diag([ixx, ixx, m * r * r / 2])
 
     def volume(self) -> float:
+        """Volume of the solid.
+
+        Returns:
+            The volume [m^3]: x y z for a box, pi r^2 length for a cylinder.
+        """
         if self.kind == "box":
             return float(np.prod(self.size))
         r, h = self.size
         return math.pi * r * r * h
 
     def vertices(self, n: int = 16) -> np.ndarray:
-        """Points on the primitive's outline, shape (k, 3), in the link frame."""
+        """Points on the primitive's outline, in the link frame.
+
+        Args:
+            n: number of points on each end circle of a cylinder (unused for a box).
+
+        Returns:
+            Points [m], shape (k, 3): a box's 8 corners, or 2 n points on a cylinder's end
+            circles.
+        """
         o = np.asarray(self.origin)
         if self.kind == "box":
             s = np.asarray(self.size) / 2
@@ -58,7 +84,13 @@ class Primitive:
 
 @dataclass(frozen=True)
 class MassProperties:
-    """Mass [kg], centre of mass [m] and inertia about the centre of mass [kg m^2]."""
+    """Mass [kg], centre of mass [m] and inertia about the centre of mass [kg m^2].
+
+    Attributes:
+        mass: total mass [kg].
+        com: centre of mass [m], shape (3,).
+        inertia: inertia tensor about the centre of mass [kg m^2], shape (3, 3).
+    """
 
     mass: float
     com: np.ndarray
@@ -66,7 +98,15 @@ class MassProperties:
 
 
 def combine(prims: list[Primitive]) -> MassProperties:
-    """Exact composite of primitives (parallel-axis theorem)."""
+    """Exact composite of primitives (parallel-axis theorem).
+
+    Args:
+        prims: primitives in one frame.
+
+    Returns:
+        Their :class:`MassProperties` in that frame; zero mass, com and inertia if the total
+        mass is not positive.
+    """
     m = sum(p.mass for p in prims)
     if m <= 0:
         return MassProperties(0.0, np.zeros(3), np.zeros((3, 3)))
@@ -84,8 +124,11 @@ def _channel_direction(index: int) -> float:
 
 
 def _across(u: float, v: float, z: float) -> tuple[float, float, float]:
-    """Link-frame point of a channel point ``u`` across the channel (towards the web, from the
-    pin), ``v`` along the link: the web is on -y and the links extend along x."""
+    """Link-frame point of the channel point (u across, v along, z up).
+
+    ``u`` is across the channel (towards the web, from the pin), ``v`` along the link: the web
+    is on -y and the links extend along x.
+    """
     return (v, -u, z)
 
 
@@ -137,6 +180,15 @@ def link_primitives(spec: ArmSpec) -> dict[str, list[Primitive]]:
     on the azimuth axis at ``mast_bottom``; ``link1`` .. ``linkn`` have their origin on their
     proximal pin at the arm mid-plane, axes parallel to the table's at the folded
     configuration.
+
+    Args:
+        spec: the arm description.
+
+    Returns:
+        {link name: its primitives}, for ``table``, ``neck`` and ``link1`` .. ``linkn``.
+
+    Raises:
+        GeometryError: the mast would have no length (``arm_height`` too small).
     """
     out: dict[str, list[Primitive]] = {}
     b = spec.base
@@ -193,12 +245,22 @@ def link_primitives(spec: ArmSpec) -> dict[str, list[Primitive]]:
 
 
 def _distal_pin_x(spec: ArmSpec, index: int) -> float:
-    """x of the pin of joint index+1 in link ``index``'s frame (link 1: the joint-2 pin is at 0)."""
+    """The x [m] of joint index+1's pin in link ``index``'s frame (link 1: joint 2's pin is 0)."""
     if index == 1:
         return 0.0
     return _channel_direction(index) * spec.channels[index - 1].length
 
 
 def link_mass_properties(spec: ArmSpec) -> dict[str, MassProperties]:
-    """Exact mass properties of every URDF link, in its own frame."""
+    """Exact mass properties of every URDF link, in its own frame.
+
+    Args:
+        spec: the arm description.
+
+    Returns:
+        {link name: :class:`MassProperties`}, the links of :func:`link_primitives`.
+
+    Raises:
+        GeometryError: as :func:`link_primitives`.
+    """
     return {name: combine(prims) for name, prims in link_primitives(spec).items()}

@@ -98,7 +98,18 @@ def _joint_xml(
 
 
 def build_urdf(spec: ArmSpec) -> str:
-    """The URDF text of ``spec`` (deterministic: the same spec gives the same bytes)."""
+    """The URDF text of ``spec`` (deterministic: the same spec gives the same bytes).
+
+    Args:
+        spec: the arm description.
+
+    Returns:
+        The URDF document: lengths [m], angles and limits [rad], masses [kg], inertias
+        [kg m^2], efforts [N m] and velocities [rad/s], as URDF requires.
+
+    Raises:
+        GeometryError: as :func:`link_primitives`.
+    """
     prims = link_primitives(spec)
     mps = {k: combine(v) for k, v in prims.items()}
     drive = (spec.drive_effort, spec.drive_velocity)
@@ -169,7 +180,15 @@ def build_urdf(spec: ArmSpec) -> str:
 
 
 def write_model(spec: ArmSpec, folder: str | Path) -> tuple[Path, Path]:
-    """Write ``<name>.json`` (parameters) and ``<name>.urdf`` into ``folder``."""
+    """Write ``<name>.json`` (parameters) and ``<name>.urdf`` into ``folder``.
+
+    Args:
+        spec: the arm description; its ``name`` names the files.
+        folder: directory to write into, created if missing.
+
+    Returns:
+        (path of the .json, path of the .urdf).
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     pj = folder / f"{spec.name}.json"
