@@ -1,5 +1,6 @@
-"""Kinematics of the arm and its base: the end-effector, a result's configurations, and the
-hexapod's Stewart legs (inverse kinematics).
+"""Kinematics of the arm and its base: the end-effector, a result's configurations, Stewart legs.
+
+The hexapod's Stewart legs come with their inverse kinematics.
 
 * :class:`Hexapod`: a Stewart platform under hexapod4's table (six legs, base and table anchor
   circles) with its inverse kinematics: leg lengths from the table's tilt, and the frames where
@@ -24,7 +25,15 @@ from .model import Arm
 
 @dataclass(frozen=True)
 class Hexapod:
-    """A Stewart platform under hexapod4's table (geometry ours, see the module docstring)."""
+    """A Stewart platform under hexapod4's table (geometry ours, see the module docstring).
+
+    Attributes:
+        base_radius: radius of the base anchor circle [m].
+        table_radius: radius of the table anchor circle [m], at the tilt pivot's height.
+        base_z: height of the base anchors relative to the tilt pivot [m].
+        pair_angle_deg: angle between the two anchors of a pair [deg].
+        stroke: leg stroke either side of the level-table length [m].
+    """
 
     base_radius: float = 0.30
     table_radius: float = 0.20
@@ -33,7 +42,12 @@ class Hexapod:
     stroke: float = 0.05
 
     def anchors(self) -> tuple[np.ndarray, np.ndarray]:
-        """Base anchors (world) and table anchors (table frame), 6 x 3 each."""
+        """Anchor points of the six legs, leg i joining base anchor i to table anchor i.
+
+        Returns:
+            (base anchors in the world [m], table anchors in the table frame [m]), each of
+            shape (6, 3).
+        """
         half = math.radians(self.pair_angle_deg) / 2
         b, p = [], []
         for k in range(3):
@@ -51,17 +65,36 @@ class Hexapod:
         return b, p[order]
 
     def leg_lengths(self, rotation: np.ndarray) -> np.ndarray:
-        """Leg lengths [m] for a table rotation about the tilt pivot (inverse kinematics)."""
+        """Leg lengths for a table rotation about the tilt pivot (inverse kinematics).
+
+        Args:
+            rotation: the table's orientation in the world, shape (3, 3).
+
+        Returns:
+            Leg lengths [m], shape (6,).
+        """
         b, p = self.anchors()
         return np.linalg.norm((rotation @ p.T).T - b, axis=1)
 
     def nominal(self) -> np.ndarray:
+        """Leg lengths of the level table, the middle of each leg's stroke.
+
+        Returns:
+            Leg lengths [m], shape (6,).
+        """
         return self.leg_lengths(np.eye(3))
 
 
 def tip_in_link(arm: Arm) -> tuple[int, np.ndarray]:
-    """The end-effector: the far end of the last link's longest visual box, as (joint id,
-    point in that joint's frame)."""
+    """The end-effector: the far end of the last link's longest visual box.
+
+    Args:
+        arm: the loaded arm.
+
+    Returns:
+        (Pinocchio id of the last passive joint, the point [m] in that joint's frame, shape
+        (3,)); the point is the origin if the last link has no box.
+    """
     j = arm.joint_id(arm.passive_joints[-1])
     best, far = -1.0, np.zeros(3)
     for go in arm.visual_model.geometryObjects:
@@ -81,7 +114,15 @@ def tip_in_link(arm: Arm) -> tuple[int, np.ndarray]:
 
 
 def tip_position(arm: Arm, q) -> np.ndarray:
-    """The end-effector's position [m] in the world at configuration q."""
+    """The end-effector's position in the world (:func:`tip_in_link`).
+
+    Args:
+        arm: the loaded arm.
+        q: the arm's full configuration [rad], shape (arm.model.nq,).
+
+    Returns:
+        Position [m] in the world, shape (3,).
+    """
     j, local = tip_in_link(arm)
     d = arm.model.createData()
     pin.forwardKinematics(arm.model, d, np.asarray(q, float))
@@ -89,7 +130,20 @@ def tip_position(arm: Arm, q) -> np.ndarray:
 
 
 def configuration_at(arm: Arm, result, i: int) -> np.ndarray:
-    """The arm's full configuration at sample i of a simulation result (anything with
-    ``names`` and ``q``, as :class:`~pin_snake.sim.SimulationResult`)."""
+    """The arm's full configuration at sample i of a simulation result.
+
+    Args:
+        arm: the loaded arm.
+        result: anything with ``names`` (joint names, naming all of the arm's joints) and ``q``
+            (joint angles [rad], shape (n_samples, len(names))), as
+            :class:`~pin_snake.sim.SimulationResult`.
+        i: sample index.
+
+    Returns:
+        q [rad], shape (arm.model.nq,).
+
+    Raises:
+        RangeError: an angle outside its joint's limits.
+    """
     names = list(result.names)
     return arm.configuration({n: float(result.q[i, names.index(n)]) for n in arm.joint_names})
