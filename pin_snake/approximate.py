@@ -1,5 +1,6 @@
-"""Approximate models of Ch. 3: the modulated pendulum (3.9)-(3.11), (3.18) and the modulated
-double pendulum (3.20)-(3.22).
+"""Approximate models of Ch. 3: the modulated pendulum and the modulated double pendulum.
+
+The modulated pendulum is (3.9)-(3.11), (3.18); the modulated double pendulum (3.20)-(3.22).
 
 Pure numpy, below :mod:`pin_snake.model`, so that an exact subsystem can hand out its
 approximate models (``sub.pendulum()``) without a layer importing a higher one.
@@ -46,8 +47,17 @@ def _finite(name: str, value: float) -> float:
 
 
 def concurrent_controllability_matrix(b: np.ndarray) -> np.ndarray:
-    """P = [B, AB, A^2 B, A^3 B] of (3.40) for two free links with input matrix b (2 x 2) of
-    the accelerations, state (dq, q): shape (4, 8)."""
+    """Controllability matrix P = [B, AB, A^2 B, A^3 B] of (3.40) for two free links.
+
+    The linearised system has the state (dq, q) and x_dot = A x + B u with A = [[0, 0], [I, 0]]
+    and B = [b; 0].
+
+    Args:
+        b: input matrix of the accelerations d(qdd)/du [rad/s^2 per rad], shape (2, 2).
+
+    Returns:
+        P, shape (4, 8).
+    """
     big_a = np.zeros((4, 4))
     big_a[2:, :2] = np.eye(2)
     big_b = np.zeros((4, 2))
@@ -99,20 +109,54 @@ class ModulatedPendulum:
         _finite("gamma", self.gamma)
 
     def resolve_gamma(self, gamma) -> float:
-        """``gamma`` [rad], or the pendulum's own axis (:attr:`gamma`) when None."""
+        """A tilt-axis angle, defaulting to the pendulum's own axis.
+
+        Args:
+            gamma: tilt axis [rad], or None for :attr:`gamma`.
+
+        Returns:
+            gamma [rad] as a float.
+
+        Raises:
+            RangeError: ``gamma`` is not finite.
+        """
         return self.gamma if gamma is None else _finite("gamma", gamma)
 
     # (3.10)
     def theta(self, theta_i):
-        """Pendulum angle theta = theta_i + alpha [rad] (3.10)."""
+        """Pendulum angle from the joint reading, (3.10).
+
+        Args:
+            theta_i: joint reading [rad], scalar or array.
+
+        Returns:
+            theta = theta_i + alpha [rad], of the shape of ``theta_i``.
+        """
         return np.asarray(theta_i) + self.alpha
 
     def joint(self, theta):
-        """Joint reading theta_i = theta - alpha [rad]."""
+        """Joint reading from the pendulum angle, the inverse of :meth:`theta`.
+
+        Args:
+            theta: pendulum angle [rad], scalar or array.
+
+        Returns:
+            theta_i = theta - alpha [rad], of the shape of ``theta``.
+        """
         return np.asarray(theta) - self.alpha
 
     def g(self, theta_i, gamma=None):
-        """Gravity modulating coefficient g_i = -A sin(theta_i - gamma + alpha) [s^-2] (3.18)."""
+        """Gravity modulating coefficient of (3.18), g_i = -A sin(theta_i - gamma + alpha).
+
+        The joint sees the tilt axis at ``axis_sign * gamma``.
+
+        Args:
+            theta_i: joint reading [rad], scalar or array.
+            gamma: tilt axis [rad] (default :attr:`gamma`).
+
+        Returns:
+            g_i [s^-2], of the shape of ``theta_i``.
+        """
         gamma = self.resolve_gamma(gamma)
         return -self.A * np.sin(np.asarray(theta_i) - self.axis_sign * gamma + self.alpha)
 
@@ -125,6 +169,13 @@ class ModulatedPendulum:
             phi: tilt [rad].
             gamma: orientation of the tilt axis [rad] (default :attr:`gamma`).
             friction: viscous friction coefficient b_v [N m s]; needs ``inertia``.
+
+        Returns:
+            theta_ddot = -g_i sin(phi) - (b_v / inertia) dtheta_i [rad/s^2], broadcast over
+            the arguments.
+
+        Raises:
+            RangeError: ``friction`` given but ``inertia`` is None, or ``gamma`` not finite.
         """
         acc = -self.g(theta_i, gamma) * np.sin(phi)
         if friction:
@@ -136,7 +187,14 @@ class ModulatedPendulum:
         return acc
 
     def singular_theta(self, gamma: float | None = None) -> np.ndarray:
-        """Joint readings in [0, pi] where g_i = 0, the tilt axis at ``gamma`` [rad] (3.29)."""
+        """Joint readings in [0, pi] where g_i = 0, (3.29): no tilt moves the link there.
+
+        Args:
+            gamma: tilt axis [rad] (default :attr:`gamma`).
+
+        Returns:
+            The singular readings theta_i [rad], sorted, shape (1,) or (2,).
+        """
         base = self.axis_sign * self.resolve_gamma(gamma) - self.alpha
         cands = np.mod(base + math.pi * np.arange(2), 2 * math.pi)
         cands = np.sort(np.where(cands > 2 * math.pi - 1e-12, 0.0, cands))  # wrap, then sort
@@ -158,9 +216,18 @@ class ModulatedDoublePendulum:
       ``s = +1`` when both joints turn the same way (example-robot-data's double pendulum).
 
     Attributes:
-        m2, m3: masses [kg]; r2, r3, l2: lengths [m]; alpha2, alpha3, beta: angles [rad];
-        I2, I3: centroidal moments of inertia about the joint-axis direction [kg m^2];
-        s: +1 or -1; g: gravity [m/s^2].
+        m2: mass of link 2 [kg].
+        m3: mass of link 3 and everything locked to it [kg].
+        r2: distance of link 2's centre of mass from joint 2 [m].
+        r3: distance of link 3's centre of mass from joint 3 [m].
+        l2: distance from joint 2 to joint 3 [m].
+        alpha2: angle of link 2's centre of mass [rad].
+        alpha3: angle of link 3's centre of mass [rad].
+        I2: centroidal moment of inertia of link 2 about the joint-axis direction [kg m^2].
+        I3: centroidal moment of inertia of link 3 about the joint-axis direction [kg m^2].
+        s: +1 or -1, the sense of joint 3 relative to joint 2.
+        beta: angle of joint 3 seen from joint 2 [rad].
+        g: gravitational acceleration [m/s^2].
 
     The mass matrix derived from (3.20) is::
 
@@ -205,7 +272,14 @@ class ModulatedDoublePendulum:
         return np.sin(self.s * theta3 + self.alpha3 - self.beta)
 
     def mass_matrix(self, q) -> np.ndarray:
-        """H(q), 2x2 [kg m^2] (3.22, with H23 corrected)."""
+        """Mass matrix H(q) of (3.22), with H23 corrected (see the class docstring).
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+
+        Returns:
+            H [kg m^2], shape (2, 2), symmetric.
+        """
         _, th3 = q
         K = self.m3 * self.l2 * self.r3
         K3 = self.m3 * self.r3**2 + self.I3
@@ -216,7 +290,15 @@ class ModulatedDoublePendulum:
         return np.array([[h22, h23], [h23, K3]])
 
     def coriolis(self, q, dq) -> np.ndarray:
-        """C(q, dq) = Hdot dq - dT/dq, shape (2,) [N m] (3.22)."""
+        """Coriolis and centrifugal terms C(q, dq) = Hdot dq - dT/dq of (3.22).
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+            dq: joint velocities [rad/s], shape (2,).
+
+        Returns:
+            C [N m], shape (2,).
+        """
         _, th3 = q
         d2, d3 = dq
         K = self.m3 * self.l2 * self.r3
@@ -226,7 +308,16 @@ class ModulatedDoublePendulum:
         return np.array([c2, c3])
 
     def gravity(self, q, phi, gamma=0.0) -> np.ndarray:
-        """G(phi, gamma, q), shape (2,) [N m]: the gradient of the potential (3.21)."""
+        """Gravity torques G(phi, gamma, q): the gradient of the potential (3.21) in q.
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+            phi: tilt [rad].
+            gamma: tilt axis [rad].
+
+        Returns:
+            G [N m], shape (2,).
+        """
         th2, th3 = q
         gs = self.g * np.sin(phi)
         p3 = th2 + self.s * th3 + self.alpha3 - gamma
@@ -239,7 +330,16 @@ class ModulatedDoublePendulum:
         return np.array([g2, g3])
 
     def potential(self, q, phi, gamma=0.0) -> float:
-        """V(phi, gamma, q) [J] (3.21), zero on the untilted plane."""
+        """Potential energy V(phi, gamma, q) of (3.21), zero on the untilted plane.
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+            phi: tilt [rad].
+            gamma: tilt axis [rad].
+
+        Returns:
+            V [J].
+        """
         th2, th3 = q
         gs = self.g * np.sin(phi)
         return gs * (
@@ -249,24 +349,61 @@ class ModulatedDoublePendulum:
         )
 
     def kinetic_energy(self, q, dq) -> float:
-        """T(q, dq) [J] (3.20)."""
+        """Kinetic energy T(q, dq) of (3.20), dq^T H(q) dq / 2.
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+            dq: joint velocities [rad/s], shape (2,).
+
+        Returns:
+            T [J].
+        """
         dq = np.asarray(dq, float)
         return 0.5 * dq @ self.mass_matrix(q) @ dq
 
     def acceleration(self, q, dq, phi, gamma=0.0) -> np.ndarray:
-        """Free-link accelerations [rad/s^2] from (3.22): H qdd + C + G = 0."""
+        """Free-link accelerations from (3.22): H qdd + C + G = 0.
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+            dq: joint velocities [rad/s], shape (2,).
+            phi: tilt [rad].
+            gamma: tilt axis [rad].
+
+        Returns:
+            qdd [rad/s^2], shape (2,).
+        """
         return np.linalg.solve(
             self.mass_matrix(q), -(self.coriolis(q, dq) + self.gravity(q, phi, gamma))
         )
 
     def acceleration_xy(self, q, dq, phi_x, phi_y) -> np.ndarray:
-        """Accelerations for table tilts (phi_x, phi_y) through (4.17)-(4.18)."""
+        """Free-link accelerations for table tilts (phi_x, phi_y), through (4.17)-(4.18).
+
+        phi = hypot(phi_x, phi_y), gamma = atan2(phi_y, phi_x), then :meth:`acceleration`.
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+            dq: joint velocities [rad/s], shape (2,).
+            phi_x: table tilt about x [rad].
+            phi_y: table tilt about y [rad].
+
+        Returns:
+            qdd [rad/s^2], shape (2,).
+        """
         phi = math.hypot(phi_x, phi_y)
         gamma = math.atan2(phi_y, phi_x)
         return self.acceleration(q, dq, phi, gamma)
 
     def gravity_input_matrix(self, q) -> np.ndarray:
-        """dG/du at u = (phi_x, phi_y) = 0, shape (2, 2) [N m / rad] ((3.36)-(3.39))."""
+        """Gravity input matrix dG/du at u = (phi_x, phi_y) = 0, (3.36)-(3.39).
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+
+        Returns:
+            dG/du [N m/rad], shape (2, 2): rows the joints, columns phi_x, phi_y.
+        """
         th2, th3 = q
         # G = g phi [.. sin(x - gamma) ..] -> sin(x - gamma) phi = phi_x sin x - phi_y cos x
         g = self.g
@@ -285,15 +422,37 @@ class ModulatedDoublePendulum:
         return col
 
     def input_matrix(self, q) -> np.ndarray:
-        """B of the linearisation (3.34) about a rest state: d(qdd)/du = -H^-1 dG/du, (2, 2)."""
+        """Input matrix B of the linearisation (3.34) about a rest state.
+
+        Args:
+            q: rest configuration (theta2, theta3) [rad].
+
+        Returns:
+            d(qdd)/du = -H^-1 dG/du [rad/s^2 per rad], shape (2, 2).
+        """
         return -np.linalg.solve(self.mass_matrix(q), self.gravity_input_matrix(q))
 
     def controllability_matrix(self, q) -> np.ndarray:
-        """P = [B, AB, A^2 B, A^3 B] of (3.40) for the state (dq, q), shape (4, 8)."""
+        """Controllability matrix P = [B, AB, A^2 B, A^3 B] of (3.40) for the state (dq, q).
+
+        Args:
+            q: rest configuration (theta2, theta3) [rad].
+
+        Returns:
+            P, shape (4, 8) (:func:`concurrent_controllability_matrix` of
+            :meth:`input_matrix`).
+        """
         return concurrent_controllability_matrix(self.input_matrix(q))
 
     def com_vectors(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Planar vectors O2C23 (combined centre of mass of links 2, 3) and O3C3 [m] (3.41)."""
+        """Planar vectors O2C23 (combined centre of mass of links 2, 3) and O3C3 of (3.41).
+
+        Args:
+            q: joint readings (theta2, theta3) [rad].
+
+        Returns:
+            (O2C23 [m], O3C3 [m]), each of shape (2,), in the plane of motion.
+        """
         th2, th3 = q
 
         def e(a):
