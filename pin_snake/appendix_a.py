@@ -58,6 +58,27 @@ class DHArm:
 
     Lengths [m], masses [kg], inertias [kg m^2].  ``theta_offset`` [rad] is the printed
     theta2 at our joint reading 0 (the folded link's angle from X1 about Z1).
+
+    Attributes:
+        a1: distance of Z1 (joint 2's axis) from Z0 (the tilt axis) along X1 [m].
+        a2: distance of joint 3 from joint 2, along X2 [m].
+        d2: offset of frame 2 along Z1, the arm mid-plane's height [m].
+        M1: mass of "link 1", everything the tilt moves before joint 2 [kg].
+        xc1: link 1's centre of mass along X1, from frame 1's origin [m].
+        yc1: link 1's centre of mass along Y1 [m].
+        zc1: link 1's centre of mass along Z1 [m].
+        Iyy1: link 1's centroidal moment of inertia about Y1 [kg m^2].
+        M2: mass of "link 2", everything after joint 2 [kg].
+        xc2: link 2's centre of mass along X2, from frame 2's origin [m].
+        yc2: link 2's centre of mass along Y2 [m].
+        zc2: link 2's centre of mass along Z2 [m].
+        Ixx2: link 2's centroidal moment of inertia about X2 [kg m^2].
+        Iyy2: link 2's centroidal moment of inertia about Y2 [kg m^2].
+        Izz2: link 2's centroidal moment of inertia about Z2 [kg m^2].
+        Ixy2: link 2's product of inertia +integral of x y dm in frame 2 [kg m^2].
+        Ixz2: link 2's product of inertia +integral of x z dm [kg m^2].
+        Iyz2: link 2's product of inertia +integral of y z dm [kg m^2].
+        theta_offset: printed theta2 at our joint reading 0 [rad].
     """
 
     a1: float
@@ -155,8 +176,16 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
     """DH parameters of the (tilt, joint2) system of a fixed-axis arm, other joints locked.
 
     Args:
-        urdf: path of a URDF with joints ``tilt`` (about +x through the origin), ``joint2``
-            (vertical) and others, which are locked at ``locked`` (default 0).
+        urdf: path of a URDF with joints ``tilt`` (a horizontal axis through the origin; -x on
+            pin_snake's arms), ``joint2`` (vertical at rest) and others.
+        locked: {joint name: lock angle [rad]} of the other joints; those not named are at 0.
+
+    Returns:
+        The :class:`DHArm`: lengths [m], masses [kg], inertias [kg m^2], theta_offset [rad].
+
+    Raises:
+        ModelError: no ``tilt`` or ``joint2`` joint, a tilt axis that is not horizontal through
+            the origin, joint2's axis not along +z at rest, or not one root link.
     """
     robot = yourdfpy.URDF.load(
         str(urdf),
@@ -240,13 +269,27 @@ def terms(
     g: float = G0,
     as_printed: bool = False,
 ):
-    """H (2x2), F (2,), G (2,) of (A.1)-(A.7) at (phi, theta2, phidot, theta2dot).
+    """The closed-form H, F, G of (A.1)-(A.7) at (phi, theta2, phidot, theta2dot).
 
     ``th2`` is our joint reading; the closed forms are evaluated at the printed theta2 =
     ``th2 + p.theta_offset`` (a quarter turn on our arms).  Note that ``xc1`` here is measured
     from frame 1's origin, so ``xc1 + a1`` of (A.1) is the horizontal distance from the tilt
     axis only when frame 1's origin is a1 from Z0 along X1; with X1 normal to Z0 that is the
     case by construction.
+
+    Args:
+        p: the DH parameters (:func:`dh_parameters`).
+        phi: tilt [rad].
+        th2: our joint-2 reading [rad].
+        dphi: tilt rate [rad/s].
+        dth2: joint-2 rate [rad/s].
+        g: gravitational acceleration [m/s^2].
+        as_printed: use (A.4) as printed, with its sign errors (see the module docstring),
+            instead of the corrected form; for the record only.
+
+    Returns:
+        (H [kg m^2] of shape (2, 2), F [N m] of shape (2,), G [N m] of shape (2,)), in the
+        order (tilt, joint 2) of ``H qdd + F + G = tau`` (3.1).
     """
     th2 = th2 + p.theta_offset
     s, c = math.sin(th2), math.cos(th2)
@@ -284,8 +327,18 @@ def terms(
 
 
 def pendulum_parameters(p: DHArm, g: float = G0) -> tuple[float, float]:
-    """(A [s^-2], alpha [rad]) of (3.11) from the DH parameters, alpha in our frame (the
-    printed atan2(y_c2, x_c2 + a2) plus ``theta_offset``: -3.22 deg printed is 86.78 deg)."""
+    """The pendulum parameters (A, alpha) of (3.11) from the DH parameters.
+
+    alpha is in our frame: the printed atan2(y_c2, x_c2 + a2) plus ``theta_offset`` (-3.22 deg
+    printed is 86.78 deg).
+
+    Args:
+        p: the DH parameters (:func:`dh_parameters`).
+        g: gravitational acceleration [m/s^2].
+
+    Returns:
+        (A [s^-2], alpha [rad] in [-pi, pi]).
+    """
     xa = p.xc2 + p.a2
     r2 = p.yc2**2 + xa**2
     a = p.M2 * g * math.sqrt(r2) / (p.Izz2 + p.M2 * r2)
