@@ -31,7 +31,22 @@ FIXED3_TARGET = (32.8, math.radians(90.0 - 3.22), math.radians(30.0))
 
 
 def pendulum_of(spec: ArmSpec, free: str = "joint2", locked: dict | None = None):
-    """The modulated pendulum of ``free`` computed from the URDF that ``spec`` generates."""
+    """The modulated pendulum of ``free`` computed from the URDF that ``spec`` generates.
+
+    Args:
+        spec: the arm description; its URDF is written to a temporary folder and loaded.
+        free: the one joint whose brake is released.
+        locked: {joint name: lock angle [rad]}; joints not named are locked at 0.
+
+    Returns:
+        The :class:`~pin_snake.approximate.ModulatedPendulum` (3.9)-(3.11): A [s^-2],
+        alpha [rad], inertia [kg m^2].
+
+    Raises:
+        ModelError: the generated URDF does not load.
+        GeometryError: the spec's parts do not fit.
+        RangeError: a lock angle outside its joint's range.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{spec.name}.urdf"
         path.write_text(build_urdf(spec))
@@ -41,7 +56,17 @@ def pendulum_of(spec: ArmSpec, free: str = "joint2", locked: dict | None = None)
 
 @dataclass(frozen=True)
 class CalibrationResult:
-    """The calibrated spec with the solver's report."""
+    """The calibrated spec with the solver's report.
+
+    Attributes:
+        spec: the spec with the solved lengths of links 2 and 3.
+        A: link 2's pendulum A of the calibrated spec [s^-2].
+        alpha: link 2's pendulum alpha of the calibrated spec [rad].
+        success: the solver converged and A, alpha match the target (relative 1e-6 on A,
+            1e-7 rad on alpha).
+        message: the solver's message.
+        iterations: number of residual evaluations of the solver.
+    """
 
     spec: ArmSpec
     A: float
@@ -52,7 +77,15 @@ class CalibrationResult:
 
 
 def calibrate_fixed3(nominal: ArmSpec, target=FIXED3_TARGET) -> CalibrationResult:
-    """Solve the lengths of links 2 and 3 so link 2's (A, alpha) hit ``target``."""
+    """Solve the lengths of links 2 and 3 so link 2's (A, alpha) hit ``target``.
+
+    Args:
+        nominal: the spec to start from; only the lengths of channels 2 and 3 change.
+        target: (A [s^-2], alpha [rad], joint3 lock [rad]), default :data:`FIXED3_TARGET`.
+
+    Returns:
+        The :class:`CalibrationResult`; check its ``success``.
+    """
     a_t, alpha_t, lock3 = target
     locked = {"joint3": lock3}
 
