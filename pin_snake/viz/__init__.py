@@ -1,8 +1,10 @@
-"""meshcat 3D playback of the arm inside a wing-box, exported as one self-contained HTML file
-(``wingbox``: the wing-box of 2.1; ``scene``: the arm, its markers and animation; ``export``:
+"""Meshcat 3D playback of the arm inside a wing-box, exported as one self-contained HTML file.
+
+``wingbox``: the wing-box of 2.1; ``scene``: the arm, its markers and animation; ``export``:
 the offline HTML and the live server; ``browser``: headless Chromium snapshots; ``sketch``: a
-matplotlib fallback).  The arm's kinematics (end-effector, the hexapod's legs) are in
-:mod:`pin_snake.kinematics`."""
+matplotlib fallback.  The arm's kinematics (end-effector, the hexapod's legs) are in
+:mod:`pin_snake.kinematics`.
+"""
 
 from ..kinematics import Hexapod, configuration_at, tip_in_link, tip_position
 from .browser import find_browser, screenshot

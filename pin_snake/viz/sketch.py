@@ -14,10 +14,22 @@ from .wingbox import WingBox
 
 
 def snapshot_matplotlib(png, arm: Arm, q=None, wingbox: WingBox | None = None) -> Path:
-    """A PNG of configuration q without a browser: the links as segments between their joints
-    and tips, the wing-box's outline (skins, the spars' and ribs' edges, the porthole), in 3D
-    (matplotlib), to scale, seen from behind the mast and the outboard side like the meshcat
-    camera."""
+    """A PNG of configuration q without a browser, drawn with matplotlib.
+
+    The links as segments between their joints and tips, the wing-box's outline (skins, the
+    spars' and ribs' edges, the porthole), in 3D, to scale, seen from behind the mast and the
+    outboard side like the meshcat camera.  No pyplot: the caller's backend is left alone.
+
+    Args:
+        png: path of the PNG to write; its folder is created if missing.
+        arm: the loaded arm.
+        q: the arm's full configuration [rad], shape (arm.model.nq,); default neutral (folded,
+            untilted).
+        wingbox: the wing-box to draw (default :class:`WingBox()`).
+
+    Returns:
+        The path of the PNG written.
+    """
     from matplotlib.figure import Figure  # no pyplot: the caller's backend is left alone
 
     box = wingbox or WingBox()

@@ -31,8 +31,7 @@ def _mat(color: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
 
 @dataclass(frozen=True)
 class WingBox:
-    """A wing-box bay around the arm (2.1), in the world frame of the arm models.  Lengths in
-    metres.
+    """A wing-box bay around the arm (2.1), in the world frame of the arm models, lengths in metres.
 
     The models' frame is the thesis's figure frame: folded, the arm lies along +x (the tilt
     axis) from the mast, and its links swing out towards +y.  The bay is laid out around it.
@@ -46,13 +45,17 @@ class WingBox:
     ``y = -rib_spacing / 2``.
 
     Attributes:
-        rib_spacing: distance between the two ribs (0.9-1.2 m), spanwise (y).
-        spar_spacing: distance between front and rear spar (0.9-3 m), chordwise (x).
-        height: skin to skin (0.2-0.9 m).
-        porthole: (length along x, width along y) of the elliptical access hole, 0.46 x 0.25.
-        front_spar_x: chordwise position of the front spar (the porthole is at x = 0).  This
+        rib_spacing: distance between the two ribs [m] (0.9-1.2 m), spanwise (y).
+        spar_spacing: distance between front and rear spar [m] (0.9-3 m), chordwise (x).
+        height: skin to skin [m] (0.2-0.9 m).
+        porthole: (length along x, width along y) [m] of the elliptical access hole, 0.46 x 0.25.
+        front_spar_x: chordwise position of the front spar [m] (the porthole is at x = 0).  This
             was ``front_spar_y`` when the arm was laid out along y.
-        skin_below_arm: how far the lower skin lies below the arm's plane.
+        skin_below_arm: how far the lower skin lies below the arm's plane [m].
+
+    Raises:
+        RangeError: a dimension outside the ranges of 2.1, a porthole that does not fit the
+            bay, or a front spar that leaves no room for the porthole.
     """
 
     rib_spacing: float = 1.2
@@ -81,31 +84,47 @@ class WingBox:
 
     @property
     def chord(self) -> tuple[float, float]:
-        """World x of the front and the rear spar."""
+        """World x [m] of the front and the rear spar."""
         return self.front_spar_x, self.front_spar_x + self.spar_spacing
 
     @property
     def span(self) -> tuple[float, float]:
-        """World y of the outboard and the inboard rib."""
+        """World y [m] of the outboard and the inboard rib."""
         return -self.rib_spacing / 2, self.rib_spacing / 2
 
     def in_porthole(self, points) -> np.ndarray:
-        """Whether each point's (x, y) lies inside the porthole's ellipse (N x 2 or N x 3)."""
+        """Whether each point's (x, y) lies strictly inside the porthole's ellipse.
+
+        Args:
+            points: points [m] in the world frame, shape (N, 2) or (N, 3), or one point.
+
+        Returns:
+            Booleans, shape (N,).
+        """
         p = np.atleast_2d(np.asarray(points, float))
         a, b = self.porthole[0] / 2, self.porthole[1] / 2
         return (p[:, 0] / a) ** 2 + (p[:, 1] / b) ** 2 < 1.0
 
     def in_bay(self, points) -> np.ndarray:
-        """Whether each point's (x, y) lies between the spars and between the ribs."""
+        """Whether each point's (x, y) lies strictly between the spars and between the ribs.
+
+        Args:
+            points: points [m] in the world frame, shape (N, 2) or (N, 3), or one point.
+
+        Returns:
+            Booleans, shape (N,).
+        """
         p = np.atleast_2d(np.asarray(points, float))
         (x0, x1), (y0, y1) = self.chord, self.span
         return (x0 < p[:, 0]) & (p[:, 0] < x1) & (y0 < p[:, 1]) & (p[:, 1] < y1)
 
 
 def _skin_with_hole(box: WingBox, z: float, n: int = 64) -> mg.TriangularMeshGeometry:
-    """The lower skin: the bay's rectangle with the elliptical porthole (major axis along x),
-    triangulated ray by ray from the porthole's centre; counter-clockwise seen from above, so
-    every face's normal is +z."""
+    """The lower skin: the bay's rectangle with the elliptical porthole (major axis along x).
+
+    Triangulated ray by ray from the porthole's centre; counter-clockwise seen from above, so
+    every face's normal is +z.
+    """
     a, b = box.porthole[0] / 2, box.porthole[1] / 2  # semi-axes along x and y
     (x0, x1), (y0, y1) = box.chord, box.span
     verts, faces = [], []
