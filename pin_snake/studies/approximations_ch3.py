@@ -21,6 +21,20 @@ from pin_snake.reports import double_pendulum_error, pendulum_error, sigmoid_bou
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Compare the approximate models (3.9), (3.22) with the exact model and print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (300 samples
+            instead of 3000), ``--amplitude-deg`` (tilt bound [deg], 1.5),
+            ``--segment`` (sigmoid segment [s], 1.32).
+
+    Returns:
+        {"bounds": the sampled tilt bounds phi_deg [deg], dphi_deg_s [deg/s],
+        ddphi_deg_s2 [deg/s^2]; "pendulum": A [s^-2], alpha_deg [deg] and the relative errors
+        of the gravity term and the acceleration (max, rms); "double_pendulum": its params
+        (masses [kg], lengths [m], angles [deg], inertias [kg m^2], s) and the relative errors
+        of H, C, G (exact and small-angle tilt) and the accelerations (max, rms)}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

@@ -1,8 +1,10 @@
-"""6.2.2 (Fig. 6-9): the concurrent plans of Fig. 4-8 (in phase, 0 -> 60, 80 -> 25 deg) and
-Fig. 4-9 (out of phase, 0 -> 80, 0 -> 90 deg), 8 s, run open loop on the simulated hexapod4
-(friction, stiction, hose, plant error, encoders), final positions beside the thesis's
-experiment.  The plans are made on the double pendulum (3.22) with b_v = 0.2 N m s (Fig. 4-9's
-by continuation, see plan_concurrent).  Writes fig6-9.png and prints one JSON object.
+"""6.2.2 (Fig. 6-9): the concurrent plans of Fig. 4-8 and 4-9, run open loop on hexapod4.
+
+The plans of Fig. 4-8 (in phase, 0 -> 60, 80 -> 25 deg) and Fig. 4-9 (out of phase, 0 -> 80,
+0 -> 90 deg), 8 s, run open loop on the simulated hexapod4 (friction, stiction, hose, plant
+error, encoders), final positions beside the thesis's experiment.  The plans are made on the
+double pendulum (3.22) with b_v = 0.2 N m s (Fig. 4-9's by continuation, see plan_concurrent).
+Writes fig6-9.png and prints one JSON object.
 
     python -m pin_snake.studies.concurrent_6_2_2 [--quick] [--out DIR]
 """
@@ -23,6 +25,18 @@ CASES = {"fig6-9 in-phase": ((0, 80), (60, 25)), "fig6-9 out-of-phase": ((0, 0),
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Plan and simulate both cases of Fig. 6-9, write fig6-9.png and print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (the same run),
+            ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"thesis": the thesis's final angles [deg] per case; for each case ("fig6-9 in-phase",
+        "fig6-9 out-of-phase"): plan_success, plan_message, target_deg, final_deg (at 8 s),
+        error_deg, thesis_final_deg, thesis_error_deg [deg] as (joint2, joint3) pairs, and
+        max_tilt_deg [deg]; "png": the figure's path}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

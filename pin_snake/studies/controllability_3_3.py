@@ -25,6 +25,21 @@ from pin_snake.analysis import controllability as C
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Run the controllability checks of 3.3, write controllability-3-3.png, print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (coarser grids),
+            ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"fixed3_theta2_star_deg": the singular angles [deg]; "fixed3_rank_on_grid": the ranks
+        of (3.29) seen over theta2; "fixed3_rank_at_theta2_star"; the Lie-bracket conditions at
+        x* (Appendix B) "larc", "larc_min_singular_value", "sussmann_condition",
+        "sussmann_residual", "hermes_3_32", "hermes_3_32_residual", "hermes_adf",
+        "hermes_adf_residual", "fd_check"; "hexapod4_singular_theta3_deg": theta3 [deg] of the
+        singular set (3.41); "hexapod4_max_abs_det_on_set", "hexapod4_median_abs_det": |det B|
+        of (3.40) on the set and over the grid; "png": the figure's path}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

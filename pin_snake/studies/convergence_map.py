@@ -27,6 +27,19 @@ from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Map where each planner solves over (theta0, thetaf), write convergence-map.png.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (7 x 7 grid, 4 x 4
+            for the optimal control, instead of 19 x 19 and 10 x 10), ``--out`` (output folder,
+            ``out/analysis``), ``--max-tilt`` (tilt bound [deg], 5).
+
+    Returns:
+        {"<planner>_solved_fraction": fraction of the off-diagonal moves whose plan is
+        certified, for planner in pendulum, exact, sinusoid_pendulum, sinusoid_exact,
+        optimal_exact; "grid_deg": {planner: the grid of theta0 = thetaf values [deg]};
+        "png": the figure's path}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

@@ -1,5 +1,6 @@
-"""The tilt law (5.1) and its time-varying reference (5.16) in simulation (5.1.3-5.1.4) and on
-the simulated prototype (6.1.2), our numbers beside the thesis's.
+"""The tilt law (5.1) and its reference (5.16) in simulation and on the simulated prototype.
+
+Simulation is 5.1.3-5.1.4, the prototype 6.1.2; our numbers beside the thesis's.
 
 * Fig. 5-4: the modulated pendulum (A = 32.8 s^-2, alpha = 86.78 deg: the thesis's -3.22 deg
   in the frame of its figures; viscous friction),
@@ -63,8 +64,21 @@ def _summary(res, joint, target, t_ref=None):
 
 
 def contributions(sub: ps.Subsystem, res) -> dict:
-    """Fig. 6-4: link 2's acceleration split into -G2/H22 (gravity), -H21 phi''/H22 (inertial)
-    and -F2/H22 (centrifugal and Coriolis), from the exact model on the recorded states."""
+    """Fig. 6-4: link 2's acceleration split into its gravity, inertial and centrifugal parts.
+
+    The parts are -G2/H22 (gravity), -H21 phi''/H22 (inertial) and -F2/H22 (centrifugal and
+    Coriolis), from the exact model (3.1) on the recorded states, every 10th sample; phi'' is
+    the numerical derivative of the recorded tilt rate.
+
+    Args:
+        sub: the single-free-link subsystem that was simulated.
+        res: its simulation result (``names``, ``t`` [s], ``q`` [rad], ``dq`` [rad/s]).
+
+    Returns:
+        {"t": times [s]; "gravity", "inertial", "centrifugal": the parts [rad/s^2], each of
+        shape (m,) with m = ceil(n_samples / 10); "max_abs", "max_abs_after_0.5s", "rms",
+        "rms_after_0.5s": {part: value [rad/s^2]}, over the run and after its first 0.5 s}.
+    """
     names = [res.names.index(n) for n in (*sub.tilt_joints, *sub.free_joints)]
     q, dq, t = res.q[:, names], res.dq[:, names], res.t
     ddphi = np.gradient(dq[:, 0], t)
@@ -104,6 +118,20 @@ def contributions(sub: ps.Subsystem, res) -> dict:
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Run the feedback studies of Ch. 5 and 6.1.2, write the four figures, print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (one plant seed,
+            shorter runs), ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"thesis": :data:`THESIS`; "fig5-4", "fig5-5", "6.1.2": {run label: its summary,
+        max_tilt_deg, final_deg, final_error_deg, overshoot_deg [deg], settle_1deg_s,
+        settle_0.5deg_s [s], ...}; "fig6-4": {run label: the maxima and rms [rad/s^2] of
+        :func:`contributions`}; "open_vs_closed": {seed: final errors and max tilts [deg] of
+        the open-loop sigmoid and the feedback}; "open_loop_plans": phi_a_deg, phi_b_deg
+        [deg] and success of the two open-loop plans}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

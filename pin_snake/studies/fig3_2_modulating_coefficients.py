@@ -27,6 +27,18 @@ from pin_snake.reports import modulating_report, sigmoid_bounds
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Compute the modulating coefficients of (3.6) on fixed3, write fig3-2.png, print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (37 instead of 181
+            values of theta2), ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"joint3_0deg", "joint3_30deg": {max_gravity_per_m [1/m], max_inertial, max_centrifugal
+        (dimensionless), the two ratios, ordering_holds, g2_sign_change_deg [deg], and
+        accel_gravity_max, accel_inertial_max, accel_centrifugal_max [rad/s^2]: the three
+        contributions at the sigmoid's pseudo-input bounds}; "png": the figure's path}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

@@ -1,6 +1,7 @@
-"""Intermittent feedback for concurrent deployment (5.2): Fig. 5-8 and 5-9 on the model and on
-the simulated hexapod4, and (beyond the thesis, 7.2) several updates down to a shrinking
-receding horizon.
+"""Intermittent feedback for concurrent deployment (5.2): Fig. 5-8 and 5-9, model and hexapod4.
+
+Fig. 5-8 and 5-9 on the model and on the simulated hexapod4, and (beyond the thesis, 7.2)
+several updates down to a shrinking receding horizon.
 
 * On the model (3.22), as the thesis: plan (theta2, theta3) 0 -> 100, 0 -> 120 deg (Fig. 5-8)
   and 90 -> 10, 60 -> 120 deg (Fig. 5-9) in 8 s; at tc = 4.77 s put the state off by
@@ -59,6 +60,24 @@ def _at(res, t, qf):
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Run Fig. 5-8 and 5-9 on the model and on the simulated hexapod4, print the JSON.
+
+    Writes fig5-8.png and fig5-9.png.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (the model part
+            and the single updates only), ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"fig5-8", "fig5-9": {"model": the precomputed and updated tilt parameters [deg], the
+        update's success and solve time [ms], landing_error_deg [deg], landing_rate_deg_s
+        [deg/s], the max tilts [deg] and the join mismatch of the patched tilt;
+        "simulated_hexapod4": {"open_loop", "single_update_6s", "single_update_bound", and
+        without --quick "updates_every_1s", "receding_every_0.5s": error_deg [deg],
+        rate_deg_s [deg/s], max_tilt_deg [deg] and for the updates end_time_s [s], replans,
+        the first update's reason, delta_tf [s], discrepancies and parameters, mean_solve_ms
+        [ms]}}}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

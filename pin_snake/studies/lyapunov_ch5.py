@@ -1,5 +1,7 @@
-"""The convergence proof of the tilt law (5.1.2, Appendices C and E), checked numerically, and
-the estimates of its domain of attraction (Fig. 5-1, 5-2, 5-3).
+"""The tilt law's convergence proof, checked numerically, and its domain of attraction.
+
+The proof is 5.1.2 with Appendices C and E; the estimates of its domain of attraction are
+Fig. 5-1, 5-2, 5-3.
 
 * (5.5) by quadrature against (5.7) (both branches); (5.8) against grad V . f.
 * Appendix C: the largest V-dot on a grid covering Omega for k1 below, at and above 2.
@@ -36,6 +38,23 @@ GAINS_612 = [(12, 1.2, 0.2), (12, 1.0, 0.4), (12, 0.8, 0.4)]  # k, k1, k2bar [s]
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Check the proof of 5.1.2 on (5.3), write fig5-1.png to fig5-3.png, print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (81 x 81 grids
+            and tau = 100 instead of 241 x 241 and 200), ``--out`` (output folder,
+            ``out/analysis``).
+
+    Returns:
+        {"V_closed_form_vs_quadrature_max": largest |(5.7) - (5.5)|; "appendix_c": the largest
+        V-dot over the gain sets, (5.8) against grad V . f, min S and the sign claims;
+        "equilibria": the Hessian at (theta_f, 0) printed and numeric, its eigenvalues, and
+        the third derivative at the origin; "fig5-1": {gains: level and area of the direct and
+        Appendix E estimates}; "fig5-2": levels, areas, the simulated basin's area and
+        coverage; "fig5-3": V near the origin; "6.1.2_start_inside": {gains: V at the start,
+        the levels, whether the start is inside and whether it converges}}.  Angles of the
+        non-dimensional closed loop (5.3) are in rad, its rates non-dimensional.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )

@@ -52,6 +52,22 @@ def _deg(d: dict, keys) -> dict:
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Run the planners of Ch. 4 on the thesis's setups, write planners-ch4.png, print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (skip the slow
+            J0' = int tau^2 solve), ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"thesis": :data:`THESIS`; "fig4-1": {cost: success, max_tilt_deg, overshoot_deg
+        [deg], peak_torque_Nm, mean_abs_torque_Nm [N m], solve_ms [ms]}; "fig4-4", "fig4-5",
+        "fig4-3 eta 0.33/0.67", "fig4-3 eta 0.20/0.50", "6.1.1", "fig4-3 optimal from the
+        fold", "6.1.1 optimal from the fold": the plans' success, tilt parameters and max
+        tilts [deg], landings and sign changes; "6.2.1", "6.2.1 actual system": the
+        arbitrary-axis deployment's reached angles and errors [deg]; "fig4-8", "fig4-9": the
+        concurrent plans' parameters [deg] on the double pendulum and the exact model;
+        "png": the figure's path}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
