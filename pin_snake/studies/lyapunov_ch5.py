@@ -41,9 +41,9 @@ def main(argv: list[str] | None = None) -> dict:
     """Check the proof of 5.1.2 on (5.3), write fig5-1.png to fig5-3.png, print the JSON.
 
     Args:
-        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (81 x 81 grids
-            and tau = 100 instead of 241 x 241 and 200), ``--out`` (output folder,
-            ``out/analysis``).
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (grids of 81
+            instead of 241 points a side, the basin simulated to tau = 100 instead of 200),
+            ``--out`` (output folder, ``out/analysis``).
 
     Returns:
         {"V_closed_form_vs_quadrature_max": largest |(5.7) - (5.5)|; "appendix_c": the largest
