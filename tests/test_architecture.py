@@ -18,6 +18,7 @@ LAYERS = {
     "reports": 3,
     "dynamics": 4,  # the old address of reports, re-exported
     "kinematics": 3,
+    "mjcf": 3,  # MJCF export: needs only the model
     "appendix_a": 3,
     "calibration": 3,
     "analysis": 3,
