@@ -24,7 +24,7 @@ import sys
 
 from .. import __version__
 from ..errors import PinSnakeError
-from . import demo, generate, inspect, models, plan, play, reproduce, show, simulate
+from . import demo, export, generate, inspect, models, plan, play, reproduce, show, simulate
 
 __all__ = ["main", "build_parser"]
 
@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pin-snake {__version__}")
     sp = parser.add_subparsers(dest="command", required=True)
-    for mod in (models, inspect, simulate, plan, demo, reproduce, play, generate, show):
+    for mod in (models, inspect, simulate, plan, demo, reproduce, play, generate, show, export):
         mod.add_parser(sp)
     return parser
 

@@ -1,0 +1,68 @@
+"""``pin-snake export``: an arm (or a braked subsystem of it) as MuJoCo MJCF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import DataError
+from ..mjcf import to_mjcf
+from ..model import EMBEDDED_MODELS, load
+from .common import _check_writable, _emit, _parse_locks
+
+
+def add_parser(sp) -> None:
+    """Add the ``export`` subcommand to the subparsers ``sp``."""
+    p = sp.add_parser("export", help="write an arm as a MuJoCo model (MJCF)")
+    p.add_argument("model", help=f"embedded model ({', '.join(EMBEDDED_MODELS)}) or URDF path")
+    p.add_argument("--mjcf", required=True, type=Path, metavar="OUT.xml", help="MJCF file")
+    p.add_argument("--force", action="store_true", help="replace OUT.xml if it exists")
+    p.add_argument(
+        "--free",
+        nargs="+",
+        metavar="J",
+        help="export the subsystem with these joints released (the rest welded; default: "
+        "the whole arm, every joint moving)",
+    )
+    p.add_argument("--lock", nargs="+", metavar="J=DEG", help="lock angles of welded joints")
+    p.add_argument("--timestep", type=float, default=1e-3, metavar="S", help="MuJoCo timestep")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_export)
+
+
+def cmd_export(args) -> int:
+    """Check the output path, build the MJCF, write it, report what was written."""
+    out: Path = args.mjcf
+    if out.exists() and not out.is_dir() and not args.force:
+        raise DataError(f"--mjcf {out} exists; --force replaces it")
+    folder = out.parent if str(out.parent) else Path(".")
+    if not out.is_dir() and not folder.exists():
+        raise DataError(f"--mjcf {out}: the folder {folder} does not exist")
+    _check_writable(out, "--mjcf")
+    arm = load(args.model)
+    if args.free is None and args.lock:
+        raise DataError("--lock needs --free: the whole arm has no welded joints")
+    model = (
+        arm.subsystem(free=list(args.free), locked=_parse_locks(args.lock))
+        if args.free is not None
+        else arm
+    )
+    text = to_mjcf(model, timestep=args.timestep)
+    try:
+        out.write_text(text)
+    except OSError as exc:
+        raise DataError(f"--mjcf {out}: cannot write ({exc.strerror or exc})") from exc
+    joints = list(model.model.names[1:])
+    rep = {
+        "model": arm.name,
+        "mjcf": str(out),
+        "bytes": len(text.encode()),
+        "joints": joints,
+        "welded": sorted(getattr(model, "locked", {})),
+    }
+    welded = f"; welded {', '.join(rep['welded'])}" if rep["welded"] else ""
+    _emit(
+        rep,
+        args.json,
+        f"{arm.name}: wrote {out} ({rep['bytes']} bytes; joints {', '.join(joints)}{welded})\n",
+    )
+    return 0
