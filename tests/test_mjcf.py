@@ -140,6 +140,33 @@ def test_the_massless_gimbal_is_merged_not_weighted(mujoco):
         mujoco.MjModel.from_xml_string(naive)
 
 
+def test_a_chain_of_massless_bodies_with_offsets_is_merged_exactly(mujoco):
+    """The merge in general: two massless bodies in a row, each with a rotated and shifted
+    child (the gimbal's placement is the identity), and an unaligned axis."""
+    rng = np.random.default_rng(3)
+
+    def placement():
+        return pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(0.0, 0.2, 3))
+
+    pm = pin.Model()
+    pm.name = "toy"
+    a = pm.addJoint(0, pin.JointModelRX(), placement(), "a")
+    b = pm.addJoint(a, pin.JointModelRevoluteUnaligned(*(rng.normal(size=3))), placement(), "b")
+    c = pm.addJoint(b, pin.JointModelRY(), placement(), "c")
+    d = pm.addJoint(c, pin.JointModelRZ(), placement(), "d")
+    for j in (c, d):
+        box = pin.Inertia.FromBox(rng.uniform(0.5, 2.0), 0.3, 0.1, 0.05)
+        pm.appendBodyToJoint(j, box.se3Action(placement()), pin.SE3.Identity())
+    pm.lowerPositionLimit[:] = -math.pi
+    pm.upperPositionLimit[:] = math.pi
+    text = to_mjcf(pm)
+    assert "massless bodies merged" in text
+    m = mujoco.MjModel.from_xml_string(text)
+    assert m.nbody == 3 and m.njnt == 4  # world, the body of a, b, c, and the body of d
+    err_m, err_b = _worst_errors(mujoco, pm, m)
+    assert err_m < 1e-10 and err_b < 1e-10, (err_m, err_b)
+
+
 def test_bad_arguments_are_refused():
     with pytest.raises(ModelError, match="unknown model 'nosuch'"):
         to_mjcf("nosuch")
@@ -149,6 +176,12 @@ def test_bad_arguments_are_refused():
         to_mjcf("fixed3", timestep=0)
     with pytest.raises(RangeError, match="integrator = 'rk45'"):
         to_mjcf("fixed3", integrator="rk45")
+    leaf = pin.Model()
+    leaf.addJoint(0, pin.JointModelRX(), pin.SE3.Identity(), "alone")
+    with pytest.raises(ModelError, match="massless body without exactly one child"):
+        to_mjcf(leaf)
+    with pytest.raises(RangeError, match="theta0 = "):
+        simulate_mujoco(_fixed3_sub(), ps.plan_sigmoid(_fixed3_sub(), 0.3, 0.5, 2.0), 0.1, [1, 2])
 
 
 def _swing(sub, gamma=None, t_final=5.0):
