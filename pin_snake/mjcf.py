@@ -420,31 +420,22 @@ def simulate_mujoco(
         ModelError: ``mujoco`` is not installed.
         RangeError: a number out of range.
     """
+    _check_run(sub, t_final, dt, lam, substeps)
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - the extras install it
-        raise ModelError(
-            "simulate_mujoco needs the mujoco package: pip install 'pin-snake[bench]'"
-        ) from exc
-    if not (t_final > 0 and dt > 0 and lam > 0 and int(substeps) == substeps >= 1):
-        raise RangeError(
-            f"t_final = {t_final!r} s, dt = {dt!r} s, lam = {lam!r} 1/s must be > 0 and "
-            f"substeps = {substeps!r} a positive integer"
-        )
+        raise ModelError("simulate_mujoco needs mujoco: pip install 'pin-snake[bench]'") from exc
     m = mujoco.MjModel.from_xml_string(to_mjcf(sub, timestep=dt / substeps, geometry=False))
     d = mujoco.MjData(m)
     nt, nv = len(sub.tilt_joints), m.nv
-    try:
-        d.qpos[nt:] = np.broadcast_to(np.asarray(0.0 if theta0 is None else theta0, float), nv - nt)
-    except (TypeError, ValueError) as exc:
-        raise RangeError(
-            f"theta0 = {theta0!r}: a number or {nv - nt} angles [rad], one per free joint "
-            f"({', '.join(sub.free_joints)})"
-        ) from exc
+    d.qpos[nt:] = _initial(sub, theta0)
     dur = float(getattr(trajectory, "duration", math.inf))
     n = int(round(t_final / dt))
     q, dq, tau = np.empty((n + 1, nv)), np.empty((n + 1, nv)), np.empty((n + 1, nt))
     mm = np.zeros((nv, nv))
+    limited = m.actuator_ctrllimited.astype(bool)
+    lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
+    hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
     wall = time.perf_counter()
     for k in range(n + 1):
         q[k], dq[k] = d.qpos, d.qvel
@@ -458,18 +449,60 @@ def simulate_mujoco(
         a = (nxt - dphi) / dt - 2 * lam * (d.qvel[:nt] - dphi) - lam * lam * (d.qpos[:nt] - phi)
         mujoco.mj_forward(m, d)
         _full_mass_matrix(mujoco, m, d, mm)
-        b = d.qfrc_bias
-        if nv > nt:  # the free joints' accelerations that the tilt's acceleration a implies
-            aff = -np.linalg.solve(mm[nt:, nt:], mm[nt:, :nt] @ a + b[nt:])
-            tau[k] = mm[:nt, :nt] @ a + mm[:nt, nt:] @ aff + b[:nt]
-        else:
-            tau[k] = mm @ a + b
+        tau[k] = np.clip(_computed_torque(mm, d.qfrc_bias, a), lo, hi)  # the URDF effort
         d.ctrl[:] = tau[k]
         for _ in range(int(substeps)):
             mujoco.mj_step(m, d)
     wall = time.perf_counter() - wall
     names = tuple(m.joint(i).name for i in range(m.njnt))
     return MujocoRun(np.arange(n + 1) * dt, q, dq, tau, names, wall)
+
+
+def _initial(sub: Subsystem, theta0) -> np.ndarray:
+    """The free joints' initial angles [rad], shape (n_free,), from a number or a sequence."""
+    n = len(sub.free_joints)
+    try:
+        return np.broadcast_to(np.asarray(0.0 if theta0 is None else theta0, float), n)
+    except (TypeError, ValueError) as exc:
+        raise RangeError(
+            f"theta0 = {theta0!r}: a number or {n} angles [rad], one per free joint "
+            f"({', '.join(sub.free_joints)})"
+        ) from exc
+
+
+def _check_run(sub, t_final: float, dt: float, lam: float, substeps: int) -> None:
+    """Refuse (RangeError) a non-Subsystem, times or gain not > 0, or a bad substeps count."""
+    if not isinstance(sub, Subsystem):
+        raise RangeError(
+            f"simulate_mujoco() takes a Subsystem (arm.subsystem(free=..., locked=...)), got "
+            f"{type(sub).__name__}"
+        )
+    if not all(math.isfinite(x) and x > 0 for x in (t_final, dt, lam)) or not (
+        int(substeps) == substeps >= 1
+    ):
+        raise RangeError(
+            f"t_final = {t_final!r} s, dt = {dt!r} s, lam = {lam!r} 1/s must be > 0 and "
+            f"finite, substeps = {substeps!r} a positive integer"
+        )
+
+
+def _computed_torque(mm: np.ndarray, bias: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Tilt torque (3.7) that gives the tilt joints the acceleration ``a`` (free joints unforced).
+
+    Args:
+        mm: mass matrix, shape (nv, nv), tilt joints first.
+        bias: bias forces (Coriolis, centrifugal, gravity), shape (nv,).
+        a: tilt accelerations [rad/s^2], shape (n_tilt,).
+
+    Returns:
+        Tilt torques [N m], shape (n_tilt,).
+    """
+    nt = len(a)
+    if mm.shape[0] == nt:
+        return mm @ a + bias
+    # the free joints' accelerations that the tilt's acceleration implies
+    aff = -np.linalg.solve(mm[nt:, nt:], mm[nt:, :nt] @ a + bias[nt:])
+    return mm[:nt, :nt] @ a + mm[:nt, nt:] @ aff + bias[:nt]
 
 
 def _full_mass_matrix(mujoco, m, d, out: np.ndarray) -> None:
