@@ -251,12 +251,20 @@ def test_export_subsystem_json_and_force(tmp_path, capsys, mujoco):
     assert mujoco.MjModel.from_xml_path(str(out)).nq == 2
 
 
+def test_export_makes_a_missing_folder_as_every_output_option_does(tmp_path, capsys):
+    out = tmp_path / "new" / "x.xml"
+    assert main(["export", "fixed3", "--mjcf", str(out)]) == 0
+    assert out.read_text() == to_mjcf("fixed3")
+    # a refused export makes no folder
+    assert main(["export", "nosuch", "--mjcf", str(tmp_path / "no" / "x.xml")]) == 2
+    assert not (tmp_path / "no").exists()
+
+
 @pytest.mark.parametrize(
     "argv,expected",
     [
         ("export nosuch --mjcf {d}/x.xml", "unknown model 'nosuch'"),
         ("export fixed3 --mjcf {d}/exists.xml", "exists; --force replaces it"),
-        ("export fixed3 --mjcf {d}/missing/x.xml", "the folder {d}/missing does not exist"),
         ("export fixed3 --mjcf {d}/afile.txt/x.xml", "afile.txt is a file, not a folder"),
         ("export fixed3 --mjcf {d} --force", "is a folder; give a file name"),
         ("export fixed3 --mjcf {d}/x.xml --lock joint3=30", "--lock needs --free"),

@@ -2,6 +2,7 @@
 
     pin-snake demo [--quick] [--out DIR] [--json]         (the main job)
     pin-snake reproduce [--quick] [--out DIR] [--json]    (studies/ -> report.md, .json)
+    pin-snake export ARM --mjcf OUT.xml [--free J ...] [--lock J=DEG ...]   (MuJoCo model)
     pin-snake models [--json]
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]

@@ -32,12 +32,13 @@ def add_parser(sp) -> None:
 def cmd_export(args) -> int:
     """Check the output path, build the MJCF, write it, report what was written."""
     out: Path = args.mjcf
-    if out.exists() and not out.is_dir() and not args.force:
+    if out.is_dir():
+        raise DataError(f"--mjcf {out} is a folder; give a file name")
+    if out.exists() and not args.force:
         raise DataError(f"--mjcf {out} exists; --force replaces it")
-    folder = out.parent if str(out.parent) else Path(".")
-    if not out.is_dir() and not folder.exists():
-        raise DataError(f"--mjcf {out}: the folder {folder} does not exist")
-    _check_writable(out, "--mjcf")
+    blocker = next((p for p in out.parents if p.exists() and not p.is_dir()), None)
+    if blocker is not None:
+        raise DataError(f"--mjcf {out}: cannot write there ({blocker} is a file, not a folder)")
     arm = load(args.model)
     if args.free is None and args.lock:
         raise DataError("--lock needs --free: the whole arm has no welded joints")
@@ -47,6 +48,8 @@ def cmd_export(args) -> int:
         else arm
     )
     text = to_mjcf(model, timestep=args.timestep)
+    # the folder is made (as every output option makes it) only once the MJCF is built
+    _check_writable(out, "--mjcf")
     try:
         out.write_text(text)
     except OSError as exc:
