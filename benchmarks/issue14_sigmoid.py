@@ -1,0 +1,255 @@
+"""Row 1 of issue 14: the sigmoid plan on the pendulum against a compiled floor measured here.
+
+The floor is written here (numba, ``cache=True``), not taken from the package: one shoot of
+the modulated pendulum (3.9), theta'' = A sin(theta + alpha) sin(phi(t)), from rest, with the
+sigmoid tilt phi = phi_a a(t) + phi_b b(t) of (4.8)/(4.9), by fixed-step RK4 on the planner's
+own grid (``plan_sigmoid`` on a pendulum: 20 steps asked, each of the three segments
+``max(4, round(20 * length / tf))`` steps, the knots on the grid: 21 steps for eta =
+0.33/0.67), with the forward sensitivities d(theta, theta')/d(phi_a, phi_b) integrated beside it
+(a 6-state RK4).  A whole compiled plan is the same shoot inside Newton's method from the
+linear model's guess (the guess of ``plan_sigmoid``), to the planner's tolerance (1e-9 on both
+residuals).
+
+Timed: ``ps.plan_sigmoid`` on the same pendulum and move (its ``solve_time``, which excludes the
+certificate) against the floor (target of issue 14: within 5x) and against the compiled plan;
+and the plan's certificate (``replay_time``: the independent DOP853 replay) against 10 plans
+(target: at most 10 plans' cost).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from issue14_common import TF, THETA0, THETAF, Row, fig41_subsystem, timed
+from numba import njit
+
+import pin_snake as ps
+
+ETA = (0.33, 0.67)
+STEPS = 20  # PendulumPlant.default_steps
+TOL = 1e-9
+
+
+@njit(cache=True)
+def _smooth(s):
+    if s <= 0.0:
+        return 0.0
+    if s >= 1.0:
+        return 1.0
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+@njit(cache=True)
+def _basis(t, tf, e1, e2):
+    """(a, b) of the sigmoid (4.9) at t: phi = phi_a a + phi_b b."""
+    t1, t2 = e1 * tf, e2 * tf
+    if t <= 0.0 or t >= tf:
+        return 0.0, 0.0
+    if t <= t1:
+        return _smooth(t / t1), 0.0
+    if t <= t2:
+        p = _smooth((t2 - t) / (t2 - t1))
+        return p, 1.0 - p
+    return 0.0, _smooth((tf - t) / (tf - t2))
+
+
+@njit(cache=True)
+def grid_table(tf, e1, e2, n):
+    """The planner's grid (every knot a grid point) and the basis at its points and midpoints."""
+    knots = np.array([0.0, e1 * tf, e2 * tf, tf])
+    counts = np.empty(3, np.int64)
+    for s in range(3):
+        counts[s] = max(4, int(round(n * (knots[s + 1] - knots[s]) / tf)))
+    grid = np.empty(counts.sum() + 1)
+    grid[0] = 0.0
+    k = 1
+    for s in range(3):
+        for j in range(1, counts[s] + 1):
+            grid[k] = knots[s] + (knots[s + 1] - knots[s]) * j / counts[s]
+            k += 1
+    ta = np.empty(2 * grid.size - 1)
+    tb = np.empty(2 * grid.size - 1)
+    for i in range(2 * grid.size - 1):
+        t = grid[i // 2] if i % 2 == 0 else 0.5 * (grid[i // 2] + grid[i // 2 + 1])
+        ta[i], tb[i] = _basis(t, tf, e1, e2)
+    return grid, ta, tb
+
+
+@njit(cache=True)
+def _stage(y, off, asp, acp, a, b):
+    """(3.9) and its variational equations at one RK4 stage: d/dt y, y = (theta, theta',
+    d theta / d phi_a, its rate, d theta / d phi_b, its rate); asp, acp = A sin(phi),
+    A cos(phi); a, b the basis values there."""
+    st, ct = math.sin(y[0] + off), math.cos(y[0] + off)
+    jt = ct * asp  # d theta'' / d theta
+    jp = st * acp  # d theta'' / d phi
+    return (y[1], st * asp, y[3], jt * y[2] + jp * a, y[5], jt * y[4] + jp * b)
+
+
+@njit(cache=True)
+def _ahead(y, k, h):
+    """y + h k for 6-tuples."""
+    return (
+        y[0] + h * k[0],
+        y[1] + h * k[1],
+        y[2] + h * k[2],
+        y[3] + h * k[3],
+        y[4] + h * k[4],
+        y[5] + h * k[5],
+    )
+
+
+@njit(cache=True)
+def shoot_sens(big_a, off, th0, pa, pb, grid, ta, tb):
+    """One RK4 shoot from rest with sensitivities, on tuples of scalars.
+
+    Returns:
+        (theta(tf), theta'(tf), d theta / d phi_a, d theta / d phi_b, d theta' / d phi_a,
+        d theta' / d phi_b) at tf.
+    """
+    y = (th0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for i in range(1, grid.size):
+        h = grid[i] - grid[i - 1]
+        a0, am, a1 = ta[2 * i - 2], ta[2 * i - 1], ta[2 * i]
+        b0, bm, b1 = tb[2 * i - 2], tb[2 * i - 1], tb[2 * i]
+        p0, pm, p1 = pa * a0 + pb * b0, pa * am + pb * bm, pa * a1 + pb * b1
+        sm, cm = big_a * math.sin(pm), big_a * math.cos(pm)
+        k1 = _stage(y, off, big_a * math.sin(p0), big_a * math.cos(p0), a0, b0)
+        k2 = _stage(_ahead(y, k1, 0.5 * h), off, sm, cm, am, bm)
+        k3 = _stage(_ahead(y, k2, 0.5 * h), off, sm, cm, am, bm)
+        k4 = _stage(_ahead(y, k3, h), off, big_a * math.sin(p1), big_a * math.cos(p1), a1, b1)
+        k23 = _ahead(k2, k3, 1.0)
+        y = _ahead(_ahead(y, _ahead(k1, k4, 1.0), h / 6.0), k23, h / 3.0)
+    return y[0], y[1], y[2], y[4], y[3], y[5]
+
+
+@njit(cache=True)
+def repeat_shoot(k, big_a, off, th0, pa, pb, grid, ta, tb):
+    """``k`` shoots inside compiled code (no Python call per shoot); the sum of the ends."""
+    acc = 0.0
+    for i in range(k):
+        r = shoot_sens(big_a, off, th0, pa + 1e-15 * i, pb, grid, ta, tb)
+        acc += r[0] + r[1]
+    return acc
+
+
+@njit(cache=True)
+def _linear_guess(big_a, off, th0, thf, tf, e1, e2):
+    """(phi_a, phi_b) of theta'' = A sin(theta + alpha) phi along the quintic (4.8)."""
+    n = 81
+    m = np.zeros((2, 2))
+    for i in range(n):
+        t = tf * i / (n - 1)
+        mu = t / tf
+        th = th0 + (10 * mu**3 - 15 * mu**4 + 6 * mu**5) * (thf - th0)
+        w = big_a * math.sin(th + off) * (0.5 if i == 0 or i == n - 1 else 1.0) * tf / (n - 1)
+        a, b = _basis(t, tf, e1, e2)
+        m[0, 0] += w * a
+        m[0, 1] += w * b
+        m[1, 0] += (tf - t) * w * a
+        m[1, 1] += (tf - t) * w * b
+    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    r = thf - th0
+    return -m[0, 1] * r / det, m[0, 0] * r / det
+
+
+@njit(cache=True)
+def newton_plan(big_a, off, th0, thf, tf, e1, e2, n, tol):
+    """A compiled plan: grid, guess, Newton with sensitivities; (phi_a, phi_b, shoots, ok)."""
+    grid, ta, tb = grid_table(tf, e1, e2, n)
+    pa, pb = _linear_guess(big_a, off, th0, thf, tf, e1, e2)
+    for it in range(1, 30):
+        th, dth, ja, jb, jc, jd = shoot_sens(big_a, off, th0, pa, pb, grid, ta, tb)
+        r0, r1 = th - thf, dth
+        if abs(r0) < tol and abs(r1) < tol:
+            return pa, pb, it, True
+        det = ja * jd - jb * jc  # Jacobian [[ja, jb], [jc, jd]]
+        pa -= (jd * r0 - jb * r1) / det
+        pb -= (ja * r1 - jc * r0) / det
+    return pa, pb, 30, False
+
+
+def _compile(big_a, off):
+    """First calls (compile, or load numba's cache): wall time [s]."""
+    t0 = time.perf_counter()
+    grid, ta, tb = grid_table(TF, *ETA, STEPS)
+    shoot_sens(big_a, off, THETA0, 0.01, -0.01, grid, ta, tb)
+    repeat_shoot(1, big_a, off, THETA0, 0.01, -0.01, grid, ta, tb)
+    newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
+    return time.perf_counter() - t0
+
+
+def measure(quick: bool) -> tuple[list[Row], dict]:
+    """Row 1's measurements: (rows, details for the JSON)."""
+    pend = fig41_subsystem().pendulum()
+    big_a, off = float(pend.A), float(pend.alpha - pend.axis_sign * pend.gamma)
+    compile_s = _compile(big_a, off)
+    rep = 5 if quick else 25
+    grid, ta, tb = grid_table(TF, *ETA, STEPS)
+    pa, pb, shoots, ok = newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
+    k = 2000 if quick else 20000
+    t_ours = timed(lambda: ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA), 1)[0]  # warm
+    solves, replays, walls = [], [], []
+    floor, newton = [], []
+    for _ in range(rep):  # interleaved: a load spike hits both
+        t_ours, plan = timed(lambda: ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA), 1)
+        walls.append(t_ours.best)
+        solves.append(plan.solve_time)
+        replays.append(plan.replay_time)
+        t0 = time.perf_counter()
+        repeat_shoot(k, big_a, off, THETA0, pa, pb, grid, ta, tb)
+        floor.append((time.perf_counter() - t0) / k)
+        tn, _ = timed(
+            lambda: newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL), 1, k // 20
+        )
+        newton.append(tn.best)
+    dev = max(abs(pa - plan.params["phi_a"]), abs(pb - plan.params["phi_b"]))
+    med = np.median
+    work = f"sigmoid plan, pendulum (3.9), {grid.size - 1} RK4 steps"
+    rows = [
+        Row(
+            work,
+            "plan_sigmoid solve",
+            min(solves),
+            "numba: 1 shoot + sensitivities (floor)",
+            min(floor),
+            5.0,
+            f"medians {1e6 * med(solves):.0f} / {1e6 * med(floor):.2f} us",
+        ),
+        Row(
+            work,
+            "plan_sigmoid solve",
+            min(solves),
+            f"numba Newton plan ({shoots} shoots)",
+            min(newton),
+            None,
+            f"same root to {math.degrees(dev):.1e} deg; numba compile {compile_s:.2f} s",
+        ),
+        Row(
+            "certificate of that plan",
+            "replay (DOP853)",
+            min(replays),
+            "10 x plan_sigmoid solve",
+            10 * min(solves),
+            1.0,
+            f"plan wall incl. replay {1e3 * min(walls):.2f} ms",
+        ),
+    ]
+    details = {
+        "A": big_a,
+        "offset": off,
+        "grid_steps": int(grid.size - 1),
+        "newton_shoots": int(shoots),
+        "newton_ok": bool(ok),
+        "max_param_deviation_rad": dev,
+        "numba_first_call_s": compile_s,
+        "plan_sigmoid_solve_s": solves,
+        "plan_sigmoid_replay_s": replays,
+        "plan_sigmoid_wall_s": walls,
+        "floor_shoot_s": floor,
+        "numba_plan_s": newton,
+        "plan_success": bool(plan.success),
+    }
+    return rows, details
