@@ -1,0 +1,260 @@
+"""Row 2 of issue 14: optimal control of Fig. 4-1, ``ps.plan_optimal`` against crocoddyl FDDP.
+
+The move is Fig. 4-1's (``pin_snake.studies.planners_ch4``): fixed3, link 2 from 20 to 50 deg
+in 4 s, joint 3 at 30 deg, J0 = int phi''^2 (cost ``"ddphi"``), the default tolerance.
+
+crocoddyl runs in its own environment (``issue14_croc_worker.py`` as a subprocess, JSON on
+stdin and stdout): crocoddyl 3.2.1 beside pin 4.1.0 silently drops gravity, so each candidate
+Python is first checked, crocoddyl's forward dynamics against this process's
+``pinocchio.aba`` on pin_snake's own reduced model, and the first that agrees (to 1e-9
+rad/s^2) is used.  Candidates: ``--croc-python`` (repeatable), then
+``benchmarks/.venv-croc``, ``/tmp/croc``, and this Python.  To make one::
+
+    python -m venv benchmarks/.venv-croc
+    benchmarks/.venv-croc/bin/pip install crocoddyl pin==4.0.0
+
+**Equal landing accuracy.**  Both plans' tilts are replayed the same way, here: the free link's
+ODE (3.6) on the exact model (``ExactPlant.accel``, Pinocchio) under the planned tilt, by
+``solve_ivp`` (DOP853, rtol 1e-11), from rest at 20 deg; the landing error is theta2(4 s) -
+50 deg.  crocoddyl's tilt is rebuilt from its nodes: a quintic Hermite per interval through
+(phi, phi', phi'') at both ends, phi'' from its held torque there (``aba``).  crocoddyl is timed
+on several node counts N; the row takes the cheapest N whose landing error is no larger than
+pin_snake's.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from issue14_common import TF, THETA0, THETAF, Row, fig41_subsystem, skipped, timed
+from issue14_common import fmt_time as fmt
+from scipy.integrate import solve_ivp
+
+import pin_snake as ps
+from pin_snake.planning.plants import ExactPlant
+
+HERE = Path(__file__).resolve().parent
+WORK = "optimal control, Fig. 4-1 (J0)"
+PEER = "crocoddyl FDDP"
+
+
+def candidates(extra=()) -> list[str]:
+    """Pythons that may have crocoddyl, in the order they are tried."""
+    out = [*extra]
+    for p in (HERE / ".venv-croc" / "bin" / "python", Path("/tmp/croc/bin/python")):
+        if p.exists():
+            out.append(str(p))
+    out.append(sys.executable)
+    return list(dict.fromkeys(out))
+
+
+def spec(sub, node_counts, repeat) -> dict:
+    """The worker's input: the model to rebuild, the check's states and accelerations, the move."""
+    arm = sub.arm
+    rng = np.random.default_rng(14)
+    m, d = sub.model, sub.model.createData()
+    xs, us, ref = [], [], []
+    for k in range(20):
+        q = np.array([rng.uniform(-0.2, 0.2), rng.uniform(0.0, math.pi)])
+        v = rng.uniform(-1.0, 1.0, 2)
+        u = np.zeros(2) if k < 5 else np.array([rng.uniform(-5, 5), 0.0])  # u = 0: gravity
+        xs.append(np.r_[q, v].tolist())
+        us.append(u.tolist())
+        ref.append(pin.aba(m, d, q, v, u).tolist())
+    lock = [n for n in arm.joint_names if n not in arm.tilt_joints and n not in sub.free_joints]
+    return {
+        "urdf": arm.urdf,
+        "lock": lock,
+        "q_ref": arm.configuration(sub.locked).tolist(),
+        "x": xs,
+        "u": us,
+        "aba": ref,
+        "check_tol": 1e-9,
+        "theta0": THETA0,
+        "thetaf": THETAF,
+        "tf": TF,
+        "terminal_weight": 1e6,
+        "nodes": list(node_counts),
+        "repeat": repeat,
+    }
+
+
+def run_worker(python: str, payload: dict) -> dict:
+    """Run the worker with ``python``; its JSON, or {"error": ...}."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # its own packages only
+    try:
+        proc = subprocess.run(
+            [python, str(HERE / "issue14_croc_worker.py")],
+            input=json.dumps(payload),
+            capture_output=True,
+            text=True,
+            timeout=600,
+            env=env,
+        )
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return {"python": python, "error": f"{type(exc).__name__}: {exc}"}
+    if proc.returncode != 0:
+        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        return {"python": python, "error": tail}
+    return json.loads(proc.stdout)
+
+
+def landing(plant, pieces) -> tuple[float, float]:
+    """(theta2(tf) - theta_f [rad], theta2'(tf) [rad/s]) of the exact free link under a tilt.
+
+    Args:
+        plant: the exact planning plant (``accel(theta, dtheta, phi, dphi, ddphi)``).
+        pieces: (t_start, t_end, tilt) in order, ``tilt(t) -> (phi, phi', phi'')`` on its
+            piece (phi'' may jump between pieces).
+    """
+
+    def rhs(t, y, tilt):
+        return (y[1], plant.accel(y[0], y[1], *tilt(t)))
+
+    y = np.array([THETA0, 0.0])
+    for a, b, tilt in pieces:
+        sol = solve_ivp(rhs, (a, b), y, "DOP853", args=(tilt,), rtol=1e-11, atol=1e-13)
+        y = sol.y[:, -1]
+    return float(y[0] - THETAF), float(y[1])
+
+
+def cost_j0(pieces, per_piece: int) -> float:
+    """J0 = int phi''^2 dt (4.1) over the pieces, by Simpson's rule on each."""
+    total = 0.0
+    for a, b, tilt in pieces:
+        t = np.linspace(a, b, 2 * per_piece + 1)
+        f = np.array([tilt(x)[2] for x in t]) ** 2
+        simpson = f[0] + f[-1] + 4 * f[1:-1:2].sum() + 2 * f[2:-1:2].sum()
+        total += (b - a) / (6 * per_piece) * simpson
+    return float(total)
+
+
+def hermite_tilt(run: dict, tf: float):
+    """crocoddyl's tilt as :func:`landing`'s pieces: a quintic Hermite per interval through
+    (phi, phi', phi'') at both ends."""
+    phi, dphi = np.array(run["phi"]), np.array(run["dphi"])
+    left, right = np.array(run["ddphi_left"]), np.array(run["ddphi_right"])
+    n = left.size
+    h = tf / n
+    # phi(t_k + s h) = sum_j c_kj s^j: c0..c2 from the left end, c3..c5 from the right
+    c = np.zeros((n, 6))
+    c[:, 0], c[:, 1], c[:, 2] = phi[:-1], dphi[:-1] * h, 0.5 * left * h * h
+    ends = np.stack(
+        [
+            phi[1:] - c[:, 0] - c[:, 1] - c[:, 2],
+            dphi[1:] * h - c[:, 1] - 2 * c[:, 2],
+            right * h * h - 2 * c[:, 2],
+        ]
+    )
+    c[:, 3:] = np.linalg.solve(np.array([[1, 1, 1], [3, 4, 5], [6, 12, 20]], float), ends).T
+
+    def piece(k):
+        c0, c1, c2, c3, c4, c5 = c[k].tolist()
+        t0 = k * h
+
+        def tilt(t):
+            s = (t - t0) / h
+            p = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+            dp = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
+            ddp = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
+            return p, dp / h, ddp / (h * h)
+
+        return (t0, (k + 1) * h, tilt)
+
+    return [piece(k) for k in range(n)]
+
+
+def _plan_tilt(plan):
+    def tilt(t):
+        p, dp, ddp = plan.trajectory.evaluate(t)
+        return float(p[0]), float(dp[0]), float(ddp[0])
+
+    return tilt
+
+
+def _ours(sub, repeat):
+    """plan_optimal on Fig. 4-1's move, ``repeat`` times: (solve times, walls, last plan)."""
+    solves, walls, plan = [], [], None
+    for _ in range(repeat):
+        t, plan = timed(lambda: ps.plan_optimal(sub, THETA0, THETAF, TF, cost="ddphi"), 1)
+        solves.append(plan.solve_time)
+        walls.append(t.best)
+    return solves, walls, plan
+
+
+def _find_croc(payload, pythons) -> tuple[dict | None, list[dict]]:
+    """The first worker run whose check passes, and every attempt (python, versions, check)."""
+    tried = []
+    for py in pythons:
+        out = run_worker(py, payload)
+        keys = ("python", "pinocchio", "crocoddyl", "check", "error")
+        tried.append({k: out.get(k) for k in keys})
+        if out.get("check", {}).get("ok"):
+            return out, tried
+    return None, tried
+
+
+def _tried_text(tried) -> str:
+    parts = []
+    for t in tried:
+        if t.get("error"):
+            parts.append(f"{t['python']}: {t['error']}")
+        else:
+            c = t["check"]
+            verdict = "matches" if c["ok"] else "REJECTED"
+            parts.append(
+                f"pin {t['pinocchio']} + crocoddyl {t['crocoddyl']}: {verdict} (crocoddyl vs "
+                f"pinocchio.aba {c['crocoddyl_vs_aba']:.1e} rad/s^2)"
+            )
+    return "; ".join(parts)
+
+
+def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
+    """Row 2's measurements: (rows, details for the JSON)."""
+    sub = fig41_subsystem()
+    plant = ExactPlant(sub)
+    rep = 2 if quick else 5
+    node_counts = (50, 100) if quick else (25, 50, 75, 100, 125, 150, 200)
+    solves, walls, plan = _ours(sub, rep)
+    payload = spec(sub, node_counts, 1 if quick else 2 * rep)
+    croc, tried = _find_croc(payload, candidates(pythons))
+    more = _ours(sub, rep)  # after crocoddyl as well: the load may change meanwhile
+    solves, walls = solves + more[0], walls + more[1]
+    ours_pieces = [(0.0, TF, _plan_tilt(plan))]
+    ours_err = landing(plant, ours_pieces)
+    details = {"ours_solve_s": solves, "ours_wall_s": walls, "tried": tried}
+    details["ours_j0"] = cost_j0(ours_pieces, 1000)
+    details["ours_landing_rad"] = ours_err
+    details["ours_success"] = bool(plan.success)
+    if croc is None:
+        why = "no crocoddyl environment passed the gravity check: " + _tried_text(tried)
+        return [skipped(WORK, "plan_optimal solve", PEER, why)], details
+    runs = croc["runs"]
+    for run in runs.values():
+        pieces = hermite_tilt(run, TF)
+        run["landing_rad"] = landing(plant, pieces)
+        run["j0"] = cost_j0(pieces, 4)
+        run.pop("phi"), run.pop("dphi"), run.pop("ddphi_left"), run.pop("ddphi_right")
+    ok = [n for n in runs if runs[n]["converged"]]
+    good = [n for n in ok if abs(runs[n]["landing_rad"][0]) <= abs(ours_err[0])]
+    pick = min(good, key=int) if good else min(ok, key=lambda n: abs(runs[n]["landing_rad"][0]))
+    run = runs[pick]
+    details.update(croc=runs, picked_nodes=int(pick), croc_env=tried[-1])
+    deg = math.degrees
+    note = (
+        f"N = {pick} RK4 nodes, {run['iterations']} its, solve() {fmt(min(run['solve_s']))}; "
+        f"landing ours {deg(ours_err[0]):.1e} deg, crocoddyl {deg(run['landing_rad'][0]):.1e} "
+        f"deg{'' if good else ' (never as accurate as ours)'}; J0 ours "
+        f"{details['ours_j0']:.5f}, crocoddyl {run['j0']:.5f}; medians "
+        f"{fmt(np.median(solves))} / {fmt(np.median(run['wall_s']))}; "
+        f"{_tried_text(tried)}"
+    )
+    row = Row(WORK, "plan_optimal solve", min(solves), PEER, min(run["wall_s"]), 1.0, note)
+    return [row], details
