@@ -1,0 +1,172 @@
+"""Row 3 of issue 14: the actual-system simulation against MuJoCo on the same arm.
+
+The run (the speed review's): fixed3, link 2 free, joint 3 locked at 30 deg, the certified
+sigmoid plan of 20 -> 50 deg in 4 s on the exact model, simulated for 10 s at a 1 kHz control
+rate from rest at 20 deg.  Timed, interleaved:
+
+* ``ps.simulate`` with ``Effects.ideal()`` and with the default ``Effects()`` (friction,
+  stiction, hose, plant error, encoders, filtered velocities; brakes checked every period);
+* **M1**: ``pin_snake.mjcf.simulate_mujoco``, MuJoCo (RK4, 1 ms) on ``to_mjcf(sub)`` with a
+  Python computed-torque callback per step, the simulator's digital servo (3.7)/(D.1);
+* **M2**: the control precomputed (M1's torques fed forward, plus MuJoCo servos on the tilt's
+  angle and rate, kp = lambda^2 M11 and kv = 2 lambda M11, to hold the unstable tilt), then a
+  Python loop of ``d.ctrl[:] = u[k]; mj_step`` recording qpos;
+* **M3**: the same controls through ``mujoco.rollout`` (the loop in C).
+
+The times compared are the loops' (``result.meta["wall_time_s"]``, ``MujocoRun.wall_time_s``,
+the M2 loop, the rollout call), without building models; the whole calls' times are in the
+JSON.  Ratios are wall times ours / MuJoCo's (the real-time factors' inverse ratio).  The issue's
+target: with every effect on, at least M1's real-time factor (ratio <= 1).  M1 runs the same
+algorithm as the ideal simulator, so their theta2(t) must agree (printed).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+from issue14_common import TF, THETA0, THETAF, Row, fig41_subsystem
+
+import pin_snake as ps
+from pin_snake.mjcf import simulate_mujoco, to_mjcf
+
+LAM = 100.0
+DT = 1e-3
+
+
+def _mass(m, d) -> np.ndarray:
+    """MuJoCo's dense mass matrix (mj_fullM's signature changed between 3.x and 4.x)."""
+    out = np.zeros((m.nv, m.nv))
+    try:
+        mujoco.mj_fullM(m, d, out)
+    except TypeError:
+        mujoco.mj_fullM(m, out, d.qM)
+    return out
+
+
+def m2_model(sub, plan, tau):
+    """The reduced MJCF with a position servo on the tilt beside its motor, and M2's controls
+    (M1's torque fed forward, the planned tilt and its rate as the servo's references) per
+    step: tau = tau_ff + kp (phi_r - phi) + kv (phi_r' - phi')."""
+    xml = to_mjcf(sub, timestep=DT, geometry=False)
+    probe = mujoco.MjModel.from_xml_string(xml)
+    d = _start(probe, sub)
+    mujoco.mj_forward(probe, d)
+    m11 = _mass(probe, d)[0, 0]
+    kp, kv = float(LAM**2 * m11), float(2 * LAM * m11)
+    servo = (
+        f'    <general name="tilt_kp" joint="tilt" gainprm="{kp!r}" biasprm="0 {-kp!r} 0" '
+        'biastype="affine"/>\n'
+        f'    <general name="tilt_kv" joint="tilt" gainprm="{kv!r}" biasprm="0 0 {-kv!r}" '
+        'biastype="affine"/>\n  </actuator>'
+    )
+    m = mujoco.MjModel.from_xml_string(xml.replace("  </actuator>", servo, 1))
+    n = tau.shape[0] - 1
+    tk = np.minimum(np.arange(n) * DT, TF)
+    ref = np.array([[float(plan.phi(t)[0]), float(plan.dphi(t)[0])] for t in tk])
+    return m, np.column_stack([tau[:n, 0], ref])
+
+
+def _start(m, sub):
+    d = mujoco.MjData(m)
+    d.qpos[len(sub.tilt_joints) :] = THETA0
+    return d
+
+
+def m2_loop(m, d, u) -> tuple[float, np.ndarray]:
+    """M2: a Python mj_step loop over precomputed controls; (wall [s], qpos per tick)."""
+    q = np.empty((u.shape[0] + 1, m.nq))
+    t0 = time.perf_counter()
+    q[0] = d.qpos
+    for k in range(u.shape[0]):
+        d.ctrl[:] = u[k]
+        mujoco.mj_step(m, d)
+        q[k + 1] = d.qpos
+    return time.perf_counter() - t0, q
+
+
+def m3_rollout(m, d, u) -> tuple[float, np.ndarray]:
+    """M3: ``mujoco.rollout`` of the same controls; (wall [s], full states per step)."""
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, x0, spec)
+    t0 = time.perf_counter()
+    state, _ = mujoco.rollout.rollout(m, d, x0[None], u[None])
+    return time.perf_counter() - t0, state[0]
+
+
+def _ours(sub, plan, t_final, effects, calls):
+    """ps.simulate: (its loop's wall time [s], theta2 per tick); the call's time into calls."""
+    t0 = time.perf_counter()
+    res = ps.simulate(sub, plan, t_final, theta0=THETA0, effects=effects)
+    calls.append(time.perf_counter() - t0)
+    return res.meta["wall_time_s"], res.q[:, res.names.index("joint2")]
+
+
+def _m1(sub, plan, t_final, calls):
+    """M1: (its loop's wall time [s], the MujocoRun); the call's time into calls."""
+    t0 = time.perf_counter()
+    run = simulate_mujoco(sub, plan, t_final, theta0=THETA0, dt=DT, lam=LAM)
+    calls.append(time.perf_counter() - t0)
+    return run.wall_time_s, run
+
+
+def measure(quick: bool) -> tuple[list[Row], dict]:
+    """Row 3's measurements: (rows, details for the JSON)."""
+    sub = fig41_subsystem()
+    plan = ps.plan_sigmoid(sub, THETA0, THETAF, TF)
+    t_final = 1.0 if quick else 10.0
+    rep = 1 if quick else 5
+    w = {k: [] for k in ("ideal", "default", "m1", "m2", "m3")}
+    calls = {k: [] for k in ("ideal", "default", "m1")}
+    _ours(sub, plan, 0.05, ps.Effects.ideal(), [])  # warm-up (imports, caches)
+    for _ in range(rep):  # interleaved: a load spike hits every engine
+        t, th_ideal = _ours(sub, plan, t_final, ps.Effects.ideal(), calls["ideal"])
+        w["ideal"].append(t)
+        t, th_default = _ours(sub, plan, t_final, ps.Effects(), calls["default"])
+        w["default"].append(t)
+        t, run = _m1(sub, plan, t_final, calls["m1"])
+        w["m1"].append(t)
+        m, u = m2_model(sub, plan, run.tau)
+        t, q2 = m2_loop(m, _start(m, sub), u)
+        w["m2"].append(t)
+        t, st = m3_rollout(m, _start(m, sub), u)
+        w["m3"].append(t)
+    j2 = run.names.index("joint2")
+    agree = {
+        "m1_vs_ideal_deg": math.degrees(float(np.max(np.abs(run.q[:, j2] - th_ideal)))),
+        "m2_vs_ideal_deg": math.degrees(float(np.max(np.abs(q2[:, j2] - th_ideal)))),
+        "m3_vs_m2_deg": math.degrees(float(np.max(np.abs(st[:, 1 + j2] - q2[1:, j2])))),
+        "default_vs_ideal_end_deg": math.degrees(float(th_default[-1] - th_ideal[-1])),
+    }
+    best = {k: min(v) for k, v in w.items()}
+
+    def rtf(k):
+        return t_final / best[k]
+
+    work = f"simulation, {t_final:g} s at 1 kHz, fixed3 link 2"
+    rows = []
+    for ours, key, peer, target in (
+        ("simulate, Effects()", "default", "m1", 1.0),
+        ("simulate, Effects.ideal()", "ideal", "m1", None),
+        ("simulate, Effects()", "default", "m2", None),
+        ("simulate, Effects()", "default", "m3", None),
+    ):
+        note = f"real-time factors {rtf(key):.3g}x / {rtf(peer):.3g}x"
+        if peer == "m1" and key == "ideal":
+            note += f"; theta2(t) agrees to {agree['m1_vs_ideal_deg']:.1e} deg"
+        rows.append(Row(work, ours, best[key], PEERS[peer], best[peer], target, note))
+    details = {"t_final_s": t_final, "loop_s": w, "call_s": calls, "agreement": agree}
+    details["plan_ok"] = plan.success
+    details["rtf"] = {k: rtf(k) for k in best}
+    return rows, details
+
+
+PEERS = {
+    "m1": "MuJoCo M1: Python computed torque per step",
+    "m2": "MuJoCo M2: precomputed ctrl, Python mj_step loop",
+    "m3": "MuJoCo M3: mujoco.rollout",
+}
