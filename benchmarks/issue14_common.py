@@ -54,11 +54,12 @@ class Row:
         work: what is timed (the issue's row and the case).
         ours: what of pin_snake is timed; ours_s: its time [s] (the minimum of the repeats).
         peer: the peer; peer_s: its time [s] (minimum).
-        ratio: ours_s / peer_s (None when the row was skipped).
-        target: the bound on the ratio, e.g. "<= 5" ("-" when the issue sets none).
-        met: whether the ratio meets the target (None: no target, or skipped).
+        target_max: the issue's bound on the ratio (None: it sets none).
         note: medians, accuracies, versions; or why the row was skipped.
-        skipped: the row could not be measured here.
+        skipped: the peer could not be measured here (no ratio).
+        ratio: ours_s / peer_s (None when skipped), set from the times.
+        target: the bound as text, e.g. "<= 5" ("-" when there is none).
+        met: whether the ratio meets the target (None: no target, or skipped).
     """
 
     work: str
@@ -86,9 +87,9 @@ class Row:
         return asdict(self)
 
 
-def skipped(work: str, ours: str, peer: str, why: str) -> Row:
-    """A row that could not be measured, with the reason."""
-    return Row(work, ours, None, peer, None, note=why, skipped=True)
+def skipped(work: str, ours: str, peer: str, why: str, ours_s: float | None = None) -> Row:
+    """A row whose peer could not be measured here, with the reason (and our time, if any)."""
+    return Row(work, ours, ours_s, peer, None, note=why, skipped=True)
 
 
 def fmt_time(s: float | None) -> str:
@@ -113,6 +114,6 @@ def markdown(rows: list[Row]) -> str:
         met = "-" if r.met is None else ("yes" if r.met else "**no**")
         lines.append(
             f"| {r.work} | {r.ours} | {fmt_time(r.ours_s)} | {r.peer} | {fmt_time(r.peer_s)} "
-            f"| {ratio} | {r.target} | {met} | {r.note} |"
+            f"| {ratio} | {r.target} | {met} | {r.note.replace('|', '/')} |"
         )
     return "\n".join(lines)

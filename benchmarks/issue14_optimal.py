@@ -202,17 +202,18 @@ def _find_croc(payload, pythons) -> tuple[dict | None, list[dict]]:
 
 
 def _tried_text(tried) -> str:
+    """Which environment passed the check, and which were rejected or lacked crocoddyl."""
     parts = []
     for t in tried:
         if t.get("error"):
             parts.append(f"{t['python']}: {t['error']}")
-        else:
-            c = t["check"]
-            verdict = "matches" if c["ok"] else "REJECTED"
-            parts.append(
-                f"pin {t['pinocchio']} + crocoddyl {t['crocoddyl']}: {verdict} (crocoddyl vs "
-                f"pinocchio.aba {c['crocoddyl_vs_aba']:.1e} rad/s^2)"
-            )
+            continue
+        c = t["check"]
+        verdict = "passed" if c["ok"] else "REJECTED"
+        parts.append(
+            f"pin {t['pinocchio']} + crocoddyl {t['crocoddyl']} {verdict} the check against "
+            f"pinocchio.aba ({c['crocoddyl_vs_aba']:.1e} rad/s^2)"
+        )
     return "; ".join(parts)
 
 
@@ -233,9 +234,14 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
     details["ours_j0"] = cost_j0(ours_pieces, 1000)
     details["ours_landing_rad"] = ours_err
     details["ours_success"] = bool(plan.success)
+    details["ours_certificate_landing_rad"] = np.asarray(plan.landing_error, float).tolist()
     if croc is None:
-        why = "no crocoddyl environment passed the gravity check: " + _tried_text(tried)
-        return [skipped(WORK, "plan_optimal solve", PEER, why)], details
+        why = (
+            "skipped: no environment here has a crocoddyl whose dynamics match "
+            f"pinocchio.aba ({_tried_text(tried)}); make one: python -m venv "
+            "benchmarks/.venv-croc && benchmarks/.venv-croc/bin/pip install crocoddyl pin==4.0.0"
+        )
+        return [skipped(WORK, "plan_optimal solve", PEER, why, min(solves))], details
     runs = croc["runs"]
     for run in runs.values():
         pieces = hermite_tilt(run, TF)
@@ -249,12 +255,11 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
     details.update(croc=runs, picked_nodes=int(pick), croc_env=tried[-1])
     deg = math.degrees
     note = (
-        f"N = {pick} RK4 nodes, {run['iterations']} its, solve() {fmt(min(run['solve_s']))}; "
-        f"landing ours {deg(ours_err[0]):.1e} deg, crocoddyl {deg(run['landing_rad'][0]):.1e} "
-        f"deg{'' if good else ' (never as accurate as ours)'}; J0 ours "
-        f"{details['ours_j0']:.5f}, crocoddyl {run['j0']:.5f}; medians "
-        f"{fmt(np.median(solves))} / {fmt(np.median(run['wall_s']))}; "
-        f"{_tried_text(tried)}"
+        f"N = {pick} RK4 nodes, {run['iterations']} its (solve() alone "
+        f"{fmt(min(run['solve_s']))}); landing {deg(ours_err[0]):.1e} / "
+        f"{deg(run['landing_rad'][0]):.1e} deg{'' if good else ' (never as accurate)'}; J0 "
+        f"{details['ours_j0']:.5f} / {run['j0']:.5f}; medians {fmt(np.median(solves))} / "
+        f"{fmt(np.median(run['wall_s']))}; {_tried_text(tried)}"
     )
     row = Row(WORK, "plan_optimal solve", min(solves), PEER, min(run["wall_s"]), 1.0, note)
     return [row], details

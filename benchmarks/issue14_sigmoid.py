@@ -20,9 +20,11 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 from issue14_common import TF, THETA0, THETAF, Row, fig41_subsystem, timed
+from issue14_common import fmt_time as fmt
 from numba import njit
 
 import pin_snake as ps
@@ -171,85 +173,93 @@ def newton_plan(big_a, off, th0, thf, tf, e1, e2, n, tol):
     return pa, pb, 30, False
 
 
-def _compile(big_a, off):
-    """First calls (compile, or load numba's cache): wall time [s]."""
+def _cached() -> bool:
+    """Whether numba's cache of these kernels (``__pycache__/*.nbi``) is newer than this file."""
+    src = Path(__file__)
+    idx = list((src.parent / "__pycache__").glob(f"{src.stem}.*.nbi"))
+    return bool(idx) and min(p.stat().st_mtime for p in idx) >= src.stat().st_mtime
+
+
+def _compile(big_a, off) -> tuple[float, bool]:
+    """First calls: (wall time [s], whether numba's cache was there to load)."""
+    cached = _cached()
     t0 = time.perf_counter()
     grid, ta, tb = grid_table(TF, *ETA, STEPS)
     shoot_sens(big_a, off, THETA0, 0.01, -0.01, grid, ta, tb)
     repeat_shoot(1, big_a, off, THETA0, 0.01, -0.01, grid, ta, tb)
     newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, cached
+
+
+def _samples(pend, big_a, off, quick: bool) -> dict:
+    """Interleaved repeats of plan_sigmoid, the floor and the compiled plan [s each]."""
+    rep = 5 if quick else 25
+    k = 2000 if quick else 20000  # shoots per floor sample, plans per Newton sample / 20
+    grid, ta, tb = grid_table(TF, *ETA, STEPS)
+    pa, pb, _, _ = newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
+    ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA)  # warm-up
+    out = {k_: [] for k_ in ("solve", "replay", "wall", "floor", "newton")}
+    for _ in range(rep):  # interleaved: a load spike hits both
+        t_ours, plan = timed(lambda: ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA), 1)
+        out["wall"].append(t_ours.best)
+        out["solve"].append(plan.solve_time)
+        out["replay"].append(plan.replay_time)
+        t0 = time.perf_counter()
+        repeat_shoot(k, big_a, off, THETA0, pa, pb, grid, ta, tb)
+        out["floor"].append((time.perf_counter() - t0) / k)
+        tn, _ = timed(
+            lambda: newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL), 1, k // 20
+        )
+        out["newton"].append(tn.best)
+    out["plan"] = plan
+    return out
 
 
 def measure(quick: bool) -> tuple[list[Row], dict]:
     """Row 1's measurements: (rows, details for the JSON)."""
     pend = fig41_subsystem().pendulum()
     big_a, off = float(pend.A), float(pend.alpha - pend.axis_sign * pend.gamma)
-    compile_s = _compile(big_a, off)
-    rep = 5 if quick else 25
-    grid, ta, tb = grid_table(TF, *ETA, STEPS)
+    compile_s, cached = _compile(big_a, off)
+    grid, _, _ = grid_table(TF, *ETA, STEPS)
     pa, pb, shoots, ok = newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
-    k = 2000 if quick else 20000
-    t_ours = timed(lambda: ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA), 1)[0]  # warm
-    solves, replays, walls = [], [], []
-    floor, newton = [], []
-    for _ in range(rep):  # interleaved: a load spike hits both
-        t_ours, plan = timed(lambda: ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA), 1)
-        walls.append(t_ours.best)
-        solves.append(plan.solve_time)
-        replays.append(plan.replay_time)
-        t0 = time.perf_counter()
-        repeat_shoot(k, big_a, off, THETA0, pa, pb, grid, ta, tb)
-        floor.append((time.perf_counter() - t0) / k)
-        tn, _ = timed(
-            lambda: newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL), 1, k // 20
-        )
-        newton.append(tn.best)
+    smp = _samples(pend, big_a, off, quick)
+    plan = smp.pop("plan")
     dev = max(abs(pa - plan.params["phi_a"]), abs(pb - plan.params["phi_b"]))
-    med = np.median
+    best = {k: min(v) for k, v in smp.items()}
+    med = {k: float(np.median(v)) for k, v in smp.items()}
     work = f"sigmoid plan, pendulum (3.9), {grid.size - 1} RK4 steps"
+    first = f"numba first call {compile_s:.2f} s ({'its cache' if cached else 'compiling'})"
     rows = [
         Row(
             work,
             "plan_sigmoid solve",
-            min(solves),
+            best["solve"],
             "numba: 1 shoot + sensitivities (floor)",
-            min(floor),
+            best["floor"],
             5.0,
-            f"medians {1e6 * med(solves):.0f} / {1e6 * med(floor):.2f} us",
+            f"medians {fmt(med['solve'])} / {fmt(med['floor'])}",
         ),
         Row(
             work,
             "plan_sigmoid solve",
-            min(solves),
+            best["solve"],
             f"numba Newton plan ({shoots} shoots)",
-            min(newton),
+            best["newton"],
             None,
-            f"same root to {math.degrees(dev):.1e} deg; numba compile {compile_s:.2f} s",
+            f"same root to {math.degrees(dev):.1e} deg; {first}",
         ),
         Row(
             "certificate of that plan",
             "replay (DOP853)",
-            min(replays),
+            best["replay"],
             "10 x plan_sigmoid solve",
-            10 * min(solves),
+            10 * best["solve"],
             1.0,
-            f"plan wall incl. replay {1e3 * min(walls):.2f} ms",
+            f"medians {fmt(med['replay'])} / {fmt(10 * med['solve'])}",
         ),
     ]
-    details = {
-        "A": big_a,
-        "offset": off,
-        "grid_steps": int(grid.size - 1),
-        "newton_shoots": int(shoots),
-        "newton_ok": bool(ok),
-        "max_param_deviation_rad": dev,
-        "numba_first_call_s": compile_s,
-        "plan_sigmoid_solve_s": solves,
-        "plan_sigmoid_replay_s": replays,
-        "plan_sigmoid_wall_s": walls,
-        "floor_shoot_s": floor,
-        "numba_plan_s": newton,
-        "plan_success": bool(plan.success),
-    }
+    details = {"A": big_a, "offset": off, "grid_steps": int(grid.size - 1)}
+    details.update(newton_shoots=int(shoots), newton_ok=bool(ok), max_param_deviation_rad=dev)
+    details.update(numba_first_call_s=compile_s, numba_cache_loaded=cached)
+    details.update({f"{k}_s": v for k, v in smp.items()}, plan_success=bool(plan.success))
     return rows, details
