@@ -18,8 +18,8 @@ ODE (3.6) on the exact model (``ExactPlant.accel``, Pinocchio) under the planned
 ``solve_ivp`` (DOP853, rtol 1e-11), from rest at 20 deg; the landing error is theta2(4 s) -
 50 deg.  crocoddyl's tilt is rebuilt from its nodes: a quintic Hermite per interval through
 (phi, phi', phi'') at both ends, phi'' from its held torque there (``aba``).  crocoddyl is timed
-on several node counts N; the row takes the cheapest N whose landing error is no larger than
-pin_snake's.
+on several node counts N; the row takes the fastest N whose landing error is no larger than
+pin_snake's (every N's time and landing are in the JSON).
 """
 
 from __future__ import annotations
@@ -222,7 +222,7 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
     sub = fig41_subsystem()
     plant = ExactPlant(sub)
     rep = 2 if quick else 5
-    node_counts = (50, 100) if quick else (25, 50, 75, 100, 125, 150, 200)
+    node_counts = (50, 100) if quick else (25, 50, 75, 100, 110, 125, 150, 175, 200)
     solves, walls, plan = _ours(sub, rep)
     payload = spec(sub, node_counts, 1 if quick else 2 * rep)
     croc, tried = _find_croc(payload, candidates(pythons))
@@ -250,7 +250,10 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
         run.pop("phi"), run.pop("dphi"), run.pop("ddphi_left"), run.pop("ddphi_right")
     ok = [n for n in runs if runs[n]["converged"]]
     good = [n for n in ok if abs(runs[n]["landing_rad"][0]) <= abs(ours_err[0])]
-    pick = min(good, key=int) if good else min(ok, key=lambda n: abs(runs[n]["landing_rad"][0]))
+    if good:  # the fastest of those that land as accurately as ours
+        pick = min(good, key=lambda n: min(runs[n]["wall_s"]))
+    else:
+        pick = min(ok, key=lambda n: abs(runs[n]["landing_rad"][0]))
     run = runs[pick]
     details.update(croc=runs, picked_nodes=int(pick), croc_env=tried[-1])
     deg = math.degrees

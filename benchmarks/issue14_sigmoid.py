@@ -13,7 +13,8 @@ residuals).
 Timed: ``ps.plan_sigmoid`` on the same pendulum and move (its ``solve_time``, which excludes the
 certificate) against the floor (target of issue 14: within 5x) and against the compiled plan;
 and the plan's certificate (``replay_time``: the independent DOP853 replay) against 10 plans
-(target: at most 10 plans' cost).
+(target: at most 10 plans' cost), 10 of today's ``plan_sigmoid`` and, without a target, 10
+compiled plans (the budget once plans are compiled).
 """
 
 from __future__ import annotations
@@ -256,6 +257,15 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
             10 * best["solve"],
             1.0,
             f"medians {fmt(med['replay'])} / {fmt(10 * med['solve'])}",
+        ),
+        Row(
+            "certificate of that plan",
+            "replay (DOP853)",
+            best["replay"],
+            "10 x numba Newton plan",
+            10 * best["newton"],
+            None,
+            "the same budget once plans are compiled",
         ),
     ]
     details = {"A": big_a, "offset": off, "grid_steps": int(grid.size - 1)}

@@ -8,6 +8,8 @@ rate from rest at 20 deg.  Timed, interleaved:
   stiction, hose, plant error, encoders, filtered velocities; brakes checked every period);
 * **M1**: ``pin_snake.mjcf.simulate_mujoco``, MuJoCo (RK4, 1 ms) on ``to_mjcf(sub)`` with a
   Python computed-torque callback per step, the simulator's digital servo (3.7)/(D.1);
+* **M1 lean**: the same callback as a user would write it for this arm (scalar Python, the
+  plan tabulated at the ticks first, the table's time included), a stronger peer than M1;
 * **M2**: the control precomputed (M1's torques fed forward, plus MuJoCo servos on the tilt's
   angle and rate, kp = lambda^2 M11 and kv = 2 lambda M11, to hold the unstable tilt), then a
   Python loop of ``d.ctrl[:] = u[k]; mj_step`` recording qpos;
@@ -16,7 +18,8 @@ rate from rest at 20 deg.  Timed, interleaved:
 The times compared are the loops' (``result.meta["wall_time_s"]``, ``MujocoRun.wall_time_s``,
 the M2 loop, the rollout call), without building models; the whole calls' times are in the
 JSON.  Ratios are wall times ours / MuJoCo's (the real-time factors' inverse ratio).  The issue's
-target: with every effect on, at least M1's real-time factor (ratio <= 1).  M1 runs the same
+target: with every effect on, at least the real-time factor of MuJoCo with a per-step Python
+controller (M1 and M1 lean: ratio <= 1).  M1 runs the same
 algorithm as the ideal simulator, so their theta2(t) must agree (printed).
 """
 
@@ -88,6 +91,37 @@ def m2_loop(m, d, u) -> tuple[float, np.ndarray]:
     return time.perf_counter() - t0, q
 
 
+def m1_lean(m, d, plan, n) -> tuple[float, np.ndarray]:
+    """M1 as a lean user's callback (one tilt, one free link): (wall [s], qpos per tick).
+
+    The same servo as ``simulate_mujoco`` (the computed torque (3.7) with (D.1) from MuJoCo's M
+    and bias after ``mj_forward``, the period's mean tilt acceleration fed forward), in scalar
+    Python, with the plan tabulated at the ticks first (``basis_array``; that is timed too).
+    """
+    t0 = time.perf_counter()
+    tk = np.minimum(np.arange(n + 1) * DT, TF)
+    basis = plan.trajectory.basis_array(tk)
+    pa, pb = plan.params["phi_a"], plan.params["phi_b"]
+    phi, dphi = pa * basis[0] + pb * basis[3], pa * basis[1] + pb * basis[4]
+    ref = np.column_stack([phi[:-1], dphi[:-1], np.diff(dphi) / DT]).tolist()
+    q = np.empty((n + 1, m.nq))
+    mm = np.zeros((2, 2))
+    qpos, qvel, bias, ctrl = d.qpos, d.qvel, d.qfrc_bias, d.ctrl
+    lam2, lam_sq = 2.0 * LAM, LAM * LAM
+    for k in range(n):
+        q[k] = qpos
+        p, dp, ddp = ref[k]
+        a = ddp - lam2 * (float(qvel[0]) - dp) - lam_sq * (float(qpos[0]) - p)
+        mujoco.mj_forward(m, d)
+        mujoco.mj_fullM(m, d, mm)
+        m00, m01, m11 = float(mm[0, 0]), float(mm[0, 1]), float(mm[1, 1])
+        aff = -(m01 * a + float(bias[1])) / m11  # the free link's acceleration
+        ctrl[0] = m00 * a + m01 * aff + float(bias[0])
+        mujoco.mj_step(m, d)
+    q[n] = qpos
+    return time.perf_counter() - t0, q
+
+
 def m3_rollout(m, d, u) -> tuple[float, np.ndarray]:
     """M3: ``mujoco.rollout`` of the same controls; (wall [s], full states per step)."""
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -120,7 +154,7 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     plan = ps.plan_sigmoid(sub, THETA0, THETAF, TF)
     t_final = 1.0 if quick else 10.0
     rep = 1 if quick else 5
-    w = {k: [] for k in ("ideal", "default", "m1", "m2", "m3")}
+    w = {k: [] for k in ("ideal", "default", "m1", "m1_lean", "m2", "m3")}
     calls = {k: [] for k in ("ideal", "default", "m1")}
     _ours(sub, plan, 0.05, ps.Effects.ideal(), [])  # warm-up (imports, caches)
     for _ in range(rep):  # interleaved: a load spike hits every engine
@@ -130,6 +164,9 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
         w["default"].append(t)
         t, run = _m1(sub, plan, t_final, calls["m1"])
         w["m1"].append(t)
+        m0 = mujoco.MjModel.from_xml_string(to_mjcf(sub, timestep=DT, geometry=False))
+        t, q1 = m1_lean(m0, _start(m0, sub), plan, round(t_final / DT))
+        w["m1_lean"].append(t)
         m, u = m2_model(sub, plan, run.tau)
         t, q2 = m2_loop(m, _start(m, sub), u)
         w["m2"].append(t)
@@ -138,6 +175,7 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     j2 = run.names.index("joint2")
     agree = {
         "m1_vs_ideal_deg": math.degrees(float(np.max(np.abs(run.q[:, j2] - th_ideal)))),
+        "m1_lean_vs_ideal_deg": math.degrees(float(np.max(np.abs(q1[:, j2] - th_ideal)))),
         "m2_vs_ideal_deg": math.degrees(float(np.max(np.abs(q2[:, j2] - th_ideal)))),
         "m3_vs_m2_deg": math.degrees(float(np.max(np.abs(st[:, 1 + j2] - q2[1:, j2])))),
         "default_vs_ideal_end_deg": math.degrees(float(th_default[-1] - th_ideal[-1])),
@@ -151,13 +189,17 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     rows = []
     for ours, key, peer, target in (
         ("simulate, Effects()", "default", "m1", 1.0),
-        ("simulate, Effects.ideal()", "ideal", "m1", None),
+        ("simulate, Effects()", "default", "m1_lean", 1.0),
+        ("simulate, Effects.ideal()", "ideal", "m1_lean", None),
         ("simulate, Effects()", "default", "m2", None),
         ("simulate, Effects()", "default", "m3", None),
     ):
         note = f"real-time factors {rtf(key):.3g}x / {rtf(peer):.3g}x"
-        if peer == "m1" and key == "ideal":
-            note += f"; theta2(t) agrees to {agree['m1_vs_ideal_deg']:.1e} deg"
+        if key == "ideal":
+            note += (
+                f"; theta2(t) agrees to {agree['m1_lean_vs_ideal_deg']:.0e} deg (M1 "
+                f"{agree['m1_vs_ideal_deg']:.0e} deg)"
+            )
         rows.append(Row(work, ours, best[key], PEERS[peer], best[peer], target, note))
     details = {"t_final_s": t_final, "loop_s": w, "call_s": calls, "agreement": agree}
     details["plan_ok"] = plan.success
@@ -166,7 +208,8 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
 
 
 PEERS = {
-    "m1": "MuJoCo M1: Python computed torque per step",
+    "m1": "MuJoCo M1: simulate_mujoco (Python computed torque per step)",
+    "m1_lean": "MuJoCo M1 lean: the same callback in scalar Python",
     "m2": "MuJoCo M2: precomputed ctrl, Python mj_step loop",
     "m3": "MuJoCo M3: mujoco.rollout",
 }
