@@ -18,8 +18,10 @@ ODE (3.6) on the exact model (``ExactPlant.accel``, Pinocchio) under the planned
 ``solve_ivp`` (DOP853, rtol 1e-11), from rest at 20 deg; the landing error is theta2(4 s) -
 50 deg.  crocoddyl's tilt is rebuilt from its nodes: a quintic Hermite per interval through
 (phi, phi', phi'') at both ends, phi'' from its held torque there (``aba``).  crocoddyl is timed
-on several node counts N; the row takes the fastest N whose landing error is no larger than
-pin_snake's (every N's time and landing are in the JSON).
+on several node counts N; the row takes the fewest nodes whose landing error is no larger
+than pin_snake's (every N's time, landing and J0 are in the JSON).  J0 is reported too:
+crocoddyl's torque is held over each interval, so its J0 approaches the optimum only as N
+grows (about as 1/N^2), and at equal landing it is higher than pin_snake's.
 """
 
 from __future__ import annotations
@@ -250,8 +252,8 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
         run.pop("phi"), run.pop("dphi"), run.pop("ddphi_left"), run.pop("ddphi_right")
     ok = [n for n in runs if runs[n]["converged"]]
     good = [n for n in ok if abs(runs[n]["landing_rad"][0]) <= abs(ours_err[0])]
-    if good:  # the fastest of those that land as accurately as ours
-        pick = min(good, key=lambda n: min(runs[n]["wall_s"]))
+    if good:  # the fewest nodes that land as accurately as ours (its cost grows with N)
+        pick = min(good, key=int)
     else:
         pick = min(ok, key=lambda n: abs(runs[n]["landing_rad"][0]))
     run = runs[pick]
