@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 from issue14_common import TF, THETA0, THETAF, Row, fig41_subsystem, timed
@@ -174,22 +173,16 @@ def newton_plan(big_a, off, th0, thf, tf, e1, e2, n, tol):
     return pa, pb, 30, False
 
 
-def _cached() -> bool:
-    """Whether numba's cache of these kernels (``__pycache__/*.nbi``) is newer than this file."""
-    src = Path(__file__)
-    idx = list((src.parent / "__pycache__").glob(f"{src.stem}.*.nbi"))
-    return bool(idx) and min(p.stat().st_mtime for p in idx) >= src.stat().st_mtime
-
-
 def _compile(big_a, off) -> tuple[float, bool]:
-    """First calls: (wall time [s], whether numba's cache was there to load)."""
-    cached = _cached()
+    """First calls: (wall time [s], whether every kernel came from numba's cache)."""
     t0 = time.perf_counter()
     grid, ta, tb = grid_table(TF, *ETA, STEPS)
     shoot_sens(big_a, off, THETA0, 0.01, -0.01, grid, ta, tb)
     repeat_shoot(1, big_a, off, THETA0, 0.01, -0.01, grid, ta, tb)
     newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
-    return time.perf_counter() - t0, cached
+    wall = time.perf_counter() - t0
+    kernels = (grid_table, shoot_sens, repeat_shoot, newton_plan)
+    return wall, all(sum(f.stats.cache_hits.values()) > 0 for f in kernels)
 
 
 def _samples(pend, big_a, off, quick: bool) -> dict:
