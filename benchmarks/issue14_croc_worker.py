@@ -36,6 +36,7 @@ import numpy as np
 
 
 def _reduced(spec):
+    """The reduced model: the URDF with ``spec["lock"]`` welded at ``spec["q_ref"]``."""
     import pinocchio as pin
 
     full = pin.buildModelFromXML(spec["urdf"])
@@ -103,6 +104,7 @@ def problem(model, spec, n):
 
 
 def _wq(crocoddyl, w):
+    """A weighted quadratic activation 0.5 sum w_i r_i^2."""
     return crocoddyl.ActivationModelWeightedQuad(np.array(w))
 
 

@@ -139,8 +139,11 @@ def cost_j0(pieces, per_piece: int) -> float:
 
 
 def hermite_tilt(run: dict, tf: float):
-    """crocoddyl's tilt as :func:`landing`'s pieces: a quintic Hermite per interval through
-    (phi, phi', phi'') at both ends."""
+    """Crocoddyl's tilt as :func:`landing`'s pieces.
+
+    A quintic Hermite per interval through (phi, phi', phi'') at both ends, phi'' there from
+    the interval's held torque.
+    """
     phi, dphi = np.array(run["phi"]), np.array(run["dphi"])
     left, right = np.array(run["ddphi_left"]), np.array(run["ddphi_right"])
     n = left.size
@@ -174,6 +177,8 @@ def hermite_tilt(run: dict, tf: float):
 
 
 def _plan_tilt(plan):
+    """t -> (phi, phi', phi'') [rad, rad/s, rad/s^2] of a plan on the fixed axis."""
+
     def tilt(t):
         p, dp, ddp = plan.trajectory.evaluate(t)
         return float(p[0]), float(dp[0]), float(ddp[0])

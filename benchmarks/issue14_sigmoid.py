@@ -81,9 +81,11 @@ def grid_table(tf, e1, e2, n):
 
 @njit(cache=True)
 def _stage(y, off, asp, acp, a, b):
-    """(3.9) and its variational equations at one RK4 stage: d/dt y, y = (theta, theta',
-    d theta / d phi_a, its rate, d theta / d phi_b, its rate); asp, acp = A sin(phi),
-    A cos(phi); a, b the basis values there."""
+    """(3.9) and its variational equations at one RK4 stage: d/dt y.
+
+    y = (theta, theta', d theta / d phi_a, its rate, d theta / d phi_b, its rate) [rad, rad/s];
+    asp, acp = A sin(phi), A cos(phi) [1/s^2]; a, b the basis values there.
+    """
     st, ct = math.sin(y[0] + off), math.cos(y[0] + off)
     jt = ct * asp  # d theta'' / d theta
     jp = st * acp  # d theta'' / d phi

@@ -51,9 +51,11 @@ def _mass(m, d) -> np.ndarray:
 
 
 def m2_model(sub, plan, tau):
-    """The reduced MJCF with a position servo on the tilt beside its motor, and M2's controls
-    (M1's torque fed forward, the planned tilt and its rate as the servo's references) per
-    step: tau = tau_ff + kp (phi_r - phi) + kv (phi_r' - phi')."""
+    """The reduced MJCF with servos on the tilt beside its motor, and M2's controls per step.
+
+    The controls: M1's torque fed forward, the planned tilt and its rate as the servos'
+    references, tau = tau_ff + kp (phi_r - phi) + kv (phi_r' - phi') [N m].
+    """
     xml = to_mjcf(sub, timestep=DT, geometry=False)
     probe = mujoco.MjModel.from_xml_string(xml)
     d = _start(probe, sub)
@@ -74,6 +76,7 @@ def m2_model(sub, plan, tau):
 
 
 def _start(m, sub):
+    """Fresh MjData at rest: the tilt at 0, the free link at 20 deg."""
     d = mujoco.MjData(m)
     d.qpos[len(sub.tilt_joints) :] = THETA0
     return d
