@@ -40,13 +40,20 @@ LAM = 100.0
 DT = 1e-3
 
 
-def _mass(m, d) -> np.ndarray:
-    """MuJoCo's dense mass matrix (mj_fullM's signature changed between 3.x and 4.x)."""
-    out = np.zeros((m.nv, m.nv))
+def _full_m(m, d, out):
+    """A call that writes MuJoCo's dense mass matrix into ``out`` (mj_fullM's signature
+    changed between 3.x and 4.x)."""
     try:
         mujoco.mj_fullM(m, d, out)
+        return lambda: mujoco.mj_fullM(m, d, out)
     except TypeError:
-        mujoco.mj_fullM(m, out, d.qM)
+        return lambda: mujoco.mj_fullM(m, out, d.qM)
+
+
+def _mass(m, d) -> np.ndarray:
+    """MuJoCo's dense mass matrix at d, shape (nv, nv)."""
+    out = np.zeros((m.nv, m.nv))
+    _full_m(m, d, out)()
     return out
 
 
@@ -111,12 +118,13 @@ def m1_lean(m, d, plan, n) -> tuple[float, np.ndarray]:
     mm = np.zeros((2, 2))
     qpos, qvel, bias, ctrl = d.qpos, d.qvel, d.qfrc_bias, d.ctrl
     lam2, lam_sq = 2.0 * LAM, LAM * LAM
+    full_m = _full_m(m, d, mm)
     for k in range(n):
         q[k] = qpos
         p, dp, ddp = ref[k]
         a = ddp - lam2 * (float(qvel[0]) - dp) - lam_sq * (float(qpos[0]) - p)
         mujoco.mj_forward(m, d)
-        mujoco.mj_fullM(m, d, mm)
+        full_m()
         m00, m01, m11 = float(mm[0, 0]), float(mm[0, 1]), float(mm[1, 1])
         aff = -(m01 * a + float(bias[1])) / m11  # the free link's acceleration
         ctrl[0] = m00 * a + m01 * aff + float(bias[0])
