@@ -211,6 +211,20 @@ def _samples(pend, big_a, off, quick: bool) -> dict:
     return out
 
 
+def sensitivity_error(big_a, off, pa, pb) -> float:
+    """Largest relative difference of the shoot's sensitivities from central differences."""
+    grid, ta, tb = grid_table(TF, *ETA, STEPS)
+    r = shoot_sens(big_a, off, THETA0, pa, pb, grid, ta, tb)
+    jac = np.array([[r[2], r[3]], [r[4], r[5]]])
+    h = 1e-7
+    fd = np.empty((2, 2))
+    for j, (da, db) in enumerate(((h, 0.0), (0.0, h))):
+        up = shoot_sens(big_a, off, THETA0, pa + da, pb + db, grid, ta, tb)
+        dn = shoot_sens(big_a, off, THETA0, pa - da, pb - db, grid, ta, tb)
+        fd[:, j] = (np.array(up[:2]) - np.array(dn[:2])) / (2 * h)
+    return float(np.max(np.abs(jac - fd)) / np.max(np.abs(jac)))
+
+
 def measure(quick: bool) -> tuple[list[Row], dict]:
     """Row 1's measurements: (rows, details for the JSON)."""
     pend = fig41_subsystem().pendulum()
@@ -265,6 +279,7 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     ]
     details = {"A": big_a, "offset": off, "grid_steps": int(grid.size - 1)}
     details.update(newton_shoots=int(shoots), newton_ok=bool(ok), max_param_deviation_rad=dev)
+    details["sensitivity_vs_central_differences"] = sensitivity_error(big_a, off, pa, pb)
     details.update(numba_first_call_s=compile_s, numba_cache_loaded=cached)
     details.update({f"{k}_s": v for k, v in smp.items()}, plan_success=bool(plan.success))
     return rows, details

@@ -73,10 +73,12 @@ def test_every_ratio_finite_and_positive(quick):
 
 
 def test_same_answers(quick):
-    """The peers solve the same problems: the numba plan finds the planner's root, MuJoCo M1
-    follows the ideal simulator, a crocoddyl environment that ran passed the aba check."""
+    """The peers solve the same problems: the numba plan finds the planner's root with
+    sensitivities that match central differences, MuJoCo M1 follows the ideal simulator, a
+    crocoddyl environment that ran passed the aba check."""
     d = quick[0]["details"]
     assert d["issue14_sigmoid"]["max_param_deviation_rad"] < 1e-8
+    assert d["issue14_sigmoid"]["sensitivity_vs_central_differences"] < 1e-6
     assert d["issue14_simulate"]["agreement"]["m1_vs_ideal_deg"] < 1e-6
     opt = d["issue14_optimal"]
     if "croc_env" in opt:
