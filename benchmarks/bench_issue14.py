@@ -2,7 +2,8 @@
 
 Targets of issue 14 are ratios against a baseline timed in the same run, never absolute times
 (the machine is shared and its load moves absolute times by 2x and more).  Each ratio is ours
-/ peer, both the minimum over interleaved repeats (the medians are in the notes and the JSON):
+/ peer, both the median over interleaved repeats (a load spike can make one repeat fast as
+well as slow; the minima are in the notes, every sample in the JSON):
 
 1. ``issue14_sigmoid``: ``plan_sigmoid`` on the modulated pendulum against a compiled floor
    written here with numba (one RK4 shoot with sensitivities on the planner's grid; target

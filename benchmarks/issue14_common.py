@@ -52,10 +52,10 @@ class Row:
 
     Attributes:
         work: what is timed (the issue's row and the case).
-        ours: what of pin_snake is timed; ours_s: its time [s] (the minimum of the repeats).
-        peer: the peer; peer_s: its time [s] (minimum).
+        ours: what of pin_snake is timed; ours_s: its time [s] (the median of the repeats).
+        peer: the peer; peer_s: its time [s] (median).
         target_max: the issue's bound on the ratio (None: it sets none).
-        note: medians, accuracies, versions; or why the row was skipped.
+        note: minima, accuracies, versions; or why the row was skipped.
         skipped: the peer could not be measured here (no ratio).
         ratio: ours_s / peer_s (None when skipped), set from the times.
         target: the bound as text, e.g. "<= 5" ("-" when there is none).

@@ -248,7 +248,7 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
             f"pinocchio.aba ({_tried_text(tried)}); make one: python -m venv "
             "benchmarks/.venv-croc && benchmarks/.venv-croc/bin/pip install crocoddyl pin==4.0.0"
         )
-        return [skipped(WORK, "plan_optimal solve", PEER, why, min(solves))], details
+        return [skipped(WORK, "plan_optimal solve", PEER, why, float(np.median(solves)))], details
     runs = croc["runs"]
     for run in runs.values():
         pieces = hermite_tilt(run, TF)
@@ -264,12 +264,13 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
     run = runs[pick]
     details.update(croc=runs, picked_nodes=int(pick), croc_env=tried[-1])
     deg = math.degrees
+    ours_s, peer_s = float(np.median(solves)), float(np.median(run["wall_s"]))
     note = (
         f"N = {pick} RK4 nodes, {run['iterations']} its (solve() alone "
-        f"{fmt(min(run['solve_s']))}); landing {deg(ours_err[0]):.1e} / "
+        f"{fmt(np.median(run['solve_s']))}); landing {deg(ours_err[0]):.1e} / "
         f"{deg(run['landing_rad'][0]):.1e} deg{'' if good else ' (never as accurate)'}; J0 "
-        f"{details['ours_j0']:.5f} / {run['j0']:.5f}; medians {fmt(np.median(solves))} / "
-        f"{fmt(np.median(run['wall_s']))}; {_tried_text(tried)}"
+        f"{details['ours_j0']:.5f} / {run['j0']:.5f}; min {fmt(min(solves))} / "
+        f"{fmt(min(run['wall_s']))}; {_tried_text(tried)}"
     )
-    row = Row(WORK, "plan_optimal solve", min(solves), PEER, min(run["wall_s"]), 1.0, note)
+    row = Row(WORK, "plan_optimal solve", ours_s, PEER, peer_s, 1.0, note)
     return [row], details

@@ -235,44 +235,45 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     smp = _samples(pend, big_a, off, quick)
     plan = smp.pop("plan")
     dev = max(abs(pa - plan.params["phi_a"]), abs(pb - plan.params["phi_b"]))
-    best = {k: min(v) for k, v in smp.items()}
     med = {k: float(np.median(v)) for k, v in smp.items()}
+    low = {k: min(v) for k, v in smp.items()}
     work = f"sigmoid plan, pendulum (3.9), {grid.size - 1} RK4 steps"
     first = f"numba first call {compile_s:.2f} s ({'its cache' if cached else 'compiling'})"
     rows = [
         Row(
             work,
             "plan_sigmoid solve",
-            best["solve"],
+            med["solve"],
             "numba: 1 shoot + sensitivities (floor)",
-            best["floor"],
+            med["floor"],
             5.0,
-            f"medians {fmt(med['solve'])} / {fmt(med['floor'])}",
+            f"min {fmt(low['solve'])} / {fmt(low['floor'])}",
         ),
         Row(
             work,
             "plan_sigmoid solve",
-            best["solve"],
+            med["solve"],
             f"numba Newton plan ({shoots} shoots)",
-            best["newton"],
+            med["newton"],
             None,
-            f"same root to {math.degrees(dev):.1e} deg; {first}",
+            f"min {fmt(low['solve'])} / {fmt(low['newton'])}; same root to "
+            f"{math.degrees(dev):.1e} deg; {first}",
         ),
         Row(
             "certificate of that plan",
             "replay (DOP853)",
-            best["replay"],
+            med["replay"],
             "10 x plan_sigmoid solve",
-            10 * best["solve"],
+            10 * med["solve"],
             1.0,
-            f"medians {fmt(med['replay'])} / {fmt(10 * med['solve'])}",
+            f"min {fmt(low['replay'])} / {fmt(10 * low['solve'])}",
         ),
         Row(
             "certificate of that plan",
             "replay (DOP853)",
-            best["replay"],
+            med["replay"],
             "10 x numba Newton plan",
-            10 * best["newton"],
+            10 * med["newton"],
             None,
             "the same budget once plans are compiled",
         ),

@@ -191,10 +191,10 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
         "m3_vs_m2_deg": math.degrees(float(np.max(np.abs(st[:, 1 + j2] - q2[1:, j2])))),
         "default_vs_ideal_end_deg": math.degrees(float(th_default[-1] - th_ideal[-1])),
     }
-    best = {k: min(v) for k, v in w.items()}
+    med = {k: float(np.median(v)) for k, v in w.items()}
 
     def rtf(k):
-        return t_final / best[k]
+        return t_final / med[k]
 
     work = f"simulation, {t_final:g} s at 1 kHz, fixed3 link 2"
     rows = []
@@ -211,10 +211,10 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
                 f"; theta2(t) agrees to {agree['m1_lean_vs_ideal_deg']:.0e} deg (M1 "
                 f"{agree['m1_vs_ideal_deg']:.0e} deg)"
             )
-        rows.append(Row(work, ours, best[key], PEERS[peer], best[peer], target, note))
+        rows.append(Row(work, ours, med[key], PEERS[peer], med[peer], target, note))
     details = {"t_final_s": t_final, "loop_s": w, "call_s": calls, "agreement": agree}
     details["plan_ok"] = plan.success
-    details["rtf"] = {k: rtf(k) for k in best}
+    details["rtf"] = {k: rtf(k) for k in med}
     return rows, details
 
 
