@@ -1,13 +1,12 @@
 """crocoddyl FDDP on Fig. 4-1's move, run in crocoddyl's own environment (row 2 of issue 14).
 
 Needs only pinocchio, crocoddyl and numpy (not pin_snake): ``bench_issue14.py`` runs it as a
-subprocess with the Python of a venv that has crocoddyl, writes the problem to its stdin as
-JSON and reads one JSON object from its stdout.
+subprocess with the Python of a venv that has crocoddyl and talks to it in JSON lines on its
+stdin and stdout (:func:`main`), so that crocoddyl's solves interleave with pin_snake's.
 
 The input: the arm's URDF text, the joints to lock and the full configuration they are locked
 at (the reduced model is built here with ``buildReducedModel``, as pin_snake builds its
-subsystem), states with pin_snake's ``pinocchio.aba`` at them (the check), the move, the node
-counts to time and the repeats.
+subsystem), states with pin_snake's ``pinocchio.aba`` at them (the check), and the move.
 
 **The check comes first.**  crocoddyl's ``DifferentialActionModelFreeFwdDynamics`` must
 reproduce the given accelerations: crocoddyl 3.2.1 beside pin 4.1.0 imports and runs, but
@@ -20,9 +19,9 @@ stays ~0), running cost ``ResidualModelJointAcceleration`` weighted (1, 0) (that
 J0 of (4.1)), terminal ``ResidualModelState`` to (0, theta_f, 0, 0) with weight 1e6, RK4 over
 N nodes, ``SolverFDDP`` (th_stop 1e-9) from the quasi-static guess, one thread (pin_snake is
 single-threaded too; crocoddyl's default two OpenMP threads made every ``calc`` about 25x slower
-on this machine's two shared cores).  Timed: the whole solve
-(building the problem, the guess, ``solve``) and ``solve`` alone.  Returned per N: the times,
-the iterations, and the nodes (phi, phi', and phi'' at both ends of every interval under its
+on this machine's two shared cores).  Timed: the whole solve (building the problem, the guess,
+``solve``) and ``solve`` alone.  Returned per solve: the times, the iterations, and on request
+the nodes (phi, phi', and phi'' at both ends of every interval under its
 held torque), from which the caller rebuilds the tilt and measures the landing.
 """
 
@@ -146,35 +145,42 @@ def nodes(model, solver) -> dict:
 
 
 def main() -> None:
-    """Read the spec (JSON) from stdin, check, solve, print one JSON object."""
+    """Serve requests, one JSON object per line both ways.
+
+    The first line in is the spec; the first line out the versions and the check.  If the
+    check passed, each further line in, ``{"n": N, "nodes": bool}``, gets one solve on N nodes
+    back (times, iterations, and with ``nodes`` the solution's nodes); an empty line or end of
+    input ends the worker.  The caller interleaves these solves with its own.
+    """
     import crocoddyl
     import pinocchio as pin
 
-    spec = json.load(sys.stdin)
+    spec = json.loads(sys.stdin.readline())
     model = _reduced(spec)
-    out = {
+    head = {
         "python": sys.executable,
         "pinocchio": pin.__version__,
         "crocoddyl": crocoddyl.__version__,
         "check": check(model, spec),
-        "runs": {},
     }
-    if out["check"]["ok"]:
-        for n in spec["nodes"]:
-            walls, solves, solver, ok = [], [], None, False
-            for _ in range(spec["repeat"]):
-                wall, only, solver, ok = solve(model, spec, n)
-                walls.append(wall)
-                solves.append(only)
-            out["runs"][str(n)] = {
-                "wall_s": walls,
-                "solve_s": solves,
-                "iterations": int(solver.iter),
-                "converged": ok,
-                "cost": float(solver.cost),
-                **nodes(model, solver),
-            }
-    json.dump(out, sys.stdout)
+    _send(head)
+    if not head["check"]["ok"]:
+        return
+    for line in sys.stdin:
+        if not line.strip():
+            break
+        req = json.loads(line)
+        wall, only, solver, ok = solve(model, spec, int(req["n"]))
+        out = {"n": int(req["n"]), "wall_s": wall, "solve_s": only}
+        out.update(iterations=int(solver.iter), converged=ok, cost=float(solver.cost))
+        if req.get("nodes"):
+            out.update(nodes(model, solver))
+        _send(out)
+
+
+def _send(obj) -> None:
+    sys.stdout.write(json.dumps(obj) + "\n")
+    sys.stdout.flush()
 
 
 if __name__ == "__main__":

@@ -57,7 +57,7 @@ def candidates(extra=()) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def spec(sub, node_counts, repeat) -> dict:
+def spec(sub) -> dict:
     """The worker's input: the model to rebuild, the check's states and accelerations, the move."""
     arm = sub.arm
     rng = np.random.default_rng(14)
@@ -83,29 +83,54 @@ def spec(sub, node_counts, repeat) -> dict:
         "thetaf": THETAF,
         "tf": TF,
         "terminal_weight": 1e6,
-        "nodes": list(node_counts),
-        "repeat": repeat,
     }
 
 
-def run_worker(python: str, payload: dict) -> dict:
-    """Run the worker with ``python``; its JSON, or {"error": ...}."""
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # its own packages only
-    try:
-        proc = subprocess.run(
-            [python, str(HERE / "issue14_croc_worker.py")],
-            input=json.dumps(payload),
-            capture_output=True,
-            text=True,
-            timeout=600,
-            env=env,
-        )
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return {"python": python, "error": f"{type(exc).__name__}: {exc}"}
-    if proc.returncode != 0:
-        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        return {"python": python, "error": tail}
-    return json.loads(proc.stdout)
+class Worker:
+    """The crocoddyl worker in its own Python, as a subprocess (JSON lines both ways).
+
+    Args:
+        python: the Python to run it with.
+        payload: the spec (:func:`spec`); its answer, the versions and the check, is ``head``
+            (or ``{"python", "error"}`` when the worker could not start or answer).
+    """
+
+    def __init__(self, python: str, payload: dict):
+        self.python = python
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # its own packages
+        try:
+            self.proc = subprocess.Popen(
+                [python, str(HERE / "issue14_croc_worker.py")],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=env,
+            )
+        except OSError as exc:
+            self.proc = None
+            self.head = {"python": python, "error": f"{type(exc).__name__}: {exc}"}
+            return
+        self.head = self.ask(payload)
+
+    def ask(self, request: dict) -> dict:
+        """Send one request, read one answer (``{"python", "error"}`` if the worker died)."""
+        try:
+            self.proc.stdin.write(json.dumps(request) + "\n")
+            self.proc.stdin.flush()
+            line = self.proc.stdout.readline()
+        except (BrokenPipeError, OSError):
+            line = ""
+        if line:
+            return json.loads(line)
+        self.proc.wait(timeout=60)
+        tail = (self.proc.stderr.read().strip().splitlines() or ["no output"])[-1]
+        return {"python": self.python, "error": tail}
+
+    def close(self) -> None:
+        """End the worker (an empty line) and wait for it."""
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.communicate("\n", timeout=60)
 
 
 def landing(plant, pieces) -> tuple[float, float]:
@@ -186,26 +211,43 @@ def _plan_tilt(plan):
     return tilt
 
 
-def _ours(sub, repeat):
-    """plan_optimal on Fig. 4-1's move, ``repeat`` times: (solve times, walls, last plan)."""
-    solves, walls, plan = [], [], None
-    for _ in range(repeat):
-        t, plan = timed(lambda: ps.plan_optimal(sub, THETA0, THETAF, TF, cost="ddphi"), 1)
-        solves.append(plan.solve_time)
-        walls.append(t.best)
-    return solves, walls, plan
+def _ours(sub):
+    """One plan_optimal on Fig. 4-1's move: (solve time [s], wall time [s], the plan)."""
+    t, plan = timed(lambda: ps.plan_optimal(sub, THETA0, THETAF, TF, cost="ddphi"), 1)
+    return plan.solve_time, t.best, plan
 
 
-def _find_croc(payload, pythons) -> tuple[dict | None, list[dict]]:
-    """The first worker run whose check passes, and every attempt (python, versions, check)."""
+def _find_croc(payload, pythons) -> tuple[Worker | None, list[dict]]:
+    """The first worker whose check passes (still running), and every attempt's head."""
     tried = []
     for py in pythons:
-        out = run_worker(py, payload)
+        w = Worker(py, payload)
         keys = ("python", "pinocchio", "crocoddyl", "check", "error")
-        tried.append({k: out.get(k) for k in keys})
-        if out.get("check", {}).get("ok"):
-            return out, tried
+        tried.append({k: w.head.get(k) for k in keys})
+        if w.head.get("check", {}).get("ok"):
+            return w, tried
+        if w.proc is not None:
+            w.proc.wait(timeout=60)
     return None, tried
+
+
+def _select(worker, plant, node_counts, ours_err) -> tuple[int, bool, dict]:
+    """Solve once per node count, replay each: (the fewest nodes that land as accurately as
+    ours, whether any did, every N's run)."""
+    runs = {}
+    for n in node_counts:
+        run = worker.ask({"n": n, "nodes": True})
+        pieces = hermite_tilt(run, TF)
+        run["landing_rad"] = landing(plant, pieces)
+        run["j0"] = cost_j0(pieces, 4)
+        for key in ("phi", "dphi", "ddphi_left", "ddphi_right"):
+            run.pop(key)
+        runs[n] = run
+    ok = [n for n in runs if runs[n]["converged"]]
+    good = [n for n in ok if abs(runs[n]["landing_rad"][0]) <= abs(ours_err[0])]
+    if good:  # the fewest nodes (its cost grows with N)
+        return min(good), True, runs
+    return min(ok, key=lambda n: abs(runs[n]["landing_rad"][0])), False, runs
 
 
 def _tried_text(tried) -> str:
@@ -228,49 +270,46 @@ def measure(quick: bool, pythons=()) -> tuple[list[Row], dict]:
     """Row 2's measurements: (rows, details for the JSON)."""
     sub = fig41_subsystem()
     plant = ExactPlant(sub)
-    rep = 2 if quick else 5
+    rep = 2 if quick else 10
     node_counts = (50, 100) if quick else (25, 50, 75, 100, 110, 125, 150, 175, 200)
-    solves, walls, plan = _ours(sub, rep)
-    payload = spec(sub, node_counts, 1 if quick else 2 * rep)
-    croc, tried = _find_croc(payload, candidates(pythons))
-    more = _ours(sub, rep)  # after crocoddyl as well: the load may change meanwhile
-    solves, walls = solves + more[0], walls + more[1]
+    _, _, plan = _ours(sub)  # warm-up, and the plan whose landing sets the accuracy
     ours_pieces = [(0.0, TF, _plan_tilt(plan))]
     ours_err = landing(plant, ours_pieces)
-    details = {"ours_solve_s": solves, "ours_wall_s": walls, "tried": tried}
+    worker, tried = _find_croc(spec(sub), candidates(pythons))
+    details = {"tried": tried, "ours_landing_rad": ours_err, "ours_success": bool(plan.success)}
     details["ours_j0"] = cost_j0(ours_pieces, 1000)
-    details["ours_landing_rad"] = ours_err
-    details["ours_success"] = bool(plan.success)
     details["ours_certificate_landing_rad"] = np.asarray(plan.landing_error, float).tolist()
-    if croc is None:
+    if worker is None:
         why = (
             "skipped: no environment here has a crocoddyl whose dynamics match "
             f"pinocchio.aba ({_tried_text(tried)}); make one: python -m venv "
             "benchmarks/.venv-croc && benchmarks/.venv-croc/bin/pip install crocoddyl pin==4.0.0"
         )
+        solves = [_ours(sub)[0] for _ in range(rep)]
+        details["ours_solve_s"] = solves
         return [skipped(WORK, "plan_optimal solve", PEER, why, float(np.median(solves)))], details
-    runs = croc["runs"]
-    for run in runs.values():
-        pieces = hermite_tilt(run, TF)
-        run["landing_rad"] = landing(plant, pieces)
-        run["j0"] = cost_j0(pieces, 4)
-        run.pop("phi"), run.pop("dphi"), run.pop("ddphi_left"), run.pop("ddphi_right")
-    ok = [n for n in runs if runs[n]["converged"]]
-    good = [n for n in ok if abs(runs[n]["landing_rad"][0]) <= abs(ours_err[0])]
-    if good:  # the fewest nodes that land as accurately as ours (its cost grows with N)
-        pick = min(good, key=int)
-    else:
-        pick = min(ok, key=lambda n: abs(runs[n]["landing_rad"][0]))
+    try:
+        pick, good, runs = _select(worker, plant, node_counts, ours_err)
+        solves, walls, peer, peer_solve = [], [], [], []
+        for _ in range(rep):  # interleaved: ours, then crocoddyl's, in turn
+            s, w, _ = _ours(sub)
+            solves.append(s)
+            walls.append(w)
+            got = worker.ask({"n": pick})
+            peer.append(got["wall_s"])
+            peer_solve.append(got["solve_s"])
+    finally:
+        worker.close()
     run = runs[pick]
-    details.update(croc=runs, picked_nodes=int(pick), croc_env=tried[-1])
+    details.update(ours_solve_s=solves, ours_wall_s=walls, croc=runs, picked_nodes=pick)
+    details.update(croc_wall_s=peer, croc_solve_s=peer_solve, croc_env=tried[-1])
     deg = math.degrees
-    ours_s, peer_s = float(np.median(solves)), float(np.median(run["wall_s"]))
     note = (
         f"N = {pick} RK4 nodes, {run['iterations']} its (solve() alone "
-        f"{fmt(np.median(run['solve_s']))}); landing {deg(ours_err[0]):.1e} / "
+        f"{fmt(np.median(peer_solve))}); landing {deg(ours_err[0]):.1e} / "
         f"{deg(run['landing_rad'][0]):.1e} deg{'' if good else ' (never as accurate)'}; J0 "
         f"{details['ours_j0']:.5f} / {run['j0']:.5f}; min {fmt(min(solves))} / "
-        f"{fmt(min(run['wall_s']))}; {_tried_text(tried)}"
+        f"{fmt(min(peer))}; {_tried_text(tried)}"
     )
-    row = Row(WORK, "plan_optimal solve", ours_s, PEER, peer_s, 1.0, note)
+    row = Row(WORK, "plan_optimal solve", np.median(solves), PEER, np.median(peer), 1.0, note)
     return [row], details
