@@ -30,7 +30,7 @@ from scipy.optimize import fsolve
 
 import pin_snake as ps
 from pin_snake.planning import plan_sigmoid
-from pin_snake.planning.plants import ExactPlant, PendulumPlant
+from pin_snake.plants import ExactPlant, PendulumPlant
 from pin_snake.trajectory import SigmoidTilt
 
 

@@ -15,24 +15,25 @@ LAYERS = {
     "trajectory": 1,
     "model": 2,
     "generator": 2,  # the old address of models, re-exported
-    "reports": 3,
-    "dynamics": 4,  # the old address of reports, re-exported
-    "kinematics": 3,
-    "mjcf": 3,  # MJCF export: needs only the model
-    "appendix_a": 3,
-    "calibration": 3,
-    "analysis": 3,
-    "planning": 3,
-    "control": 4,
-    "sim": 4,
-    "simulate": 5,  # the old address of sim, re-exported
-    "deploy": 5,
-    "viz": 5,
-    "visualize": 6,  # the old address of viz, re-exported
-    "demo": 6,
-    "reproduce": 6,
-    "cli": 7,
-    "studies": 7,  # the scripts behind reproduce: they may use all of pin_snake
+    "plants": 3,  # one Plant interface on every model: below everything that plans or runs
+    "reports": 4,
+    "dynamics": 5,  # the old address of reports, re-exported
+    "kinematics": 4,
+    "mjcf": 4,  # MJCF export: needs only the model
+    "appendix_a": 4,
+    "calibration": 4,
+    "analysis": 4,
+    "planning": 4,
+    "control": 5,
+    "sim": 5,
+    "simulate": 6,  # the old address of sim, re-exported
+    "deploy": 6,
+    "viz": 6,
+    "visualize": 7,  # the old address of viz, re-exported
+    "demo": 7,
+    "reproduce": 7,
+    "cli": 8,
+    "studies": 8,  # the scripts behind reproduce: they may use all of pin_snake
 }
 
 
@@ -93,6 +94,7 @@ def test_the_import_reader_sees_known_imports():
     assert ("model", "approximate") in edges
     assert ("sim", "model") in edges
     assert ("planning", "trajectory") in edges
+    assert ("planning", "plants") in edges and ("control", "plants") in edges
     assert ("cli", "sim") in edges
 
 

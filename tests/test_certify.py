@@ -206,10 +206,10 @@ def test_held_link_dynamics_match_the_inverse_dynamics():
     import pinocchio as pin
 
     from pin_snake.planning.certify import held_dynamics, stop_impulse
-    from pin_snake.planning.concurrent import _ExactTwoLinkPlant
+    from pin_snake.plants import ExactTwoLinkPlant
 
     sub = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
-    plant = _ExactTwoLinkPlant(sub)
+    plant = ExactTwoLinkPlant(sub)
     data = sub.model.createData()
     rng = np.random.default_rng(3)
     for _ in range(20):

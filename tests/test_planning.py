@@ -315,7 +315,7 @@ def test_concurrent_replay_reports_a_strike_with_the_joint_and_the_time(hexa23):
     """A plan that drives a link into its stop is stopped there in the replay: a strike,
     named with its joint, stop and time, and never certified."""
     from pin_snake.planning.certify import replay_double, verdict
-    from pin_snake.planning.concurrent import _ExactTwoLinkPlant
+    from pin_snake.plants import ExactTwoLinkPlant
 
     class Constant:  # a constant tilt that swings joint 2 back onto its fold stop
         duration = 3.0
@@ -323,7 +323,7 @@ def test_concurrent_replay_reports_a_strike_with_the_joint_and_the_time(hexa23):
         def evaluate(self, t):
             return np.array([0.05, 0.0]), np.zeros(2), np.zeros(2)
 
-    plant = _ExactTwoLinkPlant(hexa23)
+    plant = ExactTwoLinkPlant(hexa23)
     q0 = np.radians([20.0, 60.0])
     free = replay_double(plant, Constant(), q0, (0.0, 0.0), 3.0, q0)
     plant.stops = None  # the same replay without stops goes through the fold

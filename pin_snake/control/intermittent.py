@@ -22,10 +22,9 @@ import time
 
 import numpy as np
 
-from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
-from ..model import Subsystem
 from ..planning import Plan, plan_concurrent
+from ..plants import plant_of
 
 __all__ = ["IntermittentController"]
 
@@ -35,7 +34,8 @@ class IntermittentController:
 
     Args:
         model: the "Dynamic Model" of Fig. 5-6 used to replan: a ``ModulatedDoublePendulum``
-            (3.22), as in the thesis, or the exact hexapod ``Subsystem`` with two free joints.
+            (3.22), as in the thesis, or the exact hexapod ``Subsystem`` with two free joints,
+            or a two-link plant of either (:func:`pin_snake.plants.plant_of`).
         plan: the precomputed concurrent plan (from :func:`~pin_snake.plan_concurrent`).
         check_times: measurement instants t_c [s] (default: 0.596 tf, the thesis's 4.77 s of
             8 s).
@@ -67,20 +67,6 @@ class IntermittentController:
         joints=None,
         friction: float | None = None,
     ):
-        if isinstance(model, Subsystem):
-            if len(model.free_joints) != 2 or model.n_tilt != 2:
-                raise RangeError(
-                    "intermittent replanning needs the hexapod with two free joints; got "
-                    f"tilts {list(model.tilt_joints)}, free {list(model.free_joints)}"
-                )
-            default_joints = model.free_joints
-        elif isinstance(model, ModulatedDoublePendulum):
-            default_joints = ("joint2", "joint3")
-        else:
-            raise RangeError(
-                "IntermittentController takes a ModulatedDoublePendulum or a Subsystem, got "
-                f"{type(model).__name__}"
-            )
         if not isinstance(plan, Plan) or not plan.success:
             raise RangeError("the precomputed plan must be a successful concurrent Plan")
         if horizon not in ("extend", "receding"):
@@ -96,7 +82,6 @@ class IntermittentController:
             raise RangeError(f"max_ddphi = {max_ddphi!r} rad/s^2 must be > 0")
         if not (min_horizon > 0 and math.isfinite(min_horizon)):
             raise RangeError(f"min_horizon = {min_horizon!r} s must be > 0")
-        self.model = model
         self.plan0 = plan
         tf = float(plan.params["tf"])
         self.qf = np.array([plan.params["theta2_f"], plan.params["theta3_f"]])
@@ -112,9 +97,11 @@ class IntermittentController:
             float(max_ddphi) if max_ddphi is not None else 3.0 * plan.trajectory.max_abs_ddphi()
         )
         self.friction = float(plan.params.get("friction", 0.0) if friction is None else friction)
+        self.model = model
+        self.plant = plant_of(model, self.friction, n_free=2, user="intermittent replanning")
         self.horizon = horizon
         self.min_horizon = float(min_horizon)
-        self.joints = tuple(joints) if joints is not None else tuple(default_joints)
+        self.joints = tuple(joints) if joints is not None else tuple(self.plant.joints)
         self.reset()
 
     def reset(self) -> None:
@@ -173,7 +160,7 @@ class IntermittentController:
         t_solve = time.perf_counter()
         for dtf in self._durations(t):
             p = plan_concurrent(
-                self.model,
+                self.plant,
                 q,
                 self.qf,
                 dtf,

@@ -38,9 +38,8 @@ import math
 import numpy as np
 
 from ..analysis.lyapunov import ClosedLoop
-from ..approximate import ModulatedPendulum
 from ..errors import RangeError
-from ..model import Subsystem
+from ..plants import PendulumPlant, plant_of
 from ..trajectory import smoothstep
 
 __all__ = ["LyapunovController", "sigmoid_reference"]
@@ -61,7 +60,8 @@ class LyapunovController:
     Args:
         model: the planning model: a ``ModulatedPendulum`` (its alpha turns joint readings
             into pendulum angles) or a ``Subsystem`` with one free joint (its pendulum is
-            used, and the tilt is returned along the axis at ``gamma`` for the hexapod).
+            used, and the tilt is returned along the axis at ``gamma`` for the hexapod), or a
+            one-link plant of either (:func:`pin_snake.plants.plant_of`).
         theta_f: target joint reading [rad], in [0, pi].
         k: scale k >= 1; k1: stiffness > 0; k2: damping k2bar > 0 [s].
         tf1: duration of the sigmoid reference (5.15) [s]; None for the fixed reference.
@@ -102,21 +102,12 @@ class LyapunovController:
         filter_omega: float | str | None = "auto",
         observer_omega: float | str | None = "auto",
     ):
-        if isinstance(model, ModulatedPendulum):
-            self.pendulum = model
-            self.joint = "theta"
-            gamma = model.resolve_gamma(gamma)
-            self.direction = np.array([1.0])
-        elif isinstance(model, Subsystem):
-            self.pendulum = model.pendulum()
-            self.joint = model.free_joints[0]
-            gamma = model.resolve_gamma(gamma)
-            self.direction = model.tilt_direction(gamma)
-        else:
-            raise RangeError(
-                f"LyapunovController takes a ModulatedPendulum or a Subsystem, got "
-                f"{type(model).__name__}"
-            )
+        plant = plant_of(model, gamma=gamma, n_free=1, user="LyapunovController")
+        self.plant = plant
+        self.pendulum = plant.approximation
+        self.joint = plant.joints[0]
+        gamma = plant.gamma
+        self.direction = plant.tilt_vector
         if not (k >= 1 and math.isfinite(k)):
             raise RangeError(f"k = {k!r} must be >= 1 (so that |sin phi| <= 1 in (5.1))")
         for name, v in (("k1", k1), ("k2", k2)):
@@ -137,7 +128,7 @@ class LyapunovController:
         if isinstance(filter_omega, str):
             if filter_omega != "auto":
                 raise RangeError(f"filter_omega = {filter_omega!r}: a frequency, None or 'auto'")
-            filter_omega = None if isinstance(model, ModulatedPendulum) else 40.0
+            filter_omega = 40.0 if plant.exact else None
         if filter_omega is not None and not (filter_omega > 0 and math.isfinite(filter_omega)):
             raise RangeError(f"filter_omega = {filter_omega!r} rad/s must be > 0 (or None)")
         self.filter_omega = filter_omega
@@ -146,7 +137,7 @@ class LyapunovController:
                 raise RangeError(
                     f"observer_omega = {observer_omega!r}: a frequency, None or 'auto'"
                 )
-            observer_omega = None if isinstance(model, ModulatedPendulum) else 10.0
+            observer_omega = 10.0 if plant.exact else None
         if observer_omega is not None and not (
             observer_omega > 0 and math.isfinite(observer_omega)
         ):
@@ -160,6 +151,8 @@ class LyapunovController:
         self.gamma = float(gamma)
         # pendulum angle = joint reading + offset  (alpha, and the axis for the hexapod)
         self.offset = self.pendulum.alpha - self.pendulum.axis_sign * self.gamma
+        #: the observer's predictor: the pendulum (3.9) about the controller's axis
+        self._predictor = PendulumPlant(self.pendulum, gamma=self.gamma)
         self.reset()
 
     def reset(self) -> None:
@@ -216,7 +209,7 @@ class LyapunovController:
         if dt > 0:
             # predict with the pendulum (3.9) under the measured tilt, then correct
             phi = float(meas.phi @ self.direction)
-            a = self.pendulum.A * math.sin(x + self.offset) * math.sin(phi)
+            a = self._predictor.accel(x, v, phi, 0.0, 0.0)
             x += dt * v + 0.5 * dt * dt * a
             v += dt * a
             w = self.observer_omega

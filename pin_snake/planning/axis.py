@@ -29,9 +29,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
-from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
+from ..plants import plant_of
 from .certify import LANDING_TOL, check_tolerance
 
 __all__ = ["AxisPlan", "plan_axis"]
@@ -89,6 +89,44 @@ def _half_period(a_eff: float, amplitude: float) -> float:
     return 2.0 * float(ellipk(k * k)) / math.sqrt(a_eff)
 
 
+def _table_tilts(sub, phi: float, gamma: float, exact: bool) -> tuple[np.ndarray, bool]:
+    """(phi_x, phi_y) [rad] that tilt link 1 by |phi| about gamma + pi (phi < 0 about gamma),
+    and whether they invert the exact rotation (only on an exact subsystem ``sub``) or are
+    (4.17)-(4.18)."""
+    az = 0.0 if sub is None else sub.locked.get(sub.arm.azimuth, 0.0)
+    g_table = gamma + az + math.pi  # phi < 0 about gamma = |phi| about gamma + pi
+    small = np.array([abs(phi) * math.cos(g_table), abs(phi) * math.sin(g_table)])
+    exact = bool(exact) and sub is not None
+    if not exact:
+        return small, False
+
+    def resid(x):
+        q = np.zeros(sub.nq)
+        q[:2] = x
+        p, g = sub.tilt_state(q)
+        return [
+            p - abs(phi),
+            math.atan2(math.sin(g - (gamma + math.pi)), math.cos(g - (gamma + math.pi))),
+        ]
+
+    sol = root(resid, small, method="hybr", options={"xtol": 1e-13})
+    if np.max(np.abs(resid(sol.x))) > 1e-12:
+        raise RangeError(f"could not invert the table rotation: {sol.message}")
+    return sol.x, True
+
+
+def _axis_plant(model):
+    """The one-link plant of ``model``; on the exact model, the hexapod's (two tilt joints)."""
+    plant = plant_of(model, n_free=1, user="plan_axis")
+    sub = plant.subsystem
+    if sub is not None and sub.n_tilt != 2:
+        raise RangeError(
+            f"an arbitrary tilt axis needs the hexapod's two tilt joints; {sub.arm.name} has "
+            f"{list(sub.tilt_joints)}"
+        )
+    return plant
+
+
 def plan_axis(
     sub: Subsystem,
     theta0: float,
@@ -103,68 +141,35 @@ def plan_axis(
     Args:
         sub: a hexapod subsystem (two tilt joints) with one free joint, or the approximate
             pendulum (a ``ModulatedPendulum``: gamma from its alpha and axis sign, the table
-            tilts by (4.17)-(4.18), azimuth 0).
+            tilts by (4.17)-(4.18), azimuth 0), or a one-link plant of either.
         theta0, thetaf: joint readings [rad] in [0, pi].
         phi0: tilt magnitude [rad] (> 0; the sign is chosen by the rule above).
         exact: invert the exact two-axis rotation for (phi_x, phi_y); else (4.17)-(4.18)
             (the pendulum always uses (4.17)-(4.18)).
         landing_tol: the replay's landing tolerance (angle [rad], velocity [rad/s]).
+
+    Returns:
+        An :class:`AxisPlan`, certified (status 0) when the replayed swing locks within
+        ``landing_tol`` of thetaf.
     """
     landing_tol = check_tolerance(landing_tol)
     t0 = time.perf_counter()
-    approx = isinstance(sub, ModulatedPendulum)
-    if not approx and not isinstance(sub, Subsystem):
-        raise RangeError(
-            f"plan_axis takes a hexapod Subsystem or a ModulatedPendulum, got {type(sub).__name__}"
-        )
-    if not approx and sub.n_tilt != 2:
-        raise RangeError(
-            f"an arbitrary tilt axis needs the hexapod's two tilt joints; {sub.arm.name} has "
-            f"{list(sub.tilt_joints)}"
-        )
+    plant = _axis_plant(sub)
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
         if not 0.0 <= float(x) <= math.pi:
             raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
     if not (0 < phi0 < math.radians(15)):
         raise RangeError(f"phi0 = {phi0!r} rad must be in (0, 15 deg)")
-    pend = sub if approx else sub.pendulum()
+    pend = plant.approximation
     s = pend.axis_sign
     mid = 0.5 * (theta0 + thetaf)
     gamma = math.atan2(math.sin(s * (mid + pend.alpha)), math.cos(s * (mid + pend.alpha)))
     phi = -abs(phi0)
-    az = 0.0 if approx else sub.locked.get(sub.arm.azimuth, 0.0)
-    g_table = gamma + az + math.pi  # phi < 0 about gamma = |phi| about gamma + pi
-    small = np.array([abs(phi) * math.cos(g_table), abs(phi) * math.sin(g_table)])
-    phi_xy = small
-    exact = bool(exact) and not approx
-    if exact:
-
-        def resid(x):
-            q = np.zeros(sub.nq)
-            q[:2] = x
-            p, g = sub.tilt_state(q)
-            return [
-                p - abs(phi),
-                math.atan2(math.sin(g - (gamma + math.pi)), math.cos(g - (gamma + math.pi))),
-            ]
-
-        sol = root(resid, small, method="hybr", options={"xtol": 1e-13})
-        if np.max(np.abs(resid(sol.x))) > 1e-12:
-            raise RangeError(f"could not invert the table rotation: {sol.message}")
-        phi_xy = sol.x
+    phi_xy, exact = _table_tilts(plant.subsystem, phi, gamma, exact)
     amp = 0.5 * abs(thetaf - theta0)
     swing = _half_period(pend.A * math.sin(abs(phi)), amp)
     solve_time = time.perf_counter() - t0
-    if approx:
-
-        def acc(th, dth):
-            return pend.acceleration(th, dth, phi, gamma)
-    else:
-        ddphi = np.zeros(sub.n_tilt)
-
-        def acc(th, dth):
-            return float(sub.free_acceleration(np.r_[phi_xy, th], np.r_[0.0, 0.0, dth], ddphi)[0])
-
+    acc = plant.swing_acceleration(phi_xy, phi, gamma)
     err, replay_time = _replay_swing(acc, float(theta0), float(thetaf), swing)
     ok = abs(err[0]) <= landing_tol[0] and abs(err[1]) <= landing_tol[1]
     text = (
@@ -174,7 +179,7 @@ def plan_axis(
     if theta0 == thetaf:
         ok, text = True, "no motion: theta0 = thetaf"
     return AxisPlan(
-        joint="theta" if approx else sub.free_joints[0],
+        joint=plant.joints[0],
         theta0=float(theta0),
         thetaf=float(thetaf),
         gamma=float(gamma),

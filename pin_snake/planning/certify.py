@@ -23,9 +23,18 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..errors import RangeError
+from ..plants.stops import (
+    PRESS_EPS,
+    held_dynamics,
+    release_pulled,
+    stop_impulse,
+    stop_push,
+)
 
 __all__ = [
     "LANDING_TOL",
+    "PRESS_EPS",
+    "STRIKE_SPEED",
     "Replay",
     "check_tolerance",
     "held_dynamics",
@@ -38,9 +47,6 @@ __all__ = [
 
 #: Speed [rad/s] above which a link reaching its end stop is a strike, not a landing.
 STRIKE_SPEED = 0.01
-#: Stop force [N m] below which a held link is let go (a stop never pulls; a zero force, as at
-#: zero tilt, keeps the link resting there instead of releasing and re-catching it at once).
-PRESS_EPS = 1e-9
 #: Default landing tolerance of a plan: (angle [rad], velocity [rad/s]) = 0.01 deg, 0.01 deg/s.
 LANDING_TOL = (math.radians(0.01), math.radians(0.01))
 RTOL, ATOL = 1e-10, 1e-12
@@ -104,30 +110,78 @@ def _scalar_tilt(traj, direction):
     return g
 
 
+def _one_link_stops(plant) -> tuple[float, float]:
+    """(low, high) [rad] of a one-link plant's end stops, or (-inf, inf) without stops."""
+    stops = getattr(plant, "stops", None)
+    return (-math.inf, math.inf) if stops is None else tuple(stops[0])
+
+
+class _Path:
+    """The replay's samples: times [s] and rows (angles [rad], then rates [rad/s])."""
+
+    def __init__(self, t0: float, y0):
+        self.ts, self.ys = [t0], [list(y0)]
+
+    def add(self, t: float, y) -> None:
+        self.ts.append(t)
+        self.ys.append(list(y))
+
+    def extend(self, sol) -> None:
+        """Append a solve_ivp solution's points after its first."""
+        self.ts.extend(sol.t[1:].tolist())
+        self.ys.extend(sol.y[:, 1:].T.tolist())
+
+
+def _dop853(rhs, span, y, events=None):
+    return solve_ivp(rhs, span, y, method="DOP853", rtol=RTOL, atol=ATOL, events=events or None)
+
+
+def _released_single(rhs, pressed, t: float, th: float, tf: float, path: _Path):
+    """A link resting on its stop at ``th`` from t, pressed into it (``pressed(t)`` >= 0):
+    (t, theta, theta_dot, nfev, done) once it is pulled off, or at tf (``done``).
+
+    The held force is scanned every 10 ms (at most tf / 400) and its turn located by brentq;
+    a nudge of 1 us then leaves the stop (the event would fire at once on the stop itself)."""
+    step = min(1e-2, tf / 400.0)
+    grid = np.linspace(t, tf, max(3, int(math.ceil((tf - t) / step)) + 1))
+    vals = np.array([pressed(s) for s in grid])
+    nfev = grid.size
+    neg = np.flatnonzero(vals < 0.0)
+    if neg.size == 0:
+        path.add(tf, (th, 0.0))
+        return tf, th, 0.0, nfev, True
+    k = int(neg[0])
+    t_rel = brentq(pressed, grid[k - 1], grid[k], xtol=1e-13) if k else t
+    path.add(t_rel, (th, 0.0))
+    sol = _dop853(rhs, (t_rel, min(tf, t_rel + 1e-6)), [th, 0.0])
+    t, th, dth = float(sol.t[-1]), float(sol.y[0, -1]), float(sol.y[1, -1])
+    path.add(t, (th, dth))
+    return t, th, dth, nfev + sol.nfev, False
+
+
 def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0: float = 0.0):
-    """Replay a one-free-link plan on ``plant`` (``accel(th, dth, phi, dphi, ddphi)``), with the
-    plant's end stops (``plant.stops``, if any)."""
+    """Replay a one-free-link plan on ``plant`` with its end stops (``plant.stops``, if any).
+
+    Args:
+        plant: a one-link plant (``accel(th, dth, phi, dphi, ddphi)``, ``direction``).
+        traj: the tilt trajectory (``evaluate(t)``); tf: its duration [s].
+        theta0, dtheta0: the initial state [rad, rad/s]; target: theta_f [rad].
+
+    Returns:
+        A :class:`Replay` (its q, dq of shape (N, 1)).
+    """
     t_wall = time.perf_counter()
-    tilt = _scalar_tilt(traj, getattr(plant, "u", None) if plant.n_tilt == 2 else None)
+    tilt = _scalar_tilt(traj, getattr(plant, "direction", None))
     acc = plant.accel
-    lo, hi = getattr(plant, "stops", (-math.inf, math.inf))
-    ts, qs, dqs = [0.0], [float(theta0)], [float(dtheta0)]
-    strike = 0.0
-    nfev = 0
+    lo, hi = _one_link_stops(plant)
+    path = _Path(0.0, (float(theta0), float(dtheta0)))
+    strike, nfev = 0.0, 0
 
     def rhs(t, y):
         return (y[1], acc(y[0], y[1], *tilt(t)))
 
-    def hit_lo(t, y):
-        return y[0] - lo
-
-    def hit_hi(t, y):
-        return y[0] - hi
-
-    hit_lo.terminal = hit_hi.terminal = True
-    hit_lo.direction, hit_hi.direction = -1.0, 1.0
+    events = _reach_events(0, ((-1.0, lo), (1.0, hi)))
     t, th, dth = 0.0, float(theta0), float(dtheta0)
-    events = [e for e, s in ((hit_lo, lo), (hit_hi, hi)) if math.isfinite(s)]
     for _ in range(1000):  # modes: free, held on a stop; each switch is an event
         if t >= tf - 1e-12:
             break
@@ -138,125 +192,183 @@ def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0:
                 return acc(th, 0.0, *tilt(s)) * side
 
             if pressed(t) >= 0.0:  # held: find where the link is pulled off the stop
-                # scanned every 10 ms (at most tf / 400), the turn then located by brentq
-                step = min(1e-2, tf / 400.0)
-                grid = np.linspace(t, tf, max(3, int(math.ceil((tf - t) / step)) + 1))
-                vals = np.array([pressed(s) for s in grid])
-                nfev += grid.size
-                neg = np.flatnonzero(vals < 0.0)
-                if neg.size == 0:
-                    ts.append(tf)
-                    qs.append(th)
-                    dqs.append(0.0)
-                    t, dth = tf, 0.0
+                t, th, dth, n, done = _released_single(rhs, pressed, t, th, tf, path)
+                nfev += n
+                if done:
                     break
-                k = int(neg[0])
-                t_rel = brentq(pressed, grid[k - 1], grid[k], xtol=1e-13) if k else t
-                ts.append(t_rel)
-                qs.append(th)
-                dqs.append(0.0)
-                t, dth = t_rel, 0.0
-                # leave the stop: the event would fire at once on the stop itself
-                sol = solve_ivp(
-                    rhs, (t, min(tf, t + 1e-6)), [th, 0.0], method="DOP853", rtol=RTOL, atol=ATOL
-                )
-                nfev += sol.nfev
-                t, th, dth = float(sol.t[-1]), float(sol.y[0, -1]), float(sol.y[1, -1])
-                ts.append(t)
-                qs.append(th)
-                dqs.append(dth)
                 continue
-        sol = solve_ivp(
-            rhs,
-            (t, tf),
-            [th, dth],
-            method="DOP853",
-            rtol=RTOL,
-            atol=ATOL,
-            events=events or None,
-        )
+        sol = _dop853(rhs, (t, tf), [th, dth], events)
         nfev += sol.nfev
-        ts.extend(sol.t[1:].tolist())
-        qs.extend(sol.y[0, 1:].tolist())
-        dqs.extend(sol.y[1, 1:].tolist())
+        path.extend(sol)
         t, th, dth = float(sol.t[-1]), float(sol.y[0, -1]), float(sol.y[1, -1])
         if sol.status == 1:  # reached a stop: stopped there
             strike = max(strike, abs(dth))
             th = lo if abs(th - lo) < abs(th - hi) else hi
             dth = 0.0
-            ts.append(t)
-            qs.append(th)
-            dqs.append(0.0)
+            path.add(t, (th, 0.0))
         elif sol.status != 0:
             raise RangeError(f"the replay's integrator failed: {sol.message}")
+    _check_finished(t, tf)
+    return _replay(path, 1, target, strike, nfev, t_wall)
+
+
+def _check_finished(t: float, tf: float) -> None:
     if t < tf - 1e-9:
         raise RangeError(
             f"the replay switched between stop and free motion 1000 times and stopped at "
             f"t = {t:.6g} s of {tf:g} s (a link chattering on its stop)"
         )
-    q = np.array(qs)[:, None]
-    dq = np.array(dqs)[:, None]
+
+
+def _replay(path: _Path, n_free: int, target, strike, nfev, t_wall, contacts=None) -> Replay:
+    """The :class:`Replay` of the samples in ``path`` (rows: n_free angles, then rates)."""
+    arr = np.array(path.ys)
+    q, dq = arr[:, :n_free], arr[:, n_free:]
     return Replay(
-        t=np.array(ts),
+        t=np.array(path.ts),
         q=q,
         dq=dq,
-        error=np.array([qs[-1] - target]),
-        velocity=np.array([dqs[-1]]),
+        error=q[-1] - np.asarray(target, float),
+        velocity=dq[-1],
         strike=strike,
         low=q.min(axis=0),
         high=q.max(axis=0),
-        nfev=nfev,
+        nfev=int(nfev),
         seconds=time.perf_counter() - t_wall,
+        contacts=[] if contacts is None else contacts,
     )
 
 
-def held_dynamics(plant, held, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
-    """Accelerations (a2, a3) of two free links with the links in ``held`` (indices 0, 1)
-    resting on their stops, and the stop force lambda_k on each held link.
+def _reach_events(k: int, sides):
+    """solve_ivp events (terminal) for joint k reaching each finite stop of ``sides``, a
+    sequence of (side, stop): -1 the low stop (approached downwards), +1 the high one."""
+    events = []
+    for side, stop in sides:
+        if math.isfinite(stop):
 
-    With joint k held (a_k = 0) and the other, o, free: a_o = r_o / M_oo and
-    lambda_k = M_ko a_o - r_k, from M ddq = r + lambda e_k (``plant.mass_bias``)."""
-    if not held:
-        return plant.accel(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy), {}
-    (m22, m23, m33), (r2, r3) = plant.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
-    if len(held) == 2:
-        return (0.0, 0.0), {0: -r2, 1: -r3}
-    if 0 in held:  # joint 2 held, joint 3 free
-        a3 = r3 / m33
-        return (0.0, a3), {0: m23 * a3 - r2}
-    a2 = r2 / m22
-    return (a2, 0.0), {1: m23 * a2 - r3}
+            def ev(tt, yy, k=k, stop=stop):
+                return yy[k] - stop
+
+            ev.terminal, ev.direction = True, side
+            events.append(ev)
+    return events
 
 
-def stop_push(plant, held, k: int, y, tl) -> float:
-    """The stop force on held link k, signed > 0 while the stop must push it into place (the
-    link pressed into it); ``y`` = (q2, q3, d2, d3), ``tl`` the tilt row (px, py, dpx, ...)."""
-    return -held[k] * held_dynamics(plant, held, *y, *tl)[1][k]
+class _TwoLinkReplay:
+    """The state of a two-link replay: the links' y = [q2, q3, d2, d3], which rest on their
+    stops (``held``: joint index -> side, -1 low, +1 high), the contacts, strikes and
+    right-hand-side evaluations."""
 
+    def __init__(self, plant, traj, y):
+        self.plant, self.traj = plant, traj
+        stops = getattr(plant, "stops", None)
+        self.lims = (
+            [(-math.inf, math.inf)] * 2 if stops is None else [tuple(map(float, s)) for s in stops]
+        )
+        self.y = y
+        self.t = 0.0
+        self.held: dict[int, float] = {}
+        self.contacts: list[dict] = []  # t, joint, stop [rad], kind (reach/hold/release), speed
+        self.strike, self.nfev = 0.0, 0
 
-def release_pulled(plant, held, y, tl) -> dict:
-    """``held`` with every link let go whose stop would have to pull (its force below
-    -PRESS_EPS in the mode), the most pulled first, until the rest push."""
-    held = dict(held)
-    while held:
-        force = {k: stop_push(plant, held, k, y, tl) for k in held}
-        k = min(force, key=force.get)
-        if force[k] >= -PRESS_EPS:
-            break
-        del held[k]
-    return held
+    def tilt(self, t):
+        p, dp, ddp = self.traj.evaluate(t)
+        return (p[0], p[1], dp[0], dp[1], ddp[0], ddp[1])
 
+    def pressed(self, t, y, held, k):
+        return stop_push(self.plant, held, k, y, self.tilt(t))
 
-def stop_impulse(plant, k, q2, q3, d2, d3, tl) -> tuple[float, float]:
-    """Rates (d2, d3) after a plastic impulse on link k stops it (the other link free):
-    iota = -d_k / (M^-1)_kk, d_o += (M^-1)_ok iota."""
-    (m22, m23, m33), _ = plant.mass_bias(q2, q3, d2, d3, *tl)
-    # M^-1 = [[m33, -m23], [-m23, m22]] / det: (M^-1)_ok / (M^-1)_kk = -m23 / m_oo
-    d = [d2, d3]
-    m_oo = m33 if k == 0 else m22
-    d[1 - k] += d[k] * m23 / m_oo
-    d[k] = 0.0
-    return d[0], d[1]
+    def consistent(self, t, y, held):
+        return release_pulled(self.plant, held, y, self.tilt(t))
+
+    def contact(self, joint: int, stop: float, kind: str, speed: float = 0.0) -> None:
+        self.contacts.append(
+            {"t": self.t, "joint": joint, "stop": stop, "kind": kind, "speed": speed}
+        )
+
+    def rhs_of(self, mode):
+        plant, tilt = self.plant, self.tilt
+
+        def rhs(tt, yy):
+            a, _ = held_dynamics(plant, mode, *yy, *tilt(tt))
+            return (0.0 if 0 in mode else yy[2], 0.0 if 1 in mode else yy[3], a[0], a[1])
+
+        return rhs
+
+    def start(self) -> None:
+        """Hold the links that start on their stops, at rest or moving into them (then with
+        the same plastic impulse as later on, and a strike)."""
+        y = self.y
+        for k in (0, 1):
+            for side, stop in ((-1.0, self.lims[k][0]), (1.0, self.lims[k][1])):
+                if abs(y[k] - stop) < 1e-12 and y[2 + k] * side >= 0.0:
+                    speed = abs(y[2 + k])
+                    if speed > 0.0:  # arriving: the same plastic impulse as later on
+                        self.strike = max(self.strike, speed)
+                        if 1 - k not in self.held:
+                            y[2], y[3] = stop_impulse(
+                                self.plant, k, y[0], y[1], y[2], y[3], self.tilt(self.t)
+                            )
+                        self.contact(k, stop, "reach", speed)
+                    y[k], y[2 + k] = stop, 0.0
+                    self.held = {**self.held, k: side}
+        self.held = self.consistent(self.t, y, self.held)
+        for k in self.held:
+            self.contact(k, y[k], "hold")
+
+    def events(self, mode):
+        """The mode's terminal events and what each means: (kind, joint, side)."""
+        events, what = [], []
+        for k in (0, 1):
+            if k in mode:
+
+                def ev(tt, yy, k=k, mode=mode):  # released once the stop would pull
+                    return self.pressed(tt, yy, mode, k) + PRESS_EPS
+
+                ev.terminal, ev.direction = True, -1.0
+                events.append(ev)
+                what.append(("release", k, 0.0))
+                continue
+            for side, stop in ((-1.0, self.lims[k][0]), (1.0, self.lims[k][1])):
+                reach = _reach_events(k, ((side, stop),))
+                events += reach
+                what += [("reach", k, side)] * len(reach)
+        return events, what
+
+    def release(self, k: int, tf: float, path: _Path) -> None:
+        """Link k pulled off its stop: free, after a nudge of 1 us past the event."""
+        y = self.y
+        del self.held[k]
+        self.contact(k, y[k], "release")
+        rest = self.consistent(self.t, y, self.held)  # the other's force changes with this one
+        for j in sorted(set(self.held) - set(rest)):
+            self.contact(j, y[j], "release")
+        self.held = rest
+        nudge = _dop853(self.rhs_of(dict(self.held)), (self.t, min(tf, self.t + 1e-6)), y)
+        self.nfev += nudge.nfev
+        self.t, y = float(nudge.t[-1]), [float(x) for x in nudge.y[:, -1]]
+        lo, hi = self.lims[k]
+        y[k] = min(max(y[k], lo), hi)
+        self.y = y
+        path.add(self.t, y)
+
+    def reach(self, k: int, side: float, path: _Path) -> None:
+        """Link k reached a stop: a plastic impulse stops it (and moves the other link)."""
+        y = self.y
+        stop = self.lims[k][0] if side < 0 else self.lims[k][1]
+        speed = abs(y[2 + k])
+        self.strike = max(self.strike, speed)
+        if 1 - k not in self.held:
+            y[2], y[3] = stop_impulse(self.plant, k, y[0], y[1], y[2], y[3], self.tilt(self.t))
+        y[k], y[2 + k] = stop, 0.0
+        self.contact(k, stop, "reach", speed)
+        before = dict(self.held)
+        self.held = self.consistent(self.t, y, {**self.held, k: side})  # the other may go now
+        for j in sorted(set(before) - set(self.held)):
+            self.contact(j, y[j], "release")
+        if k in self.held:
+            self.contact(k, stop, "hold")
+        path.ys[-1] = list(y)  # the event's point, on the stop (not the integrator's hair past)
 
 
 def replay_double(plant, traj, q0, dq0, tf: float, target):
@@ -269,149 +381,41 @@ def replay_double(plant, traj, q0, dq0, tf: float, target):
     strike), and a link on its stop stays there while the stop must push to keep it (the
     constraint force lambda_k = M_ko a_o - r_k keeps its sign), the other link moving on the
     constrained dynamics.  Without stops (the double pendulum (3.22)) a path that leaves
-    [0, 180] deg fails in :func:`verdict`."""
+    [0, 180] deg fails in :func:`verdict`.
+
+    Args:
+        plant: a two-link plant; traj: the tilt trajectory ((phi_x, phi_y) and derivatives).
+        q0, dq0: the initial state [rad, rad/s], shape (2,); tf: duration [s].
+        target: (theta2_f, theta3_f) [rad].
+
+    Returns:
+        A :class:`Replay` with the contacts in time order.
+    """
     t_wall = time.perf_counter()
-    stops = getattr(plant, "stops", None)
-    lims = [(-math.inf, math.inf)] * 2 if stops is None else [tuple(map(float, s)) for s in stops]
-
-    def tilt(t):
-        p, dp, ddp = traj.evaluate(t)
-        return (p[0], p[1], dp[0], dp[1], ddp[0], ddp[1])
-
-    def parts(t, y, held):
-        return held_dynamics(plant, held, *y, *tilt(t))
-
-    def pressed(t, y, held, k):
-        return stop_push(plant, held, k, y, tilt(t))
-
-    def consistent(t, y, held):
-        return release_pulled(plant, held, y, tilt(t))
-
-    y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
-    t = 0.0
-    held: dict[int, float] = {}  # joint index -> side (-1 low stop, +1 high stop)
-    contacts: list[dict] = []  # t, joint (0 or 1), stop [rad], kind (reach/hold/release), speed
-    strike, nfev = 0.0, 0
-    for k in (0, 1):  # a link that starts on its stop, at rest or moving into it
-        for side, stop in ((-1.0, lims[k][0]), (1.0, lims[k][1])):
-            if abs(y[k] - stop) < 1e-12 and y[2 + k] * side >= 0.0:
-                speed = abs(y[2 + k])
-                if speed > 0.0:  # arriving: the same plastic impulse as later on
-                    strike = max(strike, speed)
-                    if 1 - k not in held:
-                        y[2], y[3] = stop_impulse(plant, k, y[0], y[1], y[2], y[3], tilt(t))
-                    contacts.append(
-                        {"t": 0.0, "joint": k, "stop": stop, "kind": "reach", "speed": speed}
-                    )
-                y[k], y[2 + k] = stop, 0.0
-                held = {**held, k: side}
-    held = consistent(t, y, held)
-    ts, ys = [0.0], [list(y)]
-    for k in held:
-        contacts.append({"t": 0.0, "joint": k, "stop": y[k], "kind": "hold", "speed": 0.0})
-
-    def rhs_of(mode):
-        def rhs(tt, yy):
-            a, _ = parts(tt, yy, mode)
-            return (0.0 if 0 in mode else yy[2], 0.0 if 1 in mode else yy[3], a[0], a[1])
-
-        return rhs
-
+    run = _TwoLinkReplay(plant, traj, [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])])
+    run.start()
+    path = _Path(0.0, run.y)
     for _ in range(1000):  # modes: which links rest on their stops; each switch is an event
-        if t >= tf - 1e-12:
+        if run.t >= tf - 1e-12:
             break
-        mode = dict(held)
-        rhs = rhs_of(mode)
-        events, what = [], []
-        for k in (0, 1):
-            if k in mode:
-
-                def ev(tt, yy, k=k, mode=mode):  # released once the stop would pull
-                    return pressed(tt, yy, mode, k) + PRESS_EPS
-
-                ev.terminal, ev.direction = True, -1.0
-                events.append(ev)
-                what.append(("release", k, 0.0))
-                continue
-            for side, stop in ((-1.0, lims[k][0]), (1.0, lims[k][1])):
-                if math.isfinite(stop):
-
-                    def ev(tt, yy, k=k, stop=stop):
-                        return yy[k] - stop
-
-                    ev.terminal, ev.direction = True, side
-                    events.append(ev)
-                    what.append(("reach", k, side))
-        sol = solve_ivp(
-            rhs, (t, tf), y, method="DOP853", rtol=RTOL, atol=ATOL, events=events or None
-        )
-        nfev += sol.nfev
+        mode = dict(run.held)
+        events, what = run.events(mode)
+        sol = _dop853(run.rhs_of(mode), (run.t, tf), run.y, events)
+        run.nfev += sol.nfev
         if sol.status not in (0, 1):
             raise RangeError(f"the replay's integrator failed: {sol.message}")
-        ts.extend(sol.t[1:].tolist())
-        ys.extend(sol.y[:, 1:].T.tolist())
-        t, y = float(sol.t[-1]), [float(x) for x in sol.y[:, -1]]
+        path.extend(sol)
+        run.t, run.y = float(sol.t[-1]), [float(x) for x in sol.y[:, -1]]
         if sol.status == 0:
             break
         i = next(i for i, te in enumerate(sol.t_events) if te.size)
         kind, k, side = what[i]
-        if kind == "release":  # pulled off the stop: free, after a nudge past the event
-            del held[k]
-            contacts.append({"t": t, "joint": k, "stop": y[k], "kind": "release", "speed": 0.0})
-            rest = consistent(t, y, held)  # the other link's force changes with this one
-            for j in sorted(set(held) - set(rest)):
-                contacts.append({"t": t, "joint": j, "stop": y[j], "kind": "release", "speed": 0.0})
-            held = rest
-            nudge = solve_ivp(
-                rhs_of(dict(held)),
-                (t, min(tf, t + 1e-6)),
-                y,
-                method="DOP853",
-                rtol=RTOL,
-                atol=ATOL,
-            )
-            nfev += nudge.nfev
-            t, y = float(nudge.t[-1]), [float(x) for x in nudge.y[:, -1]]
-            lo, hi = lims[k]
-            y[k] = min(max(y[k], lo), hi)
-            ts.append(t)
-            ys.append(list(y))
-            continue
-        # reached a stop: a plastic impulse on joint k stops it (and moves the other link)
-        stop = lims[k][0] if side < 0 else lims[k][1]
-        speed = abs(y[2 + k])
-        strike = max(strike, speed)
-        if 1 - k not in held:
-            y[2], y[3] = stop_impulse(plant, k, y[0], y[1], y[2], y[3], tilt(t))
-        y[k], y[2 + k] = stop, 0.0
-        contacts.append({"t": t, "joint": k, "stop": stop, "kind": "reach", "speed": speed})
-        before = dict(held)
-        held = consistent(t, y, {**held, k: side})  # the other link may be let go now
-        for j in sorted(set(before) - set(held)):
-            contacts.append({"t": t, "joint": j, "stop": y[j], "kind": "release", "speed": 0.0})
-        if k in held:
-            contacts.append({"t": t, "joint": k, "stop": stop, "kind": "hold", "speed": 0.0})
-        ys[-1] = list(y)  # the event's point, on the stop (not the integrator's hair past it)
-    if t < tf - 1e-9:
-        raise RangeError(
-            f"the replay switched between stop and free motion 1000 times and stopped at "
-            f"t = {t:.6g} s of {tf:g} s (a link chattering on its stop)"
-        )
-    arr = np.array(ys)
-    q, dq = arr[:, :2], arr[:, 2:]
-    return Replay(
-        t=np.array(ts),
-        q=q,
-        dq=dq,
-        error=q[-1] - np.asarray(target, float),
-        velocity=dq[-1],
-        strike=strike,
-        low=q.min(axis=0),
-        high=q.max(axis=0),
-        nfev=int(nfev),
-        seconds=time.perf_counter() - t_wall,
-        contacts=contacts,
-    )
+        if kind == "release":
+            run.release(k, tf, path)
+        else:
+            run.reach(k, side, path)
+    _check_finished(run.t, tf)
+    return _replay(path, 2, target, run.strike, run.nfev, t_wall, run.contacts)
 
 
 def _stop_text(rep: Replay, names) -> str:

@@ -15,28 +15,16 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
-from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
-from ..model import Subsystem
+from ..plants import plant_of
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
-from .certify import (
-    LANDING_TOL,
-    PRESS_EPS,
-    STRIKE_SPEED,
-    check_tolerance,
-    held_dynamics,
-    release_pulled,
-    replay_double,
-    stop_impulse,
-    stop_push,
-    verdict,
-)
-from .plan import Plan, PlanningError, certified, check_eta, finish_plan, tilt_bound_message
-from .plants import _DoublePendulumPlant, _ExactTwoLinkPlant
-from .sigmoid import _broyden, _grid
+from .certify import LANDING_TOL, STRIKE_SPEED, check_tolerance, replay_double, verdict
+from .plan import Outcome, Plan, PlanningError, check_eta, conclude, tilt_bound_message
+from .sigmoid import _grid, solve_shooting
 
 __all__ = ["XYSigmoidTilt", "plan_concurrent"]
 
@@ -104,8 +92,12 @@ def _offsets(traj, grid):
 
 
 def _shoot(plant, p, grid, table, q0, dq0=(0.0, 0.0), off=None):
-    """RK4 of the two free links from (q0, dq0) under the tilts of parameters p (floats),
-    plus the tilts ``off`` that do not depend on p (the patch from a moving tilt)."""
+    """Shoot the two free links on ``plant`` from (q0, dq0) under the tilts of parameters p
+    (floats), plus the tilts ``off`` that do not depend on p (the patch from a moving tilt).
+
+    Returns:
+        (q, dq), each of shape (N, 2) over ``grid``.
+    """
     xa, xb, ya, yb = (float(x) for x in p)
     tilt = [
         (
@@ -123,126 +115,7 @@ def _shoot(plant, p, grid, table, q0, dq0=(0.0, 0.0), off=None):
             tuple(u + w for u, w in zip(row, o, strict=True))
             for row, o in zip(tilt, off, strict=True)
         ]
-    if plant.stops is not None:
-        return _shoot_stops(plant, tilt, grid, q0, dq0)
-    acc = plant.accel
-    q2, q3 = float(q0[0]), float(q0[1])
-    d2, d3 = float(dq0[0]), float(dq0[1])
-    out = [(q2, q3, d2, d3)]
-    for i in range(1, len(grid)):
-        h = grid[i] - grid[i - 1]
-        hh = 0.5 * h
-        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
-        k1 = acc(q2, q3, d2, d3, *f0)
-        v2 = (d2 + hh * k1[0], d3 + hh * k1[1])
-        k2 = acc(q2 + hh * d2, q3 + hh * d3, v2[0], v2[1], *fm)
-        v3 = (d2 + hh * k2[0], d3 + hh * k2[1])
-        k3 = acc(q2 + hh * v2[0], q3 + hh * v2[1], v3[0], v3[1], *fm)
-        v4 = (d2 + h * k3[0], d3 + h * k3[1])
-        k4 = acc(q2 + h * v3[0], q3 + h * v3[1], v4[0], v4[1], *f1)
-        h6 = h / 6.0
-        q2 += h6 * (d2 + 2 * (v2[0] + v3[0]) + v4[0])
-        q3 += h6 * (d3 + 2 * (v2[1] + v3[1]) + v4[1])
-        d2 += h6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0])
-        d3 += h6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1])
-        out.append((q2, q3, d2, d3))
-    arr = np.array(out)
-    return arr[:, :2], arr[:, 2:]
-
-
-def _interp(f0, fm, f1, s):
-    """The tilt row at fraction s of a step, quadratic through its ends and midpoint."""
-    w0 = 2.0 * (s - 0.5) * (s - 1.0)
-    wm = -4.0 * s * (s - 1.0)
-    w1 = 2.0 * s * (s - 0.5)
-    return tuple(w0 * a + wm * b + w1 * c for a, b, c in zip(f0, fm, f1, strict=True))
-
-
-def _rk4_held(plant, held, y, f0, fm, f1, h):
-    """One RK4 step of the two links with the links in ``held`` resting on their stops."""
-
-    def f(yy, ff):
-        a, _ = held_dynamics(plant, held, *yy, *ff)
-        return (0.0 if 0 in held else yy[2], 0.0 if 1 in held else yy[3], a[0], a[1])
-
-    hh = 0.5 * h
-    k1 = f(y, f0)
-    k2 = f([x + hh * k for x, k in zip(y, k1, strict=True)], fm)
-    k3 = f([x + hh * k for x, k in zip(y, k2, strict=True)], fm)
-    k4 = f([x + h * k for x, k in zip(y, k3, strict=True)], f1)
-    h6 = h / 6.0
-    return [
-        x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(y, k1, k2, k3, k4, strict=True)
-    ]
-
-
-def _shoot_stops(plant, tilt, grid, q0, dq0):
-    """:func:`_shoot` on an arm with end stops (``plant.stops``), as the arm moves: a link
-    that reaches its stop is stopped by a plastic impulse (:func:`stop_impulse`), and a link on
-    its stop stays there while the stop pushes it (:func:`held_dynamics`); the release is
-    located inside its step by the stop force's linear interpolation and the rest of the step
-    is free, the tilt interpolated quadratically from the table."""
-    lims = [tuple(map(float, st)) for st in plant.stops]
-
-    def pressed(held, y, f, k):
-        return stop_push(plant, held, k, y, f)
-
-    def settle(held, y, f):
-        """Stop every free link at or past its stop (a plastic impulse); hold the ones pressed
-        into it, and let go any held link whose stop would have to pull (as the replay)."""
-        for k in (0, 1):
-            if k in held:
-                continue
-            lo, hi = lims[k]
-            side = -1.0 if y[k] <= lo else (1.0 if y[k] >= hi else 0.0)
-            if not side:
-                continue
-            stop = lo if side < 0 else hi
-            if y[2 + k] * side < 0.0:  # past the stop, already moving away: back on it
-                y[k] = stop
-                continue
-            if 1 - k not in held:
-                y[2], y[3] = stop_impulse(plant, k, *y, f)
-            y[k], y[2 + k] = stop, 0.0
-            held = {**held, k: side}
-        return release_pulled(plant, held, y, f)
-
-    y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
-    held = settle({}, y, tilt[0])
-    out = [tuple(y)]
-    for i in range(1, len(grid)):
-        h = grid[i] - grid[i - 1]
-        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
-        y1 = _rk4_held(plant, held, y, f0, fm, f1, h)
-        if held:
-            turns = []
-            for k in held:
-                p0 = pressed(held, y, f0, k) + PRESS_EPS
-                p1 = pressed(held, y1, f1, k) + PRESS_EPS
-                if p1 < 0.0 or p0 < 0.0:
-                    turns.append((0.0 if p0 <= 0.0 else p0 / (p0 - p1), k))
-            if turns:
-                s0, k = min(turns)
-                if s0 > 0.0:
-                    y = _rk4_held(
-                        plant,
-                        held,
-                        y,
-                        f0,
-                        _interp(f0, fm, f1, 0.5 * s0),
-                        _interp(f0, fm, f1, s0),
-                        s0 * h,
-                    )
-                held = {j: side for j, side in held.items() if j != k}
-                g0 = _interp(f0, fm, f1, s0)
-                y1 = _rk4_held(
-                    plant, held, y, g0, _interp(f0, fm, f1, 0.5 * (1.0 + s0)), f1, (1.0 - s0) * h
-                )
-        y = y1
-        held = settle(held, y, f1)
-        out.append(tuple(y))
-    arr = np.array(out)
-    return arr[:, :2], arr[:, 2:]
+    return plant.shoot(tilt, grid, q0, dq0)
 
 
 def _linear(dp, traj_of, q0, qf, tf, dq0=(0.0, 0.0)):
@@ -285,6 +158,205 @@ def _linear(dp, traj_of, q0, qf, tf, dq0=(0.0, 0.0)):
     return x, jac
 
 
+class _Move(NamedTuple):
+    """A checked concurrent move: (theta2, theta3) from q0 at rates dq0 to qf at rest [rad,
+    rad/s], and the tilt's start ((phi, phi', phi'') of x, of y) or None."""
+
+    q0: np.ndarray
+    qf: np.ndarray
+    dq0: np.ndarray
+    start: tuple | None
+
+
+def _check_move(q0, qf, dq0, start, max_tilt) -> _Move:
+    """The move's arrays, or RangeError naming the bad value."""
+    q0 = np.asarray(q0, float)
+    qf = np.asarray(qf, float)
+    for name, v in (("q0", q0), ("qf", qf)):
+        if v.shape != (2,):
+            raise RangeError(f"{name} must have two angles (theta2, theta3), got shape {v.shape}")
+        for x in v:
+            if not 0.0 <= x <= math.pi:
+                raise RangeError(
+                    f"{name} angle {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]"
+                )
+    if max_tilt is not None and not max_tilt > 0:
+        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
+    dq0 = np.zeros(2) if dq0 is None else np.asarray(dq0, float)
+    if dq0.shape != (2,) or not np.all(np.isfinite(dq0)):
+        raise RangeError(f"dq0 must be two finite velocities [rad/s], got {dq0!r}")
+    if start is not None:
+        start = tuple(tuple(float(v) for v in ax) for ax in start)
+        if len(start) != 2 or any(len(ax) != 3 for ax in start):
+            raise RangeError("start must be ((phi_x, dphi_x, ddphi_x), (phi_y, dphi_y, ddphi_y))")
+    return _Move(q0, qf, dq0, start)
+
+
+def _shooting_solve(plant, move: _Move, traj_of, grid, table, off, tol, x0):
+    """Broyden from the linear model (3.34) (or from x0), then MINPACK's hybrid method:
+    (x, q, dq over the grid, solver message, shooting integrations)."""
+    q0, qf, dq0 = move.q0, move.qf, move.dq0
+    tf = grid[-1]
+    scale = np.array([1.0, 1.0, 1.0 / max(1.0, tf), 1.0 / max(1.0, tf)])
+    count = [0]
+    last = {}
+
+    def residual(p):
+        count[0] += 1
+        qs, dqs = _shoot(plant, p, grid, table, q0, dq0, off)
+        last.update(p=np.array(p, float), qs=qs, dqs=dqs)
+        return np.r_[qs[-1] - qf, dqs[-1]] / scale
+
+    jac = None
+    if x0 is None:
+        x0, jac = _linear(plant.approximation, traj_of, q0, qf, tf, dq0)
+    x, msg = solve_shooting(residual, x0, jac, scale, tol, 20)
+    if "p" in last and np.array_equal(last["p"], x):
+        qs, dqs = last["qs"], last["dqs"]
+    else:
+        count[0] += 1
+        qs, dqs = _shoot(plant, x, grid, table, q0, dq0, off)
+    return x, qs, dqs, msg, count[0]
+
+
+def _grid_status(plant, qs, res, msg, traj, tol, max_tilt):
+    """(status, message) of a solve on its grid: 1 not converged, 2 a bound broken (the joint
+    range of a model without stops, the tilt bounds), else 0."""
+    ok = bool(np.all(np.isfinite(res))) and np.max(np.abs(res)) < tol
+    if not ok:
+        return 1, f"did not converge ({msg}): max residual {np.max(np.abs(res)):.3e}"
+    if plant.stops is None and (qs.min() < -1e-9 or qs.max() > math.pi + 1e-9):
+        k = int(np.argmax(np.maximum(-qs.min(axis=0), qs.max(axis=0) - math.pi)))
+        ext = qs[:, k].min() if qs[:, k].min() < 0 else qs[:, k].max()
+        return 2, (
+            f"the planned path leaves the joint range [0, 180] deg: joint "
+            f"{k + 2} reaches {math.degrees(ext):.4g} deg (the arm's end stop "
+            "would change the motion)"
+        )
+    broken = tilt_bound_message(traj, max_tilt, plant.tilt_limit)
+    if broken is not None:
+        return broken
+    return 0, f"converged: max residual {np.max(np.abs(res)):.2e}"
+
+
+def _family(tf: float, eta, start):
+    """(tf [s], eta1, eta2, traj_of): the checked duration and etas, and p -> the plan's
+    :class:`XYSigmoidTilt` of parameters p (from ``start``)."""
+    e1, e2 = check_eta(eta)
+    tf = SigmoidTilt(0.0, 0.0, tf, e1, e2).tf  # validates tf
+
+    def traj_of(p):
+        return XYSigmoidTilt(p, tf, e1, e2, start=start)
+
+    return tf, e1, e2, traj_of
+
+
+def _shooting_grid(tf: float, e1: float, e2: float, n: int, start, traj_of):
+    """The shooting grid [s] of about n RK4 steps aligned with the segments, the sigmoid basis
+    on it, and the patch's tilts (None from rest)."""
+    grid = _grid([0.0, e1 * tf, e2 * tf, tf], n)
+    table = _table(tf, grid, e1, e2)
+    off = None if start is None else _offsets(traj_of([0.0] * 4), grid)
+    return grid, table, off
+
+
+def _certificate(plant, traj, move: _Move, tf: float, found, landing_tol, certify, may_refine):
+    """The independent replay of a converged plan: (status, message, replay or None, whether
+    to solve again on a finer grid).  ``found`` = (status, message, RK4 steps) on the grid;
+    ``certify`` False for an internal seed; ``may_refine`` False after two refinements."""
+    status, message, n = found
+    if status != 0:
+        return status, message, None, False
+    if not certify:  # an internal seed: converged, never a success
+        return 4, message + "; not certified (no replay)", None, False
+    rep = replay_double(plant, traj, move.q0, move.dq0, tf, move.qf)
+    ok, text = verdict(rep, landing_tol, names=list(plant.joints))
+    if ok:
+        return 0, message + f" on {n} RK4 steps; certified: {text}", rep, False
+    if may_refine and rep.strike <= STRIKE_SPEED:  # a coarse grid; a strike stays
+        return status, message, rep, True
+    return 3, f"converged on {n} RK4 steps, but its {text}", rep, False
+
+
+def _small_angle_error(plant, traj, qf, tf: float) -> float:
+    """Largest difference [rad] between (4.17)-(4.18) and the exact tilt of the table (as
+    (phi cos gamma, phi sin gamma)) along the plan, with the links at qf; 0 on (3.22)."""
+    sub = plant.subsystem
+    small_err = 0.0
+    if sub is None:
+        return small_err
+    for t in np.linspace(0.0, tf, 41):
+        phi_xy = traj.phi(t)
+        qq = np.r_[phi_xy, qf]
+        ph, ga = sub.tilt_state(qq)
+        ps_, gs_ = math.hypot(*phi_xy), math.atan2(phi_xy[1], phi_xy[0])
+        ux = np.array([ph * math.cos(ga), ph * math.sin(ga)])
+        us = np.array([ps_ * math.cos(gs_), ps_ * math.sin(gs_)])
+        small_err = max(small_err, float(np.abs(ux - us).max()))
+    return small_err
+
+
+def _params(plant, x, move: _Move, traj, tf: float, e1: float, e2: float) -> dict:
+    """The concurrent plan's parameters (radians, seconds), with its small-angle error."""
+    q0, qf, dq0 = move.q0, move.qf, move.dq0
+    small_err = _small_angle_error(plant, traj, qf, tf)
+    return {
+        "phi_xa": float(x[0]),
+        "phi_xb": float(x[1]),
+        "phi_ya": float(x[2]),
+        "phi_yb": float(x[3]),
+        "tf": tf,
+        "theta2_0": float(q0[0]),
+        "theta3_0": float(q0[1]),
+        "theta2_f": float(qf[0]),
+        "theta3_f": float(qf[1]),
+        "small_angle_error": small_err,
+        "eta1": e1,
+        "eta2": e2,
+        "dtheta2_0": float(dq0[0]),
+        "dtheta3_0": float(dq0[1]),
+        "patched": move.start is not None,
+        "friction": float(plant.friction),
+    }
+
+
+#: the concurrent plan's parameters, in the order of x
+_KEYS = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
+
+
+def _continuation(model, q0, qf, tf, strict, kw) -> Plan:
+    """The direct solve, or, if it does not converge, solves from a quarter (then half) of
+    the way carried back to the true start in 8 steps (see :func:`plan_concurrent`)."""
+    t_all = time.perf_counter()
+    direct = plan_concurrent(model, q0, qf, tf, continuation=False, **kw)
+    if direct.status != 1:
+        if strict and not direct.success:
+            raise PlanningError(direct.message)
+        return direct
+    a0, b0 = np.asarray(q0, float), np.asarray(qf, float)
+    for frac in (0.25, 0.5):
+        qs = a0 + frac * (b0 - a0)
+        p = plan_concurrent(model, qs, qf, tf, continuation=False, _certify=False, **kw)
+        for s in np.linspace(0.0, 1.0, 9)[1:]:
+            if p.status == 1:
+                break
+            x = [p.params[k] for k in _KEYS]
+            last = s == 1.0  # the true start: certified
+            p = plan_concurrent(
+                model, qs + s * (a0 - qs), qf, tf, continuation=False, x0=x, _certify=last, **kw
+            )
+        if p.status != 1:
+            p.params["continuation_from"] = frac
+            p.message += f" (by continuation from {frac:g} of the way)"
+            p.solve_time = time.perf_counter() - t_all
+            if strict and not p.success:
+                raise PlanningError(p.message)
+            return p
+    if strict:
+        raise PlanningError(direct.message)
+    return direct
+
+
 def plan_concurrent(
     model,
     q0,
@@ -308,7 +380,8 @@ def plan_concurrent(
     """Concurrent plan (4.2.1) taking (theta2, theta3) from ``q0`` to ``qf`` at rest in tf.
 
     Args:
-        model: a ``ModulatedDoublePendulum`` or a hexapod ``Subsystem`` with two free joints.
+        model: a ``ModulatedDoublePendulum``, a hexapod ``Subsystem`` with two free joints,
+            or a two-link plant (:func:`pin_snake.plants.plant_of`).
         q0, qf: joint readings (theta2, theta3) [rad], each in [0, pi].
         tf: duration [s]; the segments switch at eta[0] tf and eta[1] tf.
         max_tilt, n_steps, tol, strict, x0: as :func:`pin_snake.planning.plan_sigmoid`.
@@ -326,226 +399,38 @@ def plan_concurrent(
             independent replay (:mod:`pin_snake.planning.certify`; default 0.01 deg, 0.01
             deg/s); a miss solves again on a 4x and a 16x finer grid, then fails (status 3).
 
-    ``success`` means certified: converged, inside the joint ranges and every tilt bound (the
-    tilt joints' limits, ``max_tilt``), and landed in the replay.
+    Returns:
+        A :class:`Plan`; ``success`` means certified: converged, inside the joint ranges and
+        every tilt bound (the tilt joints' limits, ``max_tilt``), and landed in the replay.
     """
+    kw = dict(max_tilt=max_tilt, n_steps=n_steps, tol=tol, landing_tol=landing_tol)
+    kw.update(dq0=dq0, start=start, eta=eta, friction=friction)
     if continuation and x0 is None:
-        t_all = time.perf_counter()
-        kw = dict(
-            max_tilt=max_tilt,
-            n_steps=n_steps,
-            tol=tol,
-            landing_tol=landing_tol,
-            dq0=dq0,
-            start=start,
-            eta=eta,
-            friction=friction,
-        )
-        direct = plan_concurrent(model, q0, qf, tf, continuation=False, **kw)
-        if direct.status != 1:
-            if strict and not direct.success:
-                raise PlanningError(direct.message)
-            return direct
-        keys = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
-        a0, b0 = np.asarray(q0, float), np.asarray(qf, float)
-        for frac in (0.25, 0.5):
-            qs = a0 + frac * (b0 - a0)
-            p = plan_concurrent(model, qs, qf, tf, continuation=False, _certify=False, **kw)
-            for s in np.linspace(0.0, 1.0, 9)[1:]:
-                if p.status == 1:
-                    break
-                x = [p.params[k] for k in keys]
-                last = s == 1.0  # the true start: certified
-                p = plan_concurrent(
-                    model,
-                    qs + s * (a0 - qs),
-                    qf,
-                    tf,
-                    continuation=False,
-                    x0=x,
-                    _certify=last,
-                    **kw,
-                )
-            if p.status != 1:
-                p.params["continuation_from"] = frac
-                p.message += f" (by continuation from {frac:g} of the way)"
-                p.solve_time = time.perf_counter() - t_all
-                if strict and not p.success:
-                    raise PlanningError(p.message)
-                return p
-        if strict:
-            raise PlanningError(direct.message)
-        return direct
+        return _continuation(model, q0, qf, tf, strict, kw)
     t_start = time.perf_counter()
-    if not (friction >= 0 and math.isfinite(friction)):
-        raise RangeError(f"friction = {friction!r} N m s must be >= 0")
-    q0 = np.asarray(q0, float)
-    qf = np.asarray(qf, float)
-    for name, v in (("q0", q0), ("qf", qf)):
-        if v.shape != (2,):
-            raise RangeError(f"{name} must have two angles (theta2, theta3), got shape {v.shape}")
-        for x in v:
-            if not 0.0 <= x <= math.pi:
-                raise RangeError(
-                    f"{name} angle {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]"
-                )
-    if isinstance(model, ModulatedDoublePendulum):
-        plant, dp, sub = _DoublePendulumPlant(model, friction), model, None
-    elif isinstance(model, Subsystem):
-        plant = _ExactTwoLinkPlant(model, friction)
-        dp, sub = model.double_pendulum(), model
-    else:
-        raise RangeError(
-            "plan_concurrent takes a ModulatedDoublePendulum or a Subsystem, got "
-            f"{type(model).__name__}"
-        )
-    e1, e2 = check_eta(eta)
-    probe = SigmoidTilt(0.0, 0.0, tf, e1, e2)
-    if max_tilt is not None and not max_tilt > 0:
-        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
-    dq0 = np.zeros(2) if dq0 is None else np.asarray(dq0, float)
-    if dq0.shape != (2,) or not np.all(np.isfinite(dq0)):
-        raise RangeError(f"dq0 must be two finite velocities [rad/s], got {dq0!r}")
-    if start is not None:
-        start = tuple(tuple(float(v) for v in ax) for ax in start)
-        if len(start) != 2 or any(len(ax) != 3 for ax in start):
-            raise RangeError("start must be ((phi_x, dphi_x, ddphi_x), (phi_y, dphi_y, ddphi_y))")
-
-    def traj_of(p):
-        return XYSigmoidTilt(p, probe.tf, e1, e2, start=start)
-
+    plant = plant_of(model, friction, n_free=2, user="plan_concurrent")
+    move = _check_move(q0, qf, dq0, start, max_tilt)
+    tf_, e1, e2, traj_of = _family(tf, eta, move.start)
     n = int(n_steps or plant.default_steps)
-    grid = _grid([0.0, e1 * probe.tf, e2 * probe.tf, probe.tf], n)
-    scale = np.array([1.0, 1.0, 1.0 / max(1.0, probe.tf), 1.0 / max(1.0, probe.tf)])
-    count = [0]
-    last = {}
-    table = _table(probe.tf, grid, e1, e2)
-    off = None if start is None else _offsets(traj_of([0.0] * 4), grid)
-
-    def residual(p):
-        count[0] += 1
-        qs, dqs = _shoot(plant, p, grid, table, q0, dq0, off)
-        last.update(p=np.array(p, float), qs=qs, dqs=dqs)
-        return np.r_[qs[-1] - qf, dqs[-1]] / scale
-
-    jac = None
-    if x0 is None:
-        x0, jac = _linear(dp, traj_of, q0, qf, probe.tf, dq0)
-    x, msg = _broyden(
-        residual,
-        np.asarray(x0, float),
-        None if jac is None else jac / scale[:, None],
-        tol / scale.max(),
-        20,
-    )
-    if x is None:
-        from scipy.optimize import root
-
-        sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
-        x, msg = sol.x, " ".join(sol.message.split())
-    if "p" in last and np.array_equal(last["p"], x):
-        qs, dqs = last["qs"], last["dqs"]
-    else:
-        count[0] += 1
-        qs, dqs = _shoot(plant, x, grid, table, q0, dq0, off)
-    res = np.r_[qs[-1] - qf, dqs[-1]]
+    grid, table, off = _shooting_grid(tf_, e1, e2, n, move.start, traj_of)
+    x, qs, dqs, msg, count = _shooting_solve(plant, move, traj_of, grid, table, off, tol, x0)
+    res = np.r_[qs[-1] - move.qf, dqs[-1]]
     traj = traj_of(x)
-    ok = bool(np.all(np.isfinite(res))) and np.max(np.abs(res)) < tol
-    status, message = 0, f"converged: max residual {np.max(np.abs(res)):.2e}"
-    if not ok:
-        status, message = 1, f"did not converge ({msg}): max residual {np.max(np.abs(res)):.3e}"
-    elif plant.stops is None and (qs.min() < -1e-9 or qs.max() > math.pi + 1e-9):
-        k = int(np.argmax(np.maximum(-qs.min(axis=0), qs.max(axis=0) - math.pi)))
-        ext = qs[:, k].min() if qs[:, k].min() < 0 else qs[:, k].max()
-        status, message = (
-            2,
-            (
-                f"the planned path leaves the joint range [0, 180] deg: joint "
-                f"{k + 2} reaches {math.degrees(ext):.4g} deg (the arm's end stop "
-                "would change the motion)"
-            ),
-        )
-    else:
-        limit = None
-        if sub is not None:
-            limit = sub.tilt_limit
-        broken = tilt_bound_message(traj, max_tilt, limit)
-        if broken is not None:
-            status, message = broken
+    status, message = _grid_status(plant, qs, res, msg, traj, tol, max_tilt)
     landing_tol = check_tolerance(landing_tol)
-    rep, replay_time = None, 0.0
-    if status == 0 and not _certify:  # an internal seed: converged, never a success
-        status, message = 4, message + "; not certified (no replay)"
-    elif status == 0:
-        rep = replay_double(plant, traj, q0, dq0, probe.tf, qf)
-        replay_time = rep.seconds
-        names = list(sub.free_joints) if sub is not None else ["joint 2", "joint 3"]
-        ok, text = verdict(rep, landing_tol, names=names)
-        if ok:
-            message += f" on {n} RK4 steps; certified: {text}"
-        elif _refine < 2 and rep.strike <= STRIKE_SPEED:  # a coarse grid; a strike stays
-            finer = plan_concurrent(
-                model,
-                q0,
-                qf,
-                tf,
-                max_tilt=max_tilt,
-                n_steps=4 * n,
-                tol=tol,
-                strict=strict,
-                x0=x,
-                dq0=dq0,
-                start=start,
-                eta=eta,
-                friction=friction,
-                continuation=False,
-                landing_tol=landing_tol,
-                _refine=_refine + 1,
-            )
-            finer.replay_time += replay_time
-            return finer
-        else:
-            status, message = 3, f"converged on {n} RK4 steps, but its {text}"
-    small_err = 0.0
-    if sub is not None:
-        for t in np.linspace(0.0, probe.tf, 41):
-            phi_xy = traj.phi(t)
-            qq = np.r_[phi_xy, qf]
-            ph, ga = sub.tilt_state(qq)
-            ps_, gs_ = math.hypot(*phi_xy), math.atan2(phi_xy[1], phi_xy[0])
-            ux = np.array([ph * math.cos(ga), ph * math.sin(ga)])
-            us = np.array([ps_ * math.cos(gs_), ps_ * math.sin(gs_)])
-            small_err = max(small_err, float(np.abs(ux - us).max()))
-    params = {
-        "phi_xa": float(x[0]),
-        "phi_xb": float(x[1]),
-        "phi_ya": float(x[2]),
-        "phi_yb": float(x[3]),
-        "tf": probe.tf,
-        "theta2_0": float(q0[0]),
-        "theta3_0": float(q0[1]),
-        "theta2_f": float(qf[0]),
-        "theta3_f": float(qf[1]),
-        "small_angle_error": small_err,
-        "eta1": e1,
-        "eta2": e2,
-        "dtheta2_0": float(dq0[0]),
-        "dtheta3_0": float(dq0[1]),
-        "patched": start is not None,
-        "friction": float(friction),
-    }
-    plan = finish_plan(
-        strict=False,
-        t_start=t_start,
-        trajectory=traj,
-        params=params,
-        status=status,
-        message=message,
-        residual=res,
-        iterations=count[0],
-        t=grid,
-        theta=qs,
-        dtheta=dqs,
-        model=plant.describe,
+    found = (status, message, n)
+    status, message, rep, refine = _certificate(
+        plant, traj, move, tf_, found, landing_tol, _certify, _refine < 2
     )
-    return certified(plan, rep, landing_tol, replay_time, strict)
+    replay_time = 0.0 if rep is None else rep.seconds
+    if refine:  # a coarse grid: solve again on a 4x finer one from here
+        kw.update(n_steps=4 * n, landing_tol=landing_tol, dq0=move.dq0, strict=strict)
+        finer = plan_concurrent(
+            model, q0, qf, tf, x0=x, continuation=False, _refine=_refine + 1, **kw
+        )
+        finer.replay_time += replay_time
+        return finer
+    params = _params(plant, x, move, traj, tf_, e1, e2)
+    outcome = Outcome(status, message, res, count, grid, qs, dqs)
+    certificate = (rep, landing_tol, replay_time)
+    return conclude(t_start, traj, params, outcome, plant.description, certificate, strict)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -27,10 +28,10 @@ from scipy.integrate import solve_bvp
 from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
+from ..plants import plant_of
 from ..trajectory import TiltTrajectory
 from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
-from .plan import Plan, certified, finish_plan, tilt_bound_message
-from .plants import planning_plant
+from .plan import Outcome, Plan, conclude, tilt_bound_message
 from .sigmoid import plan_sigmoid
 
 __all__ = ["plan_optimal", "BVPTilt"]
@@ -191,6 +192,116 @@ class _PendulumOCP:
         return np.r_[x[2:], acc, lam_dot], u, u
 
 
+def _ocp_of(plant, cost: str):
+    """The optimal-control problem of a one-link plant: on the exact model the tilt torque is
+    the input (J0 or J0'); on the pendulum the tilt itself, J0 only, about its own axis."""
+    if plant.exact:
+        return _OCP(plant.subsystem, cost, plant.friction, plant.gamma)
+    pend = plant.approximation
+    if abs(math.remainder(plant.gamma - pend.gamma, 2 * math.pi)) > 1e-12:
+        raise RangeError(
+            f"on the pendulum the axis is its own: gamma = {plant.gamma!r} rad, the pendulum's "
+            f"is {pend.gamma!r} rad"
+        )
+    return _PendulumOCP(pend, cost, plant.friction)
+
+
+def _initial_guess(plant, theta0, thetaf, tf, nodes):
+    """(mesh, y (8, nodes), whether the sigmoid plan converged): the converged sigmoid plan of
+    4.1.2 (its tilt and the link's motion, costates zero) or the quintic (4.8) without tilt."""
+    t = np.linspace(0.0, tf, nodes)
+    guess = plan_sigmoid(plant, theta0, thetaf, tf, _certify=False)
+    y = np.zeros((8, nodes))
+    ok = guess.status in (0, 4)  # converged on its grid (a guess needs no certificate)
+    if ok:
+        tr = guess.trajectory
+        u = plant.tilt_vector
+        y[0] = [float(np.asarray(tr.phi(x)) @ u) for x in t]
+        y[2] = [float(np.asarray(tr.dphi(x)) @ u) for x in t]
+        y[1] = np.interp(t, guess.t, guess.theta)
+        y[3] = np.interp(t, guess.t, guess.dtheta)
+    else:
+        mu = t / tf
+        y[1] = theta0 + (10 * mu**3 - 15 * mu**4 + 6 * mu**5) * (thetaf - theta0)
+        y[3] = (30 * mu**2 - 60 * mu**3 + 30 * mu**4) * (thetaf - theta0) / tf
+    return t, y, ok
+
+
+def _leaves_range(sol, tf):
+    """(2, message) if the solution's path leaves [0, pi], else None."""
+    path = sol.sol(np.linspace(0.0, tf, 2001))[1]
+    if path.min() < -1e-9 or path.max() > math.pi + 1e-9:
+        ext = path.min() if path.min() < -1e-9 else path.max()
+        return 2, (
+            f"the planned path leaves the joint range [0, 180] deg: it reaches "
+            f"{math.degrees(ext):.4g} deg (the arm's end stop would change the motion)"
+        )
+    return None
+
+
+class _Collocation(NamedTuple):
+    """solve_bvp's last solution, its tilt, the states on the output grid ``tt`` (8, 201), the
+    residual, status and message, and the certifying replay."""
+
+    sol: object
+    traj: BVPTilt
+    ys: np.ndarray
+    res: np.ndarray
+    status: int
+    message: str
+    rep: object
+    replay_time: float
+
+
+def _collocate(plant, ocp, theta0, thetaf, tf, guess, bvp, max_tilt, landing_tol):
+    """solve_bvp, the bounds, the replay; a miss tightens the collocation twice from the
+    solution (tol / 100).  ``guess`` = (mesh, y); ``bvp`` = (tol, max_nodes)."""
+
+    def fun(ts, ys):
+        out = np.empty_like(ys)
+        for k in range(ys.shape[1]):
+            out[:, k] = ocp.rhs(ys[:4, k], ys[4:, k])[0]
+        return out
+
+    def bc(ya, yb):
+        return np.array([ya[0], ya[1] - theta0, ya[2], ya[3], yb[0], yb[1] - thetaf, yb[2], yb[3]])
+
+    def ddphi_of(yy):
+        return ocp.rhs(yy[:4], yy[4:])[2]
+
+    tt = np.linspace(0.0, tf, 201)
+    replay_time, rep = 0.0, None
+    (mesh, guess_y), (sol_tol, max_nodes) = guess, bvp
+    for refine in range(3):
+        sol = solve_bvp(fun, bc, mesh, guess_y, tol=sol_tol, max_nodes=max_nodes)
+        traj = BVPTilt(sol, ddphi_of, tf, plant.direction)
+        ys = sol.sol(tt)
+        res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
+        if sol.status != 0:
+            status = 1
+            message = f"solve_bvp did not converge: {sol.message} ({sol.x.size} nodes)"
+            break
+        message = (
+            f"solve_bvp: {sol.message} ({sol.x.size} nodes, tol {sol_tol:g}, max rms "
+            f"residual {float(np.max(sol.rms_residuals)):.2e})"
+        )
+        broken = _leaves_range(sol, tf) or tilt_bound_message(traj, max_tilt, plant.tilt_limit)
+        if broken is not None:
+            status, message = broken
+            break
+        rep = replay_single(plant, traj, theta0, tf, thetaf)
+        replay_time += rep.seconds
+        res = np.r_[rep.error, rep.velocity]
+        ok, text = verdict(rep, landing_tol)
+        if ok:
+            status, message = 0, message + f"; certified: {text}"
+            break
+        status, message = 3, message + f"; but its {text}"
+        if refine < 2:  # tighten the collocation from this solution
+            sol_tol, mesh, guess_y = sol_tol / 100.0, sol.x, sol.y
+    return _Collocation(sol, traj, ys, res, status, message, rep, replay_time)
+
+
 def plan_optimal(
     sub: Subsystem,
     theta0: float,
@@ -213,7 +324,8 @@ def plan_optimal(
         sub: subsystem with one free joint (exact model): the fixed axis, or the hexapod tilted
             about the horizontal axis at ``gamma`` ((phi_x, phi_y) = phi tilt_direction(gamma);
             the trajectory then returns both); or the modulated pendulum (3.9), the tilt as
-            pseudo-input, cost J0 only (``peak_torque_Nm`` then reports phi_ddot [rad/s^2]).
+            pseudo-input, cost J0 only (``peak_torque_Nm`` then reports phi_ddot [rad/s^2]);
+            or a one-link plant (:func:`pin_snake.plants.plant_of`).
         cost: ``"ddphi"`` for J0 = int phi_ddot^2 (4.1), ``"torque"`` for J0' = int tau^2.
         friction: viscous b_v [N m s] at the free joint.
         nodes: initial mesh of solve_bvp; tol: its tolerance (1e-4 lands Fig. 4-1's move
@@ -224,140 +336,57 @@ def plan_optimal(
             deg/s); a miss solves again from the solution with ``tol`` / 100, twice, then
             fails with status 3.
 
-    ``success`` means certified: solve_bvp converged, the path stays in the joint range and
-    the tilt within every bound (the tilt joint's limit, ``max_tilt``), and the plan lands in
-    an independent replay.  The residual is the replay's landing error (the collocation
-    solution meets its boundary conditions by construction).
+    Returns:
+        A :class:`Plan`; ``success`` means certified: solve_bvp converged, the path stays in
+        the joint range and the tilt within every bound (the tilt joint's limit,
+        ``max_tilt``), and the plan lands in an independent replay.  The residual is the
+        replay's landing error (the collocation solution meets its boundary conditions by
+        construction).
     """
     landing_tol = check_tolerance(landing_tol)
     t_start = time.perf_counter()
+    plant = _one_link_plant(sub, theta0, thetaf, tf, friction, gamma)
+    ocp = _ocp_of(plant, cost)
+    mesh, y, sigmoid_ok = _initial_guess(plant, theta0, thetaf, tf, nodes)
+    c = _collocate(
+        plant, ocp, theta0, thetaf, tf, (mesh, y), (tol, max_nodes), max_tilt, landing_tol
+    )
+    ys, tt = c.ys, np.linspace(0.0, tf, 201)
+    torques = np.array([ocp.rhs(ys[:4, k], ys[4:, k])[1] for k in range(tt.size)])
+    params = _params(plant, cost, theta0, thetaf, tf, c, torques, sigmoid_ok)
+    outcome = Outcome(c.status, c.message, c.res, int(c.sol.niter), tt, ys[1], ys[3])
+    certificate = (c.rep, landing_tol, c.replay_time)
+    plan = conclude(t_start, c.traj, params, outcome, plant.description, certificate, strict)
+    plan.extra["torque"] = torques
+    return plan
+
+
+def _one_link_plant(model, theta0, thetaf, tf, friction, gamma):
+    """The one-link plant of ``model`` for the move, checked (RangeError names the value)."""
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
         if not 0.0 <= float(x) <= math.pi:
             raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
     if not (tf > 0 and math.isfinite(tf)):
         raise RangeError(f"tf = {tf!r} s must be > 0")
-    if isinstance(sub, ModulatedPendulum):
-        gamma = sub.resolve_gamma(gamma)
-        if abs(math.remainder(gamma - sub.gamma, 2 * math.pi)) > 1e-12:
-            raise RangeError(
-                f"on the pendulum the axis is its own: gamma = {gamma!r} rad, the pendulum's "
-                f"is {sub.gamma!r} rad"
-            )
-        ocp = _PendulumOCP(sub, cost, friction)
-    elif isinstance(sub, Subsystem):
-        gamma = sub.resolve_gamma(gamma)
-        ocp = _OCP(sub, cost, friction, gamma)
-    else:
-        raise RangeError(
-            "plan_optimal takes an exact Subsystem or a ModulatedPendulum, got "
-            f"{type(sub).__name__}"
-        )
-    pendulum = isinstance(sub, ModulatedPendulum)
-    t = np.linspace(0.0, tf, nodes)
-    guess = plan_sigmoid(sub, theta0, thetaf, tf, friction=friction, gamma=gamma, _certify=False)
-    y = np.zeros((8, nodes))
-    if guess.status in (0, 4):  # converged on its grid (a guess needs no certificate)
-        tr = guess.trajectory
-        u = np.array([1.0]) if pendulum else sub.tilt_direction(gamma)
-        y[0] = [float(np.asarray(tr.phi(x)) @ u) for x in t]
-        y[2] = [float(np.asarray(tr.dphi(x)) @ u) for x in t]
-        y[1] = np.interp(t, guess.t, guess.theta)
-        y[3] = np.interp(t, guess.t, guess.dtheta)
-    else:
-        mu = t / tf
-        y[1] = theta0 + (10 * mu**3 - 15 * mu**4 + 6 * mu**5) * (thetaf - theta0)
-        y[3] = (30 * mu**2 - 60 * mu**3 + 30 * mu**4) * (thetaf - theta0) / tf
+    return plant_of(model, friction, gamma, n_free=1, user="plan_optimal")
 
-    def fun(ts, ys):
-        out = np.empty_like(ys)
-        for k in range(ys.shape[1]):
-            out[:, k] = ocp.rhs(ys[:4, k], ys[4:, k])[0]
-        return out
 
-    def bc(ya, yb):
-        return np.array([ya[0], ya[1] - theta0, ya[2], ya[3], yb[0], yb[1] - thetaf, yb[2], yb[3]])
-
-    def ddphi_of(yy):
-        return ocp.rhs(yy[:4], yy[4:])[2]
-
-    direction = None if pendulum or sub.n_tilt == 1 else sub.tilt_direction(gamma)
-    plant = planning_plant(sub, friction, gamma)
-    tilt_limit = getattr(plant, "tilt_limit", None)
-    tt = np.linspace(0.0, tf, 201)
-    replay_time = 0.0
-    rep = None
-    sol_tol, mesh, guess_y = tol, t, y
-    for refine in range(3):
-        sol = solve_bvp(fun, bc, mesh, guess_y, tol=sol_tol, max_nodes=max_nodes)
-        traj = BVPTilt(sol, ddphi_of, tf, direction)
-        ys = sol.sol(tt)
-        res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
-        if sol.status != 0:
-            status = 1
-            message = f"solve_bvp did not converge: {sol.message} ({sol.x.size} nodes)"
-            break
-        message = (
-            f"solve_bvp: {sol.message} ({sol.x.size} nodes, tol {sol_tol:g}, max rms "
-            f"residual {float(np.max(sol.rms_residuals)):.2e})"
-        )
-        path = sol.sol(np.linspace(0.0, tf, 2001))[1]
-        if path.min() < -1e-9 or path.max() > math.pi + 1e-9:
-            ext = path.min() if path.min() < -1e-9 else path.max()
-            status, message = (
-                2,
-                (
-                    f"the planned path leaves the joint range [0, 180] deg: it reaches "
-                    f"{math.degrees(ext):.4g} deg (the arm's end stop would change the motion)"
-                ),
-            )
-            break
-        broken = tilt_bound_message(traj, max_tilt, tilt_limit)
-        if broken is not None:
-            status, message = broken
-            break
-        rep = replay_single(plant, traj, theta0, tf, thetaf)
-        replay_time += rep.seconds
-        res = np.r_[rep.error, rep.velocity]
-        ok, text = verdict(rep, landing_tol)
-        if ok:
-            status, message = 0, message + f"; certified: {text}"
-            break
-        status, message = 3, message + f"; but its {text}"
-        if refine < 2:  # tighten the collocation from this solution
-            sol_tol, mesh, guess_y = sol_tol / 100.0, sol.x, sol.y
-    torques = np.array([ocp.rhs(ys[:4, k], ys[4:, k])[1] for k in range(tt.size)])
-    params = {
+def _params(plant, cost, theta0, thetaf, tf, c: _Collocation, torques, sigmoid_ok) -> dict:
+    """The optimal plan's parameters, with its peak and mean |torque| [N m] (on the pendulum
+    |phi''| [rad/s^2]) over the 201-point output grid and its overshoot [rad]."""
+    tt, ys = np.linspace(0.0, tf, 201), c.ys
+    return {
         "cost": cost,
         "tf": float(tf),
         "theta0": float(theta0),
         "thetaf": float(thetaf),
-        "friction": float(friction),
-        "nodes": int(sol.x.size),
+        "friction": float(plant.friction),
+        "nodes": int(c.sol.x.size),
         "peak_torque_Nm": float(np.abs(torques).max()),
         "mean_abs_torque_Nm": float(np.trapezoid(np.abs(torques), tt) / tf),
         "theta_overshoot": max(
             0.0, float(np.max((ys[1] - thetaf) * math.copysign(1.0, thetaf - theta0)))
         ),
-        "sigmoid_guess": bool(guess.status in (0, 4)),
-        "gamma": float(gamma),
+        "sigmoid_guess": bool(sigmoid_ok),
+        "gamma": float(plant.gamma),
     }
-    plan = finish_plan(
-        strict=False,
-        t_start=t_start,
-        trajectory=traj,
-        params=params,
-        status=status,
-        message=message,
-        residual=res,
-        iterations=int(sol.niter),
-        t=tt,
-        theta=ys[1],
-        dtheta=ys[3],
-        model=(
-            f"ModulatedPendulum(A={sub.A:.6g} s^-2, alpha={math.degrees(sub.alpha):.6g} deg)"
-            if pendulum
-            else f"{sub.arm.name}: free {sub.free_joints[0]}, exact (Pinocchio)"
-        ),
-        extra={"torque": torques},
-    )
-    return certified(plan, rep, landing_tol, replay_time, strict)

@@ -5,16 +5,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import PinSnakeError, RangeError
 
 __all__ = [
+    "Outcome",
     "Plan",
     "PlanningError",
     "certified",
     "check_eta",
+    "conclude",
     "finish_plan",
     "tilt_bound_message",
 ]
@@ -153,6 +156,48 @@ def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:
     if strict and not plan.success:
         raise PlanningError(plan.message)
     return plan
+
+
+class Outcome(NamedTuple):
+    """What a solve found, before it becomes a :class:`Plan` (see its fields): the status and
+    message, the boundary residual, the iterations, and the predicted motion t [s], theta
+    [rad], theta_dot [rad/s]."""
+
+    status: int
+    message: str
+    residual: np.ndarray
+    iterations: int
+    t: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+
+
+def conclude(
+    t_start: float, trajectory, params: dict, outcome: Outcome, model: str, certificate, strict
+) -> Plan:
+    """The :class:`Plan` of a solve: :func:`finish_plan` then :func:`certified`.
+
+    Args:
+        t_start: ``time.perf_counter()`` at the solve's start [s].
+        trajectory, params: the plan's tilt trajectory and parameters.
+        outcome: what the solve found.
+        model: the planning plant's description.
+        certificate: (replay or None, landing tolerance (rad, rad/s), replay time [s]).
+        strict: raise :class:`PlanningError` if the plan did not succeed.
+
+    Returns:
+        The plan.
+    """
+    replay, tolerance, replay_time = certificate
+    plan = finish_plan(
+        strict=False,
+        t_start=t_start,
+        trajectory=trajectory,
+        params=params,
+        model=model,
+        **outcome._asdict(),
+    )
+    return certified(plan, replay, tolerance, replay_time, strict)
 
 
 def check_eta(eta) -> tuple[float, float]:

@@ -13,15 +13,17 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import root
 
 from ..errors import RangeError
+from ..plants import plant_of
 from ..trajectory import SigmoidTilt, SinusoidTilt
 from .certify import LANDING_TOL, STRIKE_SPEED, check_tolerance, replay_single, verdict
-from .plan import Plan, certified, check_eta, finish_plan, tilt_bound_message
-from .plants import planning_plant
+from .plan import Outcome, Plan, check_eta, conclude, tilt_bound_message
 
 __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
 
@@ -57,117 +59,35 @@ def _tabulate(traj_of, grid):
 def shoot(plant, params, grid, table, theta0, keep=False):
     """Integrate the free link from rest at theta0 under phi = phi_a a(t) + phi_b b(t).
 
-    ``table`` holds the basis at the grid points and midpoints (:func:`_tabulate`).  Fixed-step
-    RK4.  Returns (theta(tf), theta_dot(tf)) and, with ``keep``, the arrays over ``grid``.
+    ``table`` holds the basis at the grid points and midpoints (:func:`_tabulate`); the plant
+    integrates (fixed-step RK4, :meth:`~pin_snake.plants.Plant.shoot`; on an exact plant the
+    joint's end stops act as on the arm, see :func:`pin_snake.plants.single.shoot_with_stops`).
 
-    On an exact plant the joint's end stops act as on the arm: a link at rest on its stop whose
-    acceleration pushes into it stays there (at the fold, the tilt's inertial coupling
-    H_i1 phi'' presses the link into its stop before gravity, growing with sin(phi), pulls it
-    out), and a link that reaches a stop is stopped there (a plastic impact; the planner
-    rejects a plan whose link strikes a stop, see :func:`_solve`).  The release is located
-    inside its step (the root of the quadratic through the held link's acceleration at the
-    step's ends and midpoint), and the rest of the step is one RK4 step from rest, the tilt
-    interpolated quadratically from the table.
+    Args:
+        plant: a one-link plant.
+        params: (phi_a, phi_b) [rad].
+        grid: times [s], shape (N,); table: 2 N - 1 basis rows.
+        theta0: initial joint reading [rad] (at rest).
+        keep: also return the motion over the grid.
+
+    Returns:
+        (theta(tf), theta_dot(tf)) and, with ``keep``, the arrays theta, theta_dot of shape (N,).
     """
     pa, pb = float(params[0]), float(params[1])
-    if hasattr(plant, "shoot"):  # the pendulum: phi alone matters, the loop is inlined
-        ths, dths = plant.shoot([pa * r[0] + pb * r[3] for r in table], grid, theta0)
-        if keep:
-            return (ths[-1], dths[-1]), np.array(ths), np.array(dths)
-        return ths[-1], dths[-1]
-    acc = plant.accel
     tilt = [
         (pa * a + pb * b, pa * da + pb * db, pa * dda + pb * ddb)
         for a, da, dda, b, db, ddb in table
     ]
-    lo, hi = getattr(plant, "stops", (-math.inf, math.inf))
-    th, dth = theta0, 0.0
-    ths, dths = ([th], [dth]) if keep else (None, None)
-    t0 = grid[0]
-    for i in range(1, len(grid)):
-        t1 = grid[i]
-        h = t1 - t0
-        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
-        hh = 0.5 * h
-        k1 = acc(th, dth, f0[0], f0[1], f0[2])
-        side = -1.0 if th <= lo else (1.0 if th >= hi else 0.0)
-        if side and dth * side >= 0.0 and k1 * side >= 0.0:
-            # resting on the stop, pressed into it: held, or released inside this step
-            am = acc(th, 0.0, fm[0], fm[1], fm[2]) * side
-            a1 = acc(th, 0.0, f1[0], f1[1], f1[2]) * side
-            if am >= 0.0 and a1 >= 0.0:
-                dth = 0.0
-            else:
-                stop = th
-                th, dth = _release(acc, th, f0, fm, f1, k1 * side, am, a1, h)
-                if (th - stop) * side > 0.0:  # pushed back onto the stop within the step
-                    th, dth = stop, 0.0
-            t0 = t1
-            if keep:
-                ths.append(th)
-                dths.append(dth)
-            continue
-        v2 = dth + hh * k1
-        k2 = acc(th + hh * dth, v2, fm[0], fm[1], fm[2])
-        v3 = dth + hh * k2
-        k3 = acc(th + hh * v2, v3, fm[0], fm[1], fm[2])
-        v4 = dth + h * k3
-        k4 = acc(th + h * v3, v4, f1[0], f1[1], f1[2])
-        th = th + h / 6.0 * (dth + 2 * v2 + 2 * v3 + v4)
-        dth = dth + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        if th < lo or th > hi:  # reached a stop: stopped there
-            th, dth = (lo if th < lo else hi), 0.0
-        t0 = t1
-        if keep:
-            ths.append(th)
-            dths.append(dth)
+    qs, dqs = plant.shoot(tilt, grid, theta0)
+    ths, dths = qs[:, 0], dqs[:, 0]
     if keep:
-        return (th, dth), np.array(ths), np.array(dths)
-    return th, dth
-
-
-def _release(acc, th, f0, fm, f1, a0, am, a1, h):
-    """(theta, theta_dot) at the step's end for a link held on its stop at ``th`` until its
-    acceleration (a0, am, a1 at 0, h/2, h, signed so that >= 0 presses into the stop) turns,
-    then free: one RK4 step from rest over the remainder, the tilt interpolated."""
-    # quadratic a(s) = a0 + b s + c s^2 on s in [0, 1]; first root where it turns negative
-    c = 2.0 * (a1 - 2.0 * am + a0)
-    b = a1 - a0 - c
-    roots = np.roots([c, b, a0]) if abs(c) > 1e-300 else np.array([-a0 / b]) if b else []
-    s0 = min(
-        (
-            float(r.real)
-            for r in np.atleast_1d(roots)
-            if abs(r.imag) < 1e-12 and 0.0 <= r.real <= 1.0
-        ),
-        default=0.0,
-    )
-
-    def at(s):  # tilt (phi, dphi, ddphi) at fraction s of the step, quadratic through 0, 1/2, 1
-        w0 = 2.0 * (s - 0.5) * (s - 1.0)
-        wm = -4.0 * s * (s - 1.0)
-        w1 = 2.0 * s * (s - 0.5)
-        return [w0 * x0 + wm * xm + w1 * x1 for x0, xm, x1 in zip(f0, fm, f1, strict=True)]
-
-    hr = (1.0 - s0) * h
-    g0, gm, g1 = at(s0), at(0.5 * (1.0 + s0)), at(1.0)
-    hh = 0.5 * hr
-    k1 = acc(th, 0.0, *g0)
-    v2 = hh * k1
-    k2 = acc(th, v2, *gm)
-    v3 = hh * k2
-    k3 = acc(th + hh * v2, v3, *gm)
-    v4 = hr * k3
-    k4 = acc(th + hr * v3, v4, *g1)
-    return (
-        th + hr / 6.0 * (2 * v2 + 2 * v3 + v4),
-        hr / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4),
-    )
+        return (ths[-1], dths[-1]), ths, dths
+    return ths[-1], dths[-1]
 
 
 def _strike_speed(plant, ths, dths) -> float:
     """Largest speed [rad/s] at which the shot link reached one of its end stops (0 if none)."""
-    lo, hi = getattr(plant, "stops", (-math.inf, math.inf))
+    lo, hi = plant.stops[0] if plant.stops is not None else (-math.inf, math.inf)
     at = (ths <= lo) | (ths >= hi)
     hits = np.flatnonzero(at[1:] & ~at[:-1]) + 1
     return float(np.max(np.abs(dths[hits - 1]))) if hits.size else 0.0
@@ -199,6 +119,32 @@ def _linear_guess(plant, traj_of, grid, theta0, thetaf):
         pass
     d = math.copysign(math.radians(1.0), (thetaf - theta0) * (s.mean() or 1.0))
     return np.array([d, -d]), None
+
+
+def solve_shooting(residual, x0, jac, scale, tol: float, max_iter: int = 12):
+    """Solve ``residual(x) = 0`` (scaled by ``scale``): Broyden's method from the linear model's
+    Jacobian ``jac`` (unscaled; None: none), then MINPACK's hybrid method if it fails.
+
+    Args:
+        residual: x -> the scaled boundary residual, shape (m,).
+        x0: the initial guess; jac: d(residual * scale)/dx at x0, shape (m, m), or None.
+        scale: the residual's scale, shape (m,); tol: tolerance on the unscaled residual.
+        max_iter: Broyden iterations.
+
+    Returns:
+        (x, the solver's message).
+    """
+    x, msg = _broyden(
+        residual,
+        np.asarray(x0, float),
+        None if jac is None else jac / scale[:, None],
+        tol / scale.max(),
+        max_iter,
+    )
+    if x is None:  # fall back on MINPACK's hybrid method
+        sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
+        x, msg = sol.x, " ".join(sol.message.split())
+    return x, msg
 
 
 def _broyden(fun, x, jac, tol, max_iter=12):
@@ -235,8 +181,62 @@ def _broyden(fun, x, jac, tol, max_iter=12):
     return None, "Broyden did not converge"
 
 
-def _attempt(plant, traj_of, knots, theta0, thetaf, n_steps, tol, x0):
-    """One shooting solve on an ``n_steps`` grid: (x, ths, dths, res, solver message, count)."""
+class _Problem(NamedTuple):
+    """A one-link shooting problem of 4.1.2: the plant, the tilt family, the move.
+
+    ``traj_of(x)`` is the tilt of parameters x = (phi_a, phi_b); ``knots`` its segment
+    boundaries [s]; ``family`` the family's own parameters for the plan (etas, durations)."""
+
+    plant: object
+    traj_of: Callable
+    knots: list
+    theta0: float
+    thetaf: float
+    family: dict
+
+    def params_of(self, x) -> dict:
+        """The plan's parameters for the solution x [rad]."""
+        return {
+            "phi_a": float(x[0]),
+            "phi_b": float(x[1]),
+            **self.family,
+            "theta0": self.theta0,
+            "thetaf": self.thetaf,
+            "gamma": float(self.plant.gamma),
+            "friction": float(self.plant.friction),
+        }
+
+
+class _Options(NamedTuple):
+    """The keywords every one-link shooting planner takes (see :func:`plan_sigmoid`)."""
+
+    max_tilt: float | None
+    n_steps: int | None
+    tol: float
+    strict: bool
+    x0: object
+    landing_tol: tuple
+    certify: bool
+
+
+class _Attempt(NamedTuple):
+    """One shooting solve: parameters x [rad], the grid [s], the motion on it, the boundary
+    residual (theta(tf) - theta_f [rad], theta_dot(tf) [rad/s]), the solver's message and the
+    shooting integrations used."""
+
+    x: np.ndarray
+    grid: np.ndarray
+    ths: np.ndarray
+    dths: np.ndarray
+    res: np.ndarray
+    solver_msg: str
+    count: int
+
+
+def _attempt(prob: _Problem, n_steps: int, tol: float, x0) -> _Attempt:
+    """One shooting solve on an ``n_steps`` grid (Broyden, then MINPACK's hybrid method)."""
+    plant, traj_of, knots = prob.plant, prob.traj_of, prob.knots
+    theta0, thetaf = prob.theta0, prob.thetaf
     grid = _grid(knots, int(n_steps))
     table = _tabulate(traj_of, grid)
     scale = np.array([1.0, 1.0 / max(1.0, knots[-1])])
@@ -252,22 +252,14 @@ def _attempt(plant, traj_of, knots, theta0, thetaf, n_steps, tol, x0):
     jac = None
     if x0 is None:
         x0, jac = _linear_guess(plant, traj_of, grid, theta0, thetaf)
-    x, solver_msg = _broyden(
-        residual,
-        np.asarray(x0, float),
-        None if jac is None else jac / scale[:, None],
-        tol / scale.max(),
-    )
-    if x is None:  # fall back on MINPACK's hybrid method
-        sol = root(residual, x0, method="hybr", options={"xtol": 1e-12})
-        x, solver_msg = sol.x, " ".join(sol.message.split())
+    x, solver_msg = solve_shooting(residual, x0, jac, scale, tol)
     if "x" in last and np.array_equal(last["x"], x):
         ths, dths = last["ths"], last["dths"]
     else:
         count[0] += 1
         _, ths, dths = shoot(plant, x, grid, table, theta0, keep=True)
     res = np.array([ths[-1] - thetaf, dths[-1]])
-    return np.asarray(x, float), grid, ths, dths, res, solver_msg, count[0]
+    return _Attempt(np.asarray(x, float), grid, ths, dths, res, solver_msg, count[0])
 
 
 def _bounds_message(plant, traj, ths, dths, max_tilt):
@@ -284,7 +276,7 @@ def _bounds_message(plant, traj, ths, dths, max_tilt):
             f"the planned path leaves the joint range [0, 180] deg: it reaches "
             f"{math.degrees(ext):.4g} deg (the arm's end stop would change the motion)"
         )
-    return tilt_bound_message(traj, max_tilt, getattr(plant, "tilt_limit", None))
+    return tilt_bound_message(traj, max_tilt, plant.tilt_limit)
 
 
 #: how near a singular angle an end of a failed move is named in its message [rad]
@@ -308,68 +300,59 @@ def _singular_note(plant, theta0, thetaf, within=SINGULAR_NOTE) -> str:
     return ("; " + "; ".join(notes)) if notes else ""
 
 
-def _solve(
-    plant,
-    traj_of,
-    knots,
-    theta0,
-    thetaf,
-    n_steps,
-    tol,
-    max_tilt,
-    strict,
-    params_of,
-    x0=None,
-    landing_tol=LANDING_TOL,
-    certify=True,
-):
-    t_start = time.perf_counter()
+def _grid_verdict(prob: _Problem, att: _Attempt, traj, tol, max_tilt, n: int, missed: str):
+    """(status, message) of a solve on its grid: 1 not converged, 2 a bound broken, 0 converged
+    (``missed``: what the replay of a coarser grid said)."""
+    res = att.res
+    converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
+    if not converged:
+        return 1, (
+            f"did not converge ({att.solver_msg}): residual "
+            f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g}){missed}"
+        )
+    broken = _bounds_message(prob.plant, traj, att.ths, att.dths, max_tilt)
+    if broken is not None:
+        return broken[0], broken[1] + missed
+    return 0, (
+        f"converged: |theta(tf) - theta_f| = {abs(res[0]):.2e} rad, "
+        f"|theta_dot(tf)| = {abs(res[1]):.2e} rad/s on {n} RK4 steps"
+    )
+
+
+def _check_steps(n_steps, default: int) -> int:
+    """The shooting grid's steps: ``n_steps`` (default ``default``), an integer in [8, 1e5]."""
     if n_steps is None:
-        n_steps = plant.default_steps
+        n_steps = default
     if not (isinstance(n_steps, (int, np.integer)) or float(n_steps).is_integer()) or not (
         8 <= n_steps <= 100_000
     ):
         raise RangeError(f"n_steps = {n_steps!r} must be an integer in [8, 100000]")
+    return int(n_steps)
+
+
+def _solve(prob: _Problem, opts: _Options) -> Plan:
+    """Shoot, check the bounds, replay to certify; a replay that misses solves again on a 4x,
+    then a 16x finer grid from the last solution (status 3 if all miss)."""
+    t_start = time.perf_counter()
+    n = _check_steps(opts.n_steps, prob.plant.default_steps)
+    tol = opts.tol
     if not (tol > 0 and math.isfinite(tol)):
         raise RangeError(f"tol = {tol!r} must be finite and > 0")
-    landing_tol = check_tolerance(landing_tol)
-    n = int(n_steps)
-    iterations = 0
-    x, grid, ths, dths, res, solver_msg, k = _attempt(
-        plant, traj_of, knots, theta0, thetaf, n, tol, x0
-    )
-    iterations += k
-    rep = None
+    landing_tol = check_tolerance(opts.landing_tol)
+    att = _attempt(prob, n, tol, opts.x0)
+    iterations = att.count
     replay_time = 0.0
     missed = ""  # what the replay of a coarser grid said, when a finer one is tried
     for refine in range(3):
-        traj = traj_of(x)
+        traj = prob.traj_of(att.x)
         rep = None
-        converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
-        if not converged:
-            status, message = (
-                1,
-                (
-                    f"did not converge ({solver_msg}): residual "
-                    f"{res[0]:.3e} rad, {res[1]:.3e} rad/s (tolerance {tol:g}){missed}"
-                ),
-            )
+        status, message = _grid_verdict(prob, att, traj, tol, opts.max_tilt, n, missed)
+        if status != 0:
             break
-        broken = _bounds_message(plant, traj, ths, dths, max_tilt)
-        if broken is not None:
-            status, message = broken[0], broken[1] + missed
-            break
-        status, message = (
-            0,
-            (
-                f"converged: |theta(tf) - theta_f| = {abs(res[0]):.2e} rad, "
-                f"|theta_dot(tf)| = {abs(res[1]):.2e} rad/s on {n} RK4 steps"
-            ),
-        )
-        if not certify:  # an internal seed: converged on the grid, never a success
+        if not opts.certify:  # an internal seed: converged on the grid, never a success
             status, message = 4, message + "; not certified (no replay)"
             break
-        rep = replay_single(plant, traj, theta0, knots[-1], thetaf)
+        rep = replay_single(prob.plant, traj, prob.theta0, prob.knots[-1], prob.thetaf)
         replay_time += rep.seconds
         ok, text = verdict(rep, landing_tol)
         if ok:
@@ -381,27 +364,49 @@ def _solve(
         # the grid was too coarse for this move: solve again on a finer one from here
         missed = f" (on {4 * n} RK4 steps, after {n} steps converged but their {text})"
         n *= 4
-        x, grid, ths, dths, res, solver_msg, k = _attempt(
-            plant, traj_of, knots, theta0, thetaf, n, tol, x
-        )
-        iterations += k
+        att = _attempt(prob, n, tol, att.x)
+        iterations += att.count
     if status == 1:
-        message += _singular_note(plant, theta0, thetaf)
-    plan = finish_plan(
-        strict=False,
-        t_start=t_start,
-        trajectory=traj_of(x),
-        params=params_of(x),
-        status=status,
-        message=message,
-        residual=res,
-        iterations=iterations,
-        t=grid,
-        theta=ths,
-        dtheta=dths,
-        model=plant.describe,
+        message += _singular_note(prob.plant, prob.theta0, prob.thetaf)
+    outcome = Outcome(status, message, att.res, iterations, att.grid, att.ths, att.dths)
+    return conclude(
+        t_start,
+        prob.traj_of(att.x),
+        prob.params_of(att.x),
+        outcome,
+        prob.plant.description,
+        (rep, landing_tol, replay_time),
+        opts.strict,
     )
-    return certified(plan, rep, landing_tol, replay_time, strict)
+
+
+def _one_link(model, friction, gamma, theta0, thetaf, max_tilt):
+    """The plant of ``model`` and the checked move: (plant, theta0, thetaf)."""
+    plant = plant_of(model, friction, gamma, n_free=1, user="a one-link planner")
+    th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
+    if max_tilt is not None and not max_tilt > 0:
+        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
+    return plant, th0, thf
+
+
+def _reverse_seed(plant, th0, thf, tf, e1, e2, n_steps, tol):
+    """(phi_a, phi_b) of a move into an end stop from the time reverse of the way out, or None.
+
+    Into a stop the residuals vanish once the link is stopped there, so the linear guess finds
+    plans that strike it; the way in is the time reverse of the way out (4.1.2: phi'(t) =
+    phi(tf - t); exact without friction, a seed with it)."""
+    stops = plant.stops
+    if stops is None:
+        return None
+    at_stop = [min(abs(x - b) for b in stops[0]) < 1e-9 for x in (th0, thf)]
+    if not (at_stop[1] and not at_stop[0]):
+        return None
+    out = plan_sigmoid(
+        plant, thf, th0, tf, (1.0 - e2, 1.0 - e1), n_steps=n_steps, tol=tol, _certify=False
+    )
+    if out.status in (0, 4):
+        return (out.params["phi_b"], out.params["phi_a"])
+    return None
 
 
 def plan_sigmoid(
@@ -424,13 +429,14 @@ def plan_sigmoid(
     """The parameterized sigmoid plan (4.9) of 4.1.2 from theta0 to thetaf in tf seconds.
 
     Args:
-        model: a ModulatedPendulum or a Subsystem with one free joint.
+        model: a ModulatedPendulum, a Subsystem with one free joint, or a one-link plant
+            (:func:`pin_snake.plants.plant_of`).
         theta0, thetaf: joint readings [rad] in [0, pi].
         tf: duration [s]; eta: (eta1, eta2), 0 < eta1 < eta2 < 1.
         friction: viscous b_v in the planning model [N m s] (6.1.1 uses 0.2).
         gamma: tilt axis [rad] (default the model's own: 0, or -azimuth on a fixed axis).
         max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
-        n_steps: RK4 steps of the shooting integration (default 40 on the pendulum, 60 on the
+        n_steps: RK4 steps of the shooting integration (default 20 on the pendulum, 60 on the
             exact model: the parameters then agree with 2000 steps to about 1e-5 deg).
         tol: tolerance on both boundary residuals of the shooting grid.
         strict: raise PlanningError instead of returning a failed plan.
@@ -440,60 +446,23 @@ def plan_sigmoid(
             deg, 0.01 deg/s); a miss solves again on a 4x and a 16x finer grid, then fails
             with status 3.
 
-    ``success`` means certified: converged, inside the joint range and every tilt bound (the
-    tilt joint's limit from the URDF, ``max_tilt``), and landed in the replay.
+    Returns:
+        A :class:`Plan`; ``success`` means certified: converged, inside the joint range and
+        every tilt bound (the tilt joint's limit from the URDF, ``max_tilt``), and landed in
+        the replay.
     """
-    plant = planning_plant(model, friction, gamma)
-    th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
+    plant, th0, thf = _one_link(model, friction, gamma, theta0, thetaf, max_tilt)
     probe = SigmoidTilt(0.0, 0.0, tf, *check_eta(eta))  # validates tf and eta
-    if max_tilt is not None and not max_tilt > 0:
-        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
-    e1, e2 = probe.eta1, probe.eta2
-    direction = plant.direction
-    stops = getattr(plant, "stops", None)
-    at_stop = [stops is not None and min(abs(x - b) for b in stops) < 1e-9 for x in (th0, thf)]
-    if x0 is None and at_stop[1] and not at_stop[0]:
-        # into an end stop the residuals vanish once the link is stopped there, so the linear
-        # guess finds plans that strike it; the way in is the time reverse of the way out
-        # (4.1.2: phi'(t) = phi(tf - t); exact without friction, a seed with it)
-        out = plan_sigmoid(
-            plant, thf, th0, tf, (1.0 - e2, 1.0 - e1), n_steps=n_steps, tol=tol, _certify=False
-        )
-        if out.status in (0, 4):
-            x0 = (out.params["phi_b"], out.params["phi_a"])
+    e1, e2, tf = probe.eta1, probe.eta2, probe.tf
+    if x0 is None:
+        x0 = _reverse_seed(plant, th0, thf, tf, e1, e2, n_steps, tol)
 
     def traj_of(x):
-        return SigmoidTilt(x[0], x[1], probe.tf, e1, e2, direction)
+        return SigmoidTilt(x[0], x[1], tf, e1, e2, plant.direction)
 
-    def params_of(x):
-        return {
-            "phi_a": float(x[0]),
-            "phi_b": float(x[1]),
-            "eta1": e1,
-            "eta2": e2,
-            "tf": probe.tf,
-            "theta0": th0,
-            "thetaf": thf,
-            "gamma": float(plant.gamma),
-            "friction": float(friction),
-        }
-
-    knots = [0.0, e1 * probe.tf, e2 * probe.tf, probe.tf]
-    return _solve(
-        plant,
-        traj_of,
-        knots,
-        th0,
-        thf,
-        n_steps,
-        tol,
-        max_tilt,
-        strict,
-        params_of,
-        x0,
-        landing_tol,
-        _certify,
-    )
+    family = {"eta1": e1, "eta2": e2, "tf": tf}
+    prob = _Problem(plant, traj_of, [0.0, e1 * tf, e2 * tf, tf], th0, thf, family)
+    return _solve(prob, _Options(max_tilt, n_steps, tol, strict, x0, landing_tol, _certify))
 
 
 def plan_sinusoid(
@@ -514,42 +483,17 @@ def plan_sinusoid(
     _certify: bool = True,
 ) -> Plan:
     """The sin^3 plan of Remark 4.1.1, (4.10)-(4.11): phi_a sin^3 on [0, tf1], phi_b sin^3 on
-    [tf1, tf2]; arguments as :func:`plan_sigmoid`."""
-    plant = planning_plant(model, friction, gamma)
-    th0, thf = _check_angle("theta0", theta0), _check_angle("thetaf", thetaf)
+    [tf1, tf2]; arguments as :func:`plan_sigmoid` (tf1 < tf2 [s]).
+
+    Returns:
+        A :class:`Plan`, certified as :func:`plan_sigmoid`'s.
+    """
+    plant, th0, thf = _one_link(model, friction, gamma, theta0, thetaf, max_tilt)
     probe = SinusoidTilt(0.0, 0.0, tf1, tf2)
-    if max_tilt is not None and not max_tilt > 0:
-        raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
-    direction = plant.direction
+    tf1, tf2 = probe.tf1, probe.tf2
 
     def traj_of(x):
-        return SinusoidTilt(x[0], x[1], probe.tf1, probe.tf2, direction)
+        return SinusoidTilt(x[0], x[1], tf1, tf2, plant.direction)
 
-    def params_of(x):
-        return {
-            "phi_a": float(x[0]),
-            "phi_b": float(x[1]),
-            "tf1": probe.tf1,
-            "tf2": probe.tf2,
-            "theta0": th0,
-            "thetaf": thf,
-            "gamma": float(plant.gamma),
-            "friction": float(friction),
-        }
-
-    knots = [0.0, probe.tf1, probe.tf2]
-    return _solve(
-        plant,
-        traj_of,
-        knots,
-        th0,
-        thf,
-        n_steps,
-        tol,
-        max_tilt,
-        strict,
-        params_of,
-        x0,
-        landing_tol,
-        _certify,
-    )
+    prob = _Problem(plant, traj_of, [0.0, tf1, tf2], th0, thf, {"tf1": tf1, "tf2": tf2})
+    return _solve(prob, _Options(max_tilt, n_steps, tol, strict, x0, landing_tol, _certify))

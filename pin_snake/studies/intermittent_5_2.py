@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 
 import pin_snake as ps
 from pin_snake.control import IntermittentController
-from pin_snake.planning.concurrent import _DoublePendulumPlant
+from pin_snake.plants import DoublePendulumPlant
 from pin_snake.sim import Effects
 
 CASES = {"fig5-8": ((0.0, 0.0), (100.0, 120.0)), "fig5-9": ((90.0, 60.0), (10.0, 120.0))}
@@ -42,7 +42,7 @@ KEYS = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
 
 def _replay(dp, traj, t0, t1, y0):
     """solve_ivp of (3.22) under a tilt trajectory (independent of the planner's RK4)."""
-    plant = _DoublePendulumPlant(dp)
+    plant = DoublePendulumPlant(dp)
 
     def f(t, y):
         (px, py), (dpx, dpy), (ddpx, ddpy) = traj.evaluate(t)

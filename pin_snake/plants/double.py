@@ -1,0 +1,258 @@
+"""Plants of two free links (concurrent deployment, 4.2): the modulated double pendulum (3.22),
+its tilts combined by (4.17)-(4.18), and the exact hexapod subsystem with two free joints
+(3.14), with its end stops.  Floats in, floats out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..approximate import ModulatedDoublePendulum
+from ..errors import RangeError
+from ..model import Subsystem
+from .base import Plant, check_friction
+from .single import bind_exact, interpolate_row
+from .stops import PRESS_EPS, held_dynamics, release_pulled, stop_impulse, stop_push
+
+__all__ = ["DoublePendulumPlant", "ExactTwoLinkPlant"]
+
+
+class _TwoLinks(Plant):
+    """What the two-link plants share: ``accel`` from ``mass_bias`` and the shooting."""
+
+    n_free = 2
+    n_tilt = 2
+    direction = None
+    tilt_vector = None
+    gamma = None
+
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of the free links, M ddq = r: M as (m22, m23, m33) [kg m^2], r as (r2, r3)
+        [N m]."""
+        raise NotImplementedError
+
+    def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(q2'', q3'') [rad/s^2] = M^-1 r (Cramer's rule on the 2x2 M)."""
+        (a, b, d), (r0, r1) = self.mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy)
+        det = a * d - b * b
+        return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
+
+    def shoot(self, tilt, grid, q0, dq0=None):
+        """RK4 of the two free links from (q0, dq0) under the tilt rows; with :attr:`stops`
+        the links meet them as on the arm (:func:`shoot_two_with_stops`).  Returns (q, dq),
+        each of shape (N, 2)."""
+        dq0 = (0.0, 0.0) if dq0 is None else dq0
+        if self.stops is not None:
+            return shoot_two_with_stops(self, tilt, grid, q0, dq0)
+        return shoot_two(self.accel, tilt, grid, q0, dq0)
+
+
+class DoublePendulumPlant(_TwoLinks):
+    """(3.22) with the tilts combined by (4.17)-(4.18); floats in, floats out.
+
+    Args:
+        dp: the modulated double pendulum.
+        friction: viscous b_v at both free joints [N m s].
+    """
+
+    exact = False
+    subsystem = None
+    tilt_limit = None
+    joints = ("joint2", "joint3")
+    #: (3.22) has no end stops: a path that leaves [0, 180] deg fails
+    stops = None
+
+    def __init__(self, dp: ModulatedDoublePendulum, friction: float = 0.0):
+        friction = check_friction(friction)
+        self.dp = self.approximation = dp
+        self.b = self.friction = friction
+        self.description = "ModulatedDoublePendulum (3.22)" + (
+            f" + viscous {friction:g} N m s" if friction else ""
+        )
+        self.default_steps = 90
+
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of (3.22), M ddq = r = -(C + G) - b dq, the tilt (4.17)-(4.18)."""
+        dp = self.dp
+        phi, gamma = math.hypot(px, py), math.atan2(py, px)
+        h = dp.mass_matrix((q2, q3))
+        c = dp.coriolis((q2, q3), (d2, d3))
+        g = dp.gravity((q2, q3), phi, gamma)
+        r0, r1 = -(c[0] + g[0]) - self.b * d2, -(c[1] + g[1]) - self.b * d3
+        return (h[0, 0], h[0, 1], h[1, 1]), (r0, r1)
+
+
+class ExactTwoLinkPlant(_TwoLinks):
+    """(3.14) on the hexapod subsystem with two free joints; floats in, floats out.
+
+    Args:
+        sub: the hexapod subsystem (two tilt joints) with two free joints.
+        friction: viscous b_v at both free joints [N m s].
+    """
+
+    exact = True
+
+    def __init__(self, sub: Subsystem, friction: float = 0.0):
+        friction = check_friction(friction)
+        if sub.n_tilt != 2 or len(sub.free_joints) != 2:
+            raise RangeError(
+                "a two-link plant needs the hexapod's two tilt joints and two free joints; got "
+                f"tilts {list(sub.tilt_joints)}, free {list(sub.free_joints)}"
+            )
+        bind_exact(self, sub, friction)
+        self.description = (
+            f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)"
+            + (f" + viscous {friction:g} N m s" if friction else "")
+        )
+        self.default_steps = 90
+        self._approximation = None
+
+    @property
+    def approximation(self) -> ModulatedDoublePendulum:
+        """The subsystem's double pendulum (3.22) (computed once, on first use)."""
+        if self._approximation is None:
+            self._approximation = self.sub.double_pendulum()
+        return self._approximation
+
+    def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
+        """(M, r) of (3.14), M ddq = r = -(H_ft phi'' + F_f + G_f) - b dq (RNEA, CRBA)."""
+        q, v, a = self.q, self.v, self.a
+        q[0], q[1], q[2], q[3] = px, py, q2, q3
+        v[0], v[1], v[2], v[3] = dpx, dpy, d2, d3
+        a[0], a[1] = ddpx, ddpy
+        a[2] = a[3] = 0.0
+        r = pin.rnea(self.model, self.data, q, v, a)
+        m = pin.crba(self.model, self.data, q)
+        return (m[2, 2], m[2, 3], m[3, 3]), (-(r[2] + self.b * d2), -(r[3] + self.b * d3))
+
+
+def shoot_two(acc, tilt, grid, q0, dq0=(0.0, 0.0)):
+    """Fixed-step RK4 of two free links from (q0, dq0), no stops.
+
+    Args:
+        acc: ``acc(q2, q3, d2, d3, *row)`` -> (q2'', q3'') [rad/s^2].
+        tilt: rows (px, py, dpx, dpy, ddpx, ddpy) at the grid points and step midpoints.
+        grid: times [s], shape (N,).
+        q0, dq0: initial state [rad, rad/s], shape (2,).
+
+    Returns:
+        (q, dq), each of shape (N, 2).
+    """
+    q2, q3 = float(q0[0]), float(q0[1])
+    d2, d3 = float(dq0[0]), float(dq0[1])
+    out = [(q2, q3, d2, d3)]
+    for i in range(1, len(grid)):
+        h = grid[i] - grid[i - 1]
+        hh = 0.5 * h
+        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
+        k1 = acc(q2, q3, d2, d3, *f0)
+        v2 = (d2 + hh * k1[0], d3 + hh * k1[1])
+        k2 = acc(q2 + hh * d2, q3 + hh * d3, v2[0], v2[1], *fm)
+        v3 = (d2 + hh * k2[0], d3 + hh * k2[1])
+        k3 = acc(q2 + hh * v2[0], q3 + hh * v2[1], v3[0], v3[1], *fm)
+        v4 = (d2 + h * k3[0], d3 + h * k3[1])
+        k4 = acc(q2 + h * v3[0], q3 + h * v3[1], v4[0], v4[1], *f1)
+        h6 = h / 6.0
+        q2 += h6 * (d2 + 2 * (v2[0] + v3[0]) + v4[0])
+        q3 += h6 * (d3 + 2 * (v2[1] + v3[1]) + v4[1])
+        d2 += h6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0])
+        d3 += h6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1])
+        out.append((q2, q3, d2, d3))
+    arr = np.array(out)
+    return arr[:, :2], arr[:, 2:]
+
+
+def _rk4_held(plant, held, y, f0, fm, f1, h):
+    """One RK4 step of the two links with the links in ``held`` resting on their stops."""
+
+    def f(yy, ff):
+        a, _ = held_dynamics(plant, held, *yy, *ff)
+        return (0.0 if 0 in held else yy[2], 0.0 if 1 in held else yy[3], a[0], a[1])
+
+    hh = 0.5 * h
+    k1 = f(y, f0)
+    k2 = f([x + hh * k for x, k in zip(y, k1, strict=True)], fm)
+    k3 = f([x + hh * k for x, k in zip(y, k2, strict=True)], fm)
+    k4 = f([x + h * k for x, k in zip(y, k3, strict=True)], f1)
+    h6 = h / 6.0
+    return [
+        x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(y, k1, k2, k3, k4, strict=True)
+    ]
+
+
+def _settle(plant, lims, held, y, f):
+    """Stop every free link at or past its stop (a plastic impulse); hold the ones pressed
+    into it, and let go any held link whose stop would have to pull (as the replay).  Changes
+    ``y`` in place; returns the new ``held``."""
+    for k in (0, 1):
+        if k in held:
+            continue
+        lo, hi = lims[k]
+        side = -1.0 if y[k] <= lo else (1.0 if y[k] >= hi else 0.0)
+        if not side:
+            continue
+        stop = lo if side < 0 else hi
+        if y[2 + k] * side < 0.0:  # past the stop, already moving away: back on it
+            y[k] = stop
+            continue
+        if 1 - k not in held:
+            y[2], y[3] = stop_impulse(plant, k, *y, f)
+        y[k], y[2 + k] = stop, 0.0
+        held = {**held, k: side}
+    return release_pulled(plant, held, y, f)
+
+
+def _held_step(plant, held, y, f0, fm, f1, h):
+    """One step from ``y`` with the links in ``held`` on their stops: (y at the step's end,
+    held after a release located inside the step by the stop force's linear interpolation)."""
+    y1 = _rk4_held(plant, held, y, f0, fm, f1, h)
+    if not held:
+        return y1, held
+    turns = []
+    for k in held:
+        p0 = stop_push(plant, held, k, y, f0) + PRESS_EPS
+        p1 = stop_push(plant, held, k, y1, f1) + PRESS_EPS
+        if p1 < 0.0 or p0 < 0.0:
+            turns.append((0.0 if p0 <= 0.0 else p0 / (p0 - p1), k))
+    if not turns:
+        return y1, held
+    s0, k = min(turns)
+    if s0 > 0.0:
+        g_half, g_s = interpolate_row(f0, fm, f1, 0.5 * s0), interpolate_row(f0, fm, f1, s0)
+        y = _rk4_held(plant, held, y, f0, g_half, g_s, s0 * h)
+    held = {j: side for j, side in held.items() if j != k}
+    g0 = interpolate_row(f0, fm, f1, s0)
+    gm = interpolate_row(f0, fm, f1, 0.5 * (1.0 + s0))
+    return _rk4_held(plant, held, y, g0, gm, f1, (1.0 - s0) * h), held
+
+
+def shoot_two_with_stops(plant, tilt, grid, q0, dq0):
+    """:func:`shoot_two` on an arm with end stops (``plant.stops``), as the arm moves.
+
+    A link that reaches its stop is stopped by a plastic impulse (:func:`stop_impulse`), and a
+    link on its stop stays there while the stop pushes it (:func:`held_dynamics`); the release
+    is located inside its step by the stop force's linear interpolation and the rest of the
+    step is free, the tilt interpolated quadratically from the rows.
+
+    Args:
+        plant: a two-link plant with ``mass_bias`` and ``stops``.
+        tilt, grid, q0, dq0: as :func:`shoot_two`.
+
+    Returns:
+        (q, dq), each of shape (N, 2).
+    """
+    lims = [tuple(map(float, st)) for st in plant.stops]
+    y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
+    held = _settle(plant, lims, {}, y, tilt[0])
+    out = [tuple(y)]
+    for i in range(1, len(grid)):
+        h = grid[i] - grid[i - 1]
+        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
+        y, held = _held_step(plant, held, y, f0, fm, f1, h)
+        held = _settle(plant, lims, held, y, f1)
+        out.append(tuple(y))
+    arr = np.array(out)
+    return arr[:, :2], arr[:, 2:]
