@@ -4,17 +4,20 @@ Layers (a module imports only from those above it in this list; tests/test_archi
 holds the rule):
 
 0. ``errors``
-1. ``generator`` (URDF of nested-channel arms), ``approximate`` (the modulated pendulum (3.9)
-   and double pendulum (3.22), pure numpy), ``trajectory`` (tilt profiles), ``urdf`` (data)
+1. ``models`` (URDF of nested-channel arms, and the embedded ones as data), ``approximate``
+   (the modulated pendulum (3.9) and double pendulum (3.22), pure numpy), ``trajectory``
+   (tilt profiles)
 2. ``model``: ``load``, ``Arm``, ``Subsystem`` (brakes = locked joints, exact H, F, G from
    Pinocchio, parameters of the approximate models extracted from the model)
-3. ``reports`` (modulating coefficients, approximation errors), ``appendix_a`` (the closed
+3. ``plants``: one ``Plant`` interface on every model (``plant_of``: the pendulum (3.9), the
+   exact one-link subsystem (3.6), the double pendulum (3.22), the exact two-link (3.14))
+4. ``reports`` (modulating coefficients, approximation errors), ``appendix_a`` (the closed
    forms of Appendix A, independent of Pinocchio), ``calibration``, ``analysis``
    (controllability, Lyapunov function, regions of attraction), ``planning`` (Ch. 4)
-4. ``control`` (Ch. 5 feedback), ``simulate`` (the actual system); neither imports the other
-5. ``deploy``, ``visualize`` (meshcat playback)
-6. ``demo`` (the main job)
-7. ``cli``
+5. ``control`` (Ch. 5 feedback), ``simulate`` (the actual system); neither imports the other
+6. ``deploy``, ``visualize`` (meshcat playback)
+7. ``demo`` (the main job)
+8. ``cli``
 
 Quick tour::
 
@@ -39,6 +42,7 @@ from .planning import (
     plan_sigmoid,
     plan_sinusoid,
 )
+from .plants import Plant, plant_of
 
 # the simulator's old address, a module named like the function below: imported first, so a
 # later ``import pin_snake.simulate`` finds it loaded and does not rebind ``pin_snake.simulate``
@@ -75,6 +79,8 @@ __all__ = [
     "SimulationResult",
     "simulate",
     "simulate_sequence",
+    "Plant",
+    "plant_of",
     "Plan",
     "PlanningError",
     "plan_sigmoid",
