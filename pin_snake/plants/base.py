@@ -124,9 +124,11 @@ class Plant(Protocol):
         """Free-link accelerations [rad/s^2], shape (n_free,), in array form.
 
         Args:
-            q, dq: joint readings [rad] and rates [rad/s], shape (n_free,).
-            phi, dphi, ddphi: the kernel's tilt input and its derivatives [rad, rad/s,
-                rad/s^2], shape (n_input,).
+            q: joint readings [rad], shape (n_free,).
+            dq: joint rates [rad/s], shape (n_free,).
+            phi: the kernel's tilt input [rad], shape (n_input,).
+            dphi: its rate [rad/s], shape (n_input,).
+            ddphi: its acceleration [rad/s^2], shape (n_input,).
 
         Returns:
             The accelerations of (3.6) / (3.9) / (3.14) / (3.22), shape (n_free,).

@@ -1,6 +1,7 @@
-"""Plants of two free links (concurrent deployment, 4.2): the modulated double pendulum (3.22),
-its tilts combined by (4.17)-(4.18), and the exact hexapod subsystem with two free joints
-(3.14), with its end stops.  Floats in, floats out.
+"""Plants of two free links (concurrent deployment, 4.2).
+
+The modulated double pendulum (3.22), its tilts combined by (4.17)-(4.18), and the exact
+hexapod subsystem with two free joints (3.14), with its end stops.  Floats in, floats out.
 """
 
 from __future__ import annotations
@@ -30,8 +31,11 @@ class _TwoLinks(Plant):
     gamma = None
 
     def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
-        """(M, r) of the free links, M ddq = r: M as (m22, m23, m33) [kg m^2], r as (r2, r3)
-        [N m]."""
+        """(M, r) of the free links, M ddq = r.
+
+        Returns:
+            M as (m22, m23, m33) [kg m^2], r as (r2, r3) [N m].
+        """
         raise NotImplementedError
 
     def accel(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
@@ -41,9 +45,11 @@ class _TwoLinks(Plant):
         return (d * r0 - b * r1) / det, (a * r1 - b * r0) / det
 
     def shoot(self, tilt, grid, q0, dq0=None):
-        """RK4 of the two free links from (q0, dq0) under the tilt rows; with :attr:`stops`
-        the links meet them as on the arm (:func:`shoot_two_with_stops`).  Returns (q, dq),
-        each of shape (N, 2)."""
+        """RK4 of the two free links from (q0, dq0) under the tilt rows (:meth:`Plant.shoot`).
+
+        With :attr:`stops` the links meet them as on the arm (:func:`shoot_two_with_stops`).
+        Returns (q, dq), each of shape (N, 2).
+        """
         dq0 = (0.0, 0.0) if dq0 is None else dq0
         if self.stops is not None:
             return shoot_two_with_stops(self, tilt, grid, q0, dq0)
@@ -136,7 +142,8 @@ def shoot_two(acc, tilt, grid, q0, dq0=(0.0, 0.0)):
         acc: ``acc(q2, q3, d2, d3, *row)`` -> (q2'', q3'') [rad/s^2].
         tilt: rows (px, py, dpx, dpy, ddpx, ddpy) at the grid points and step midpoints.
         grid: times [s], shape (N,).
-        q0, dq0: initial state [rad, rad/s], shape (2,).
+        q0: initial joint readings [rad], shape (2,).
+        dq0: initial rates [rad/s], shape (2,).
 
     Returns:
         (q, dq), each of shape (N, 2).
@@ -184,9 +191,11 @@ def _rk4_held(plant, held, y, f0, fm, f1, h):
 
 
 def _settle(plant, lims, held, y, f):
-    """Stop every free link at or past its stop (a plastic impulse); hold the ones pressed
-    into it, and let go any held link whose stop would have to pull (as the replay).  Changes
-    ``y`` in place; returns the new ``held``."""
+    """Stop every free link at or past its stop (a plastic impulse), as the replay does.
+
+    Holds the ones pressed into it, and lets go any held link whose stop would have to pull.
+    Changes ``y`` in place; returns the new ``held``.
+    """
     for k in (0, 1):
         if k in held:
             continue
@@ -206,8 +215,11 @@ def _settle(plant, lims, held, y, f):
 
 
 def _held_step(plant, held, y, f0, fm, f1, h):
-    """One step from ``y`` with the links in ``held`` on their stops: (y at the step's end,
-    held after a release located inside the step by the stop force's linear interpolation)."""
+    """One RK4 step from ``y`` with the links in ``held`` on their stops.
+
+    Returns (y at the step's end, held after a release located inside the step by the stop
+    force's linear interpolation).
+    """
     y1 = _rk4_held(plant, held, y, f0, fm, f1, h)
     if not held:
         return y1, held
@@ -239,7 +251,10 @@ def shoot_two_with_stops(plant, tilt, grid, q0, dq0):
 
     Args:
         plant: a two-link plant with ``mass_bias`` and ``stops``.
-        tilt, grid, q0, dq0: as :func:`shoot_two`.
+        tilt: rows (px, py, dpx, dpy, ddpx, ddpy) at the grid points and step midpoints.
+        grid: times [s], shape (N,).
+        q0: initial joint readings [rad], shape (2,).
+        dq0: initial rates [rad/s], shape (2,).
 
     Returns:
         (q, dq), each of shape (N, 2).

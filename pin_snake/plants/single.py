@@ -1,6 +1,7 @@
-"""Plants of one free link: the modulated pendulum (3.9), (3.18) and the exact subsystem with one
-free joint (3.6), the tilt along the axis at ``gamma`` (hexapod) or the fixed axis (at any
-azimuth a: gamma = -a, the default).  Both may add the viscous friction b_v [N m s] of 6.1.1.
+"""Plants of one free link: the modulated pendulum (3.9), (3.18) and the exact subsystem (3.6).
+
+The exact plant tilts along the axis at ``gamma`` (hexapod) or the fixed axis (at any azimuth
+a: gamma = -a, the default).  Both may add the viscous friction b_v [N m s] of 6.1.1.
 """
 
 from __future__ import annotations
@@ -73,9 +74,12 @@ class PendulumPlant(_OneLink):
         return self.A * math.sin(th + self.offset) * math.sin(phi) - self.c * dth
 
     def shoot(self, tilt, grid, q0, dq0=None):
-        """RK4 of (3.9) from (q0, dq0); ``tilt`` rows (phi, phi', phi'') at the grid points and
-        step midpoints.  The model is inlined: this is the planner's inner loop.  Returns
-        (theta, theta_dot), each of shape (N, 1)."""
+        """RK4 of (3.9) from (q0, dq0) under the tilt rows (:meth:`Plant.shoot`).
+
+        ``tilt`` holds rows (phi, phi', phi'') at the grid points and step midpoints.  The model
+        is inlined: this is the planner's inner loop.  Returns (theta, theta_dot), each of
+        shape (N, 1).
+        """
         big_a, off, c = self.A, self.offset, self.c
         sin = math.sin
         sp = [sin(row[0]) for row in tilt]
@@ -99,9 +103,11 @@ class PendulumPlant(_OneLink):
         return np.array(ths)[:, None], np.array(dths)[:, None]
 
     def swing_acceleration(self, phi_xy, phi: float, gamma: float):
-        """theta_ddot(theta, theta') [rad/s^2] under the constant tilt phi about ``gamma``
-        (4.1.4), (3.18): the swing of the axis planner, frictionless (``phi_xy``, the table's
-        tilts, do not enter the pendulum)."""
+        """theta_ddot(theta, theta') [rad/s^2] under the constant tilt phi about ``gamma``.
+
+        The swing of the axis planner (4.1.4), (3.18), frictionless (``phi_xy``, the table's
+        tilts, do not enter the pendulum).
+        """
         pend = self.pend
 
         def acc(th, dth):
@@ -143,8 +149,10 @@ class ExactPlant(_OneLink):
         self.default_steps = 60
 
     def accel(self, th, dth, phi, dphi, ddphi):
-        """(3.6): theta_ddot = -(H_ft phi'' + F_f + G_f + b theta') / H_ff [rad/s^2], the
-        table along :attr:`tilt_vector` (RNEA with the free acceleration at 0, CRBA)."""
+        """(3.6): theta_ddot = -(H_ft phi'' + F_f + G_f + b theta') / H_ff [rad/s^2].
+
+        The table tilts along :attr:`tilt_vector` (RNEA with the free acceleration at 0, CRBA).
+        """
         nt, q, v, a = self.nt, self.q, self.v, self.a
         if nt == 1:
             q[0], v[0], a[0] = phi, dphi, ddphi
@@ -165,9 +173,11 @@ class ExactPlant(_OneLink):
         return np.array(ths)[:, None], np.array(dths)[:, None]
 
     def swing_acceleration(self, phi_xy, phi: float, gamma: float):
-        """theta_ddot(theta, theta') [rad/s^2] with the table held at the tilts ``phi_xy``
-        [rad] (4.1.4): (3.6) at phi'' = 0 on the exact rotation, frictionless (``phi`` and
-        ``gamma`` are its reading)."""
+        """theta_ddot(theta, theta') [rad/s^2] with the table held at the tilts ``phi_xy`` [rad].
+
+        The swing of the axis planner (4.1.4): (3.6) at phi'' = 0 on the exact rotation,
+        frictionless (``phi`` and ``gamma`` are its reading).
+        """
         sub = self.sub
         ddphi = np.zeros(sub.n_tilt)
 
@@ -178,10 +188,12 @@ class ExactPlant(_OneLink):
 
 
 def bind_exact(plant, sub: Subsystem, friction: float) -> None:
-    """Give an exact plant its subsystem, Pinocchio work buffers (its own ``data``; q, v, a of
-    shape (nq,)), friction b_v [N m s], joint names, the free joints' end stops (URDF; the
-    shooting and the replay stop the links there) and the tilt joints' range +- [rad] (a plan's
-    |phi| must stay inside it)."""
+    """Give an exact plant its subsystem and what comes with it.
+
+    That is: Pinocchio work buffers (its own ``data``; q, v, a of shape (nq,)), friction b_v
+    [N m s], joint names, the free joints' end stops (URDF; the shooting and the replay stop the
+    links there) and the tilt joints' range +- [rad] (a plan's |phi| must stay inside it).
+    """
     plant.sub = plant.subsystem = sub
     plant.model = sub.model
     plant.data = sub.model.createData()
@@ -208,7 +220,8 @@ def shoot_with_stops(acc, stops, tilt, grid, theta0: float, dtheta0: float = 0.0
         stops: (low, high) [rad].
         tilt: rows (phi, phi', phi'') at the grid points and step midpoints.
         grid: times [s], shape (N,).
-        theta0, dtheta0: initial state [rad, rad/s].
+        theta0: initial joint reading [rad].
+        dtheta0: initial rate [rad/s].
 
     Returns:
         (theta, theta_dot) as lists of N floats.
@@ -244,8 +257,11 @@ def shoot_with_stops(acc, stops, tilt, grid, theta0: float, dtheta0: float = 0.0
 
 
 def _held_step(acc, th, f0, fm, f1, a0, side, h):
-    """(theta, theta_dot) at the end of a step that starts resting on the stop at ``th``,
-    pressed into it (``a0`` >= 0, signed by ``side``): held, or released inside the step."""
+    """(theta, theta_dot) at the end of a step that starts resting on the stop at ``th``.
+
+    The link is pressed into it (``a0`` >= 0, signed by ``side``): held, or released inside
+    the step.
+    """
     am = acc(th, 0.0, fm[0], fm[1], fm[2]) * side
     a1 = acc(th, 0.0, f1[0], f1[1], f1[2]) * side
     if am >= 0.0 and a1 >= 0.0:
@@ -258,9 +274,12 @@ def _held_step(acc, th, f0, fm, f1, a0, side, h):
 
 
 def _release(acc, th, f0, fm, f1, a0, am, a1, h):
-    """(theta, theta_dot) at the step's end for a link held on its stop at ``th`` until its
-    acceleration (a0, am, a1 at 0, h/2, h, signed so that >= 0 presses into the stop) turns,
-    then free: one RK4 step from rest over the remainder, the tilt interpolated."""
+    """(theta, theta_dot) at the step's end for a link released from its stop at ``th``.
+
+    It is held until its acceleration (a0, am, a1 at 0, h/2, h, signed so that >= 0 presses
+    into the stop) turns, then free: one RK4 step from rest over the remainder, the tilt
+    interpolated.
+    """
     # quadratic a(s) = a0 + b s + c s^2 on s in [0, 1]; first root where it turns negative
     c = 2.0 * (a1 - 2.0 * am + a0)
     b = a1 - a0 - c
@@ -295,7 +314,9 @@ def interpolate_row(f0, fm, f1, s):
     """The tilt row at fraction s of a step, quadratic through its ends and midpoint.
 
     Args:
-        f0, fm, f1: tilt rows at the step's start, midpoint and end.
+        f0: the tilt row at the step's start.
+        fm: the tilt row at its midpoint.
+        f1: the tilt row at its end.
         s: fraction of the step, in [0, 1].
 
     Returns:
