@@ -242,22 +242,13 @@ def _held_step(plant, held, y, f0, fm, f1, h):
 
 
 def shoot_two_with_stops(plant, tilt, grid, q0, dq0):
-    """:func:`shoot_two` on an arm with end stops (``plant.stops``), as the arm moves.
+    """:func:`shoot_two` (same tilt, grid, start, result) with ``plant.stops``, as the arm moves.
 
     A link that reaches its stop is stopped by a plastic impulse (:func:`stop_impulse`), and a
     link on its stop stays there while the stop pushes it (:func:`held_dynamics`); the release
     is located inside its step by the stop force's linear interpolation and the rest of the
-    step is free, the tilt interpolated quadratically from the rows.
-
-    Args:
-        plant: a two-link plant with ``mass_bias`` and ``stops``.
-        tilt: rows (px, py, dpx, dpy, ddpx, ddpy) at the grid points and step midpoints.
-        grid: times [s], shape (N,).
-        q0: initial joint readings [rad], shape (2,).
-        dq0: initial rates [rad/s], shape (2,).
-
-    Returns:
-        (q, dq), each of shape (N, 2).
+    step is free, the tilt interpolated quadratically from the rows.  ``plant`` needs
+    ``mass_bias`` and ``stops``.
     """
     lims = [tuple(map(float, st)) for st in plant.stops]
     y = [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])]
