@@ -40,7 +40,7 @@ from issue14_common import fmt_time as fmt
 from scipy.integrate import solve_ivp
 
 import pin_snake as ps
-from pin_snake.planning.plants import ExactPlant
+from pin_snake.plants import ExactPlant
 
 HERE = Path(__file__).resolve().parent
 WORK = "optimal control, Fig. 4-1 (J0)"
