@@ -60,68 +60,23 @@ def simulate(
         target: target angle(s) of the free joint(s) [rad]; ``result.phases`` then holds the
             move with its final error.
     """
-    t_final = _number("t_final", t_final, "s", positive=True)
-    dt = _number("dt", dt, "s", positive=True)
-    lock_after = _number("lock_after", lock_after, "s")
-    if lock_after < 0:
-        raise RangeError(f"lock_after = {lock_after!r} s must be >= 0 (the brake arms then)")
-    if effects is not None and not isinstance(effects, Effects):
-        raise RangeError(f"effects = {effects!r} must be an Effects (or None for the default)")
-    if not bool(getattr(driver, "success", True)):  # a Plan that failed: never run silently
-        raise RangeError(
-            f"the plan did not succeed (status {getattr(driver, 'status', '?')}: "
-            f"{getattr(driver, 'message', '')}); simulate plan.trajectory to run it anyway"
-        )
-    if callable(getattr(driver, "reset", None)):
-        driver.reset()  # a controller reused for another run starts fresh
+    t_final, dt, lock_after = _checked(driver, t_final, dt, lock_after, effects)
     if isinstance(model, ModulatedPendulum):
-        unused = [
-            name
-            for name, given in (
-                ("servo", servo != "digital"),
-                ("lam", lam != 100.0),
-                ("brake_events", bool(brake_events)),
-                ("free", free is not None),
-                ("locked", bool(locked)),
-            )
-            if given
-        ]
-        if unused:
-            raise RangeError(
-                f"simulate() on the modulated pendulum has no servo, brakes or joints to name: "
-                f"{', '.join(unused)} would be ignored (the tilt is a pseudo-input)"
-            )
-        res = _simulate_pendulum(
+        unused = {
+            "servo": servo != "digital",
+            "lam": lam != 100.0,
+            "brake_events": bool(brake_events),
+            "free": free is not None,
+            "locked": bool(locked),
+        }
+        return _on_pendulum(
             model,
             driver,
-            t_final,
-            theta0,
-            effects if effects is not None else Effects.ideal(),
-            dt,
-            lock_at_rest,
-            lock_after,
-            substeps,
-            record_every,
+            (t_final, theta0, effects, target),
+            [name for name, given in unused.items() if given],
+            (dt, lock_at_rest, lock_after, substeps, record_every),
         )
-        _add_phase(res, "move", ("theta",), 0.0, float(t_final), target)
-        return res
-    if isinstance(model, Subsystem):
-        arm = model.arm
-        if free is not None and tuple(free) != model.free_joints:
-            raise RangeError(
-                f"free={list(free)} conflicts with the subsystem's {list(model.free_joints)}"
-            )
-        free = model.free_joints
-        lock = {**model.locked, **(locked or {})}
-    elif isinstance(model, Arm):
-        arm = model
-        free = tuple(free or ())
-        lock = dict(locked or {})
-    else:
-        raise RangeError(
-            "simulate() takes a Subsystem, an Arm or a ModulatedPendulum, got "
-            f"{type(model).__name__}"
-        )
+    arm, free, lock = _arm_free_locked(model, free, locked)
     angles = {**lock, **_angles(free, theta0, "theta0")}
     q0 = arm.configuration(angles)
     _check_tilt_range(arm, driver, t_final)
@@ -140,6 +95,82 @@ def simulate(
     res.meta["free"] = list(free)
     _add_phase(res, "move", free, 0.0, float(t_final), target)
     return res
+
+
+def _checked(driver, t_final, dt, lock_after, effects) -> tuple[float, float, float]:
+    """``simulate``'s checks of its arguments, and the reset of a reused controller.
+
+    Returns:
+        (t_final [s], dt [s], lock_after [s]) as floats.
+    """
+    t_final = _number("t_final", t_final, "s", positive=True)
+    dt = _number("dt", dt, "s", positive=True)
+    lock_after = _number("lock_after", lock_after, "s")
+    if lock_after < 0:
+        raise RangeError(f"lock_after = {lock_after!r} s must be >= 0 (the brake arms then)")
+    if effects is not None and not isinstance(effects, Effects):
+        raise RangeError(f"effects = {effects!r} must be an Effects (or None for the default)")
+    if not bool(getattr(driver, "success", True)):  # a Plan that failed: never run silently
+        raise RangeError(
+            f"the plan did not succeed (status {getattr(driver, 'status', '?')}: "
+            f"{getattr(driver, 'message', '')}); simulate plan.trajectory to run it anyway"
+        )
+    if callable(getattr(driver, "reset", None)):
+        driver.reset()  # a controller reused for another run starts fresh
+    return t_final, dt, lock_after
+
+
+def _on_pendulum(pend, driver, run, unused, opts):
+    """``simulate`` on the modulated pendulum (the tilt a pseudo-input).
+
+    Args:
+        run: (t_final [s], theta0, effects, target) as ``simulate`` took them.
+        unused: the names of arguments given that the pendulum has no use for (refused).
+        opts: (dt, lock_at_rest, lock_after, substeps, record_every) as ``simulate`` took them.
+
+    Returns:
+        The pendulum's result, with its one phase.
+    """
+    if unused:
+        raise RangeError(
+            f"simulate() on the modulated pendulum has no servo, brakes or joints to name: "
+            f"{', '.join(unused)} would be ignored (the tilt is a pseudo-input)"
+        )
+    t_final, theta0, effects, target = run
+    dt, lock_at_rest, lock_after, substeps, record_every = opts
+    res = _simulate_pendulum(
+        pend,
+        driver,
+        t_final,
+        theta0,
+        effects if effects is not None else Effects.ideal(),
+        dt,
+        lock_at_rest,
+        lock_after,
+        substeps,
+        record_every,
+    )
+    _add_phase(res, "move", ("theta",), 0.0, float(t_final), target)
+    return res
+
+
+def _arm_free_locked(model, free, locked) -> tuple[Arm, tuple[str, ...], dict[str, float]]:
+    """The arm, its free joints and its locked angles [rad] from a Subsystem or an Arm.
+
+    Returns:
+        (arm, free joint names, {locked joint: angle [rad]}).
+    """
+    if isinstance(model, Subsystem):
+        if free is not None and tuple(free) != model.free_joints:
+            raise RangeError(
+                f"free={list(free)} conflicts with the subsystem's {list(model.free_joints)}"
+            )
+        return model.arm, model.free_joints, {**model.locked, **(locked or {})}
+    if isinstance(model, Arm):
+        return model, tuple(free or ()), dict(locked or {})
+    raise RangeError(
+        f"simulate() takes a Subsystem, an Arm or a ModulatedPendulum, got {type(model).__name__}"
+    )
 
 
 def _number(name: str, value, unit: str, positive: bool = False) -> float:

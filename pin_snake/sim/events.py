@@ -30,93 +30,119 @@ class EventMixin:
         Cheap sign tests at the step's ends come first; the Hermite interpolant of the step and
         brentq locate an event only where a test fires.  ``ab_fn()`` gives the accelerations at
         t1 (computed once), ``ht1`` the holding torques at t1 (None if nothing is stuck).
+        Candidates are taken in a fixed order (per moving joint: conditional brake, zero
+        velocity, end stop; then a breakaway); the first of equal times wins.
+
+        Args:
+            rhs: the phase's accelerations f(q, v, stage, t).
+            t0, t1: the step [s].
+            qa, va, aa: moving joints' angles [rad], velocities [rad/s], accelerations
+                [rad/s^2] at t0; qb, vb: angles and velocities at t1.
+
+        Returns:
+            The earliest event, or None.
         """
-        ph = self.phase
-        best = None
-
-        def consider(tt, kind, k, extra=None):
-            nonlocal best
-            if best is None or tt < best[0]:
-                best = (tt, kind, k, extra)
-
-        for j, k, name, lo_l, hi_l in ph.events:
-            s = self.direction[k]
-            vaj, vbj, qbj = va[j], vb[j], qb[j]
-            crosses = vaj * vbj < 0 or (s != 0 and vbj * s < 0)
-            stop = qbj < lo_l or qbj > hi_l
-            if not (crosses or stop or vaj * vbj == 0):
-                continue
-            cond = [
-                c
-                for c in self.conditional
-                if not c[1]
-                and c[0].joint == name
-                and t1 >= c[0].after
-                and (c[0].until is None or t0 < c[0].until)
-            ]
-            if not (crosses or stop or cond):
-                continue
-            ab = ab_fn()
-
-            def vel(tt, j=j, ab=ab):
-                return _hermite(t0, t1, va[j], vb[j], aa[j], ab[j], tt)
-
-            def pos(tt, j=j, ab=ab):
-                return _hermite(t0, t1, qa[j], qb[j], va[j], vb[j], tt)
-
-            for c in cond:
-                be = c[0]
-                lo_t = max(t0, be.after)
-                hi_t = t1 if be.until is None else min(t1, be.until)
-                if hi_t > lo_t and vel(lo_t) * vel(hi_t) < 0:
-                    consider(brentq(vel, lo_t, hi_t, xtol=1e-13), "conditional", k, c)
-            if s != 0 and vb[j] * s < 0:
-                if va[j] * s > 0:
-                    consider(brentq(vel, t0, t1, xtol=1e-13), "zero_velocity", k)
-                else:  # slipping began at t0 with zero speed: the crossing comes after it
-                    grid = np.linspace(t0, t1, 17)[1:]
-                    ahead = [g for g in grid if vel(g) * s > 0]
-                    if ahead:
-                        consider(brentq(vel, ahead[0], t1, xtol=1e-13), "zero_velocity", k)
-            if qb[j] < lo_l <= qa[j]:
-                consider(
-                    brentq(lambda x, lo_l=lo_l: pos(x) - lo_l, t0, t1, xtol=1e-13),
-                    "end_stop",
-                    k,
-                    -1.0,
-                )
-            elif qb[j] > hi_l >= qa[j]:
-                consider(
-                    brentq(lambda x, hi_l=hi_l: pos(x) - hi_l, t0, t1, xtol=1e-13),
-                    "end_stop",
-                    k,
-                    1.0,
-                )
+        found: list[tuple] = []
+        step = (t0, t1, qa, va, aa, qb, vb)
+        for j, k, name, lo_l, hi_l in self.phase.events:
+            self._joint_events(found, step, ab_fn, j, k, name, lo_l, hi_l)
         if ht1 is not None:
-            stuck_k, cap_lo, cap_hi = ph.stuck_k, ph.cap_lo, ph.cap_hi
-
-            def worst(ht):
-                hs = ht[stuck_k]
-                ex = np.maximum(hs - cap_hi, cap_lo - hs)
-                i = int(np.argmax(ex))
-                return float(ex[i]), int(stuck_k[i])
-
-            ex1, _ = worst(ht1)
-            if ex1 > 0:
-                ab = ab_fn()
-
-                def excess(tt):
-                    qm = _hermite(t0, t1, qa, qb, va, vb, tt)
-                    vm = _hermite(t0, t1, va, vb, aa, ab, tt)
-                    return worst(self.hold_torques(ph, qm, vm, rhs(qm, vm, 1, tt)))
-
-                ex0, k0 = worst(self.hold_torques(ph, qa, va, aa))
-                if ex0 > 0:
-                    consider(t0, "breakaway", k0)
-                else:
-                    tt = brentq(lambda x: excess(x)[0], t0, t1, xtol=1e-13)
-                    consider(tt, "breakaway", excess(min(t1, tt + 1e-12))[1])
+            self._breakaway_event(found, rhs, step, ab_fn, ht1)
+        best = None
+        for ev in found:
+            if best is None or ev[0] < best[0]:
+                best = ev
         return best
+
+    def _joint_events(self, found, step, ab_fn, j, k, name, lo_l, hi_l) -> None:
+        """Append moving joint j's candidate events in the step to ``found``.
+
+        Args:
+            found: list of (time [s], kind, passive index, extra) to extend.
+            step: (t0, t1, qa, va, aa, qb, vb) of the step.
+            j, k, name: the joint's index among the moving joints, among the passive ones,
+                and its name.
+            lo_l, hi_l: its end stops [rad].
+        """
+        t0, t1, qa, va, aa, qb, vb = step
+        s = self.direction[k]
+        vaj, vbj, qbj = va[j], vb[j], qb[j]
+        crosses = vaj * vbj < 0 or (s != 0 and vbj * s < 0)
+        stop = qbj < lo_l or qbj > hi_l
+        if not (crosses or stop or vaj * vbj == 0):
+            return
+        cond = [
+            c
+            for c in self.conditional
+            if not c[1]
+            and c[0].joint == name
+            and t1 >= c[0].after
+            and (c[0].until is None or t0 < c[0].until)
+        ]
+        if not (crosses or stop or cond):
+            return
+        ab = ab_fn()
+
+        def vel(tt):
+            return _hermite(t0, t1, va[j], vb[j], aa[j], ab[j], tt)
+
+        def pos(tt):
+            return _hermite(t0, t1, qa[j], qb[j], va[j], vb[j], tt)
+
+        for c in cond:
+            be = c[0]
+            lo_t = max(t0, be.after)
+            hi_t = t1 if be.until is None else min(t1, be.until)
+            if hi_t > lo_t and vel(lo_t) * vel(hi_t) < 0:
+                found.append((brentq(vel, lo_t, hi_t, xtol=1e-13), "conditional", k, c))
+        if s != 0 and vb[j] * s < 0:
+            if va[j] * s > 0:
+                found.append((brentq(vel, t0, t1, xtol=1e-13), "zero_velocity", k, None))
+            else:  # slipping began at t0 with zero speed: the crossing comes after it
+                grid = np.linspace(t0, t1, 17)[1:]
+                ahead = [g for g in grid if vel(g) * s > 0]
+                if ahead:
+                    found.append((brentq(vel, ahead[0], t1, xtol=1e-13), "zero_velocity", k, None))
+        if qb[j] < lo_l <= qa[j]:
+            found.append((brentq(lambda x: pos(x) - lo_l, t0, t1, xtol=1e-13), "end_stop", k, -1.0))
+        elif qb[j] > hi_l >= qa[j]:
+            found.append((brentq(lambda x: pos(x) - hi_l, t0, t1, xtol=1e-13), "end_stop", k, 1.0))
+
+    def _breakaway_event(self, found, rhs, step, ab_fn, ht1) -> None:
+        """Append the first breakaway of a stuck joint in the step (if any) to ``found``.
+
+        Args:
+            found: list of (time [s], kind, passive index, extra) to extend.
+            rhs: the phase's accelerations f(q, v, stage, t).
+            step: (t0, t1, qa, va, aa, qb, vb) of the step.
+            ht1: holding torques of the passive joints at t1 [N m].
+        """
+        t0, t1, qa, va, aa, qb, vb = step
+        ph = self.phase
+        stuck_k, cap_lo, cap_hi = ph.stuck_k, ph.cap_lo, ph.cap_hi
+
+        def worst(ht):
+            hs = ht[stuck_k]
+            ex = np.maximum(hs - cap_hi, cap_lo - hs)
+            i = int(np.argmax(ex))
+            return float(ex[i]), int(stuck_k[i])
+
+        ex1, _ = worst(ht1)
+        if ex1 <= 0:
+            return
+        ab = ab_fn()
+
+        def excess(tt):
+            qm = _hermite(t0, t1, qa, qb, va, vb, tt)
+            vm = _hermite(t0, t1, va, vb, aa, ab, tt)
+            return worst(self.hold_torques(ph, qm, vm, rhs(qm, vm, 1, tt)))
+
+        ex0, k0 = worst(self.hold_torques(ph, qa, va, aa))
+        if ex0 > 0:
+            found.append((t0, "breakaway", k0, None))
+        else:
+            tt = brentq(lambda x: excess(x)[0], t0, t1, xtol=1e-13)
+            found.append((tt, "breakaway", excess(min(t1, tt + 1e-12))[1], None))
 
     def apply_event(self, ev, tau_t) -> None:
         t, kind, k, extra = ev
