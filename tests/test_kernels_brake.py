@@ -115,12 +115,24 @@ def test_brake_action_engages_once_releases_and_is_refused_after_a_fault(fixed3)
     k = sim.passive.index("joint2")
     m, d = sim.plant_model, sim.plant_model.createData()  # locked joints have v = 0
     t0 = pin.computeKineticEnergy(m, d, run.q, run.v)
+    v0 = run.v.copy()
     run.brake_action("joint2", "engage", 0.25, "scheduled")
     ev = run.events[-1]
     assert ev["kind"] == "brake_engage" and ev["t"] == 0.25 and ev["cause"] == "scheduled"
+    # applied at once (no delay in IDEAL) on a moving link: it slides against the rating
+    assert run.brake[k] and not run.stuck[k] and np.all(run.v == v0)
+    assert ev["t_applied"] == 0.25 and ev["travel"] is None and ev["locked"] is None
+    assert "joint2" in run.phase.moving and run.direction[k] == 1.0
+    i = run.phase.moving.index("joint2") - run.phase.nt
+    assert run.phase.bias[i] == -sim.rating[k]  # the kinetic level is the rating
+    # a stop at a located zero of the velocity (the lock of 4.1.4) is a plastic impulse
+    run.brake_action("joint2", "release", 0.26, "scheduled")
+    run.brake_action("joint2", "engage", 0.27, "zero_velocity")
+    ev = run.events[-1]
     assert run.brake[k] and run.stuck[k] and run.v[sim.names.index("joint2")] == 0.0
     t1 = pin.computeKineticEnergy(m, d, run.q, run.v)
     assert ev["energy_lost"] == pytest.approx(t0 - t1, rel=1e-9) and ev["energy_lost"] > 0
+    assert ev["locked"] and ev["travel"] == 0.0 and ev["stop_duration_s"] == 0.0
     assert "joint2" not in run.phase.moving  # the new phase locks it
     assert run.at_stop[k] == 0.0  # not on a stop: the brake holds both ways
     assert run.capacity(k) == (-sim.rating[k], sim.rating[k])

@@ -232,16 +232,24 @@ def test_brake_on_a_moving_link_stops_it_and_energy_is_recorded(fixed3):
     ev = [e for e in res.events if e["kind"] == "brake_engage"][0]
     assert ev["t"] == pytest.approx(t_brake, abs=1e-12)
     assert ev["energy_lost"] > 1e-4
+    # the 20 N m brake stops the link within a few ms (no engagement delay in IDEAL)
+    assert ev["locked"] and 0 < ev["stop_duration_s"] < 0.01
+    t_lock = t_brake + ev["stop_duration_s"]
     k = int(np.searchsorted(res.t, t_brake))
+    k_lock = int(np.searchsorted(res.t, t_lock))
     v_before = res.dq[k - 1, res.names.index("joint2")]
     assert abs(v_before) > 0.05
-    assert np.all(res.dq[k:, res.names.index("joint2")] == 0)
-    # the energy lost matches the drop of mechanical energy at the event (tilt held exactly)
+    assert np.all(res.dq[k_lock:, res.names.index("joint2")] == 0)
+    # the brake's friction work is the drop of mechanical energy over the stop (tilt held
+    # exactly, no other loss)
     e = _energy(fixed3, res)
-    assert e[k - 1] - e[k + 1] == pytest.approx(ev["energy_lost"], rel=1e-6)
-    # the digital servo's brake stop also kicks the tilt, which the servo then corrects
+    assert e[k - 1] - e[k_lock] == pytest.approx(ev["energy_lost"], rel=1e-6)
+    # the digital servo's brake stop also jolts the tilt, which the servo then corrects
     res_d = run("digital")
-    assert np.all(res_d.dq[k:, res_d.names.index("joint2")] == 0)
+    ev_d = [e for e in res_d.events if e["kind"] == "brake_engage"][0]
+    assert ev_d["locked"] and ev_d["travel"] == pytest.approx(ev["travel"], rel=0.05)
+    k_lock = int(np.searchsorted(res_d.t, t_brake + ev_d["stop_duration_s"]))
+    assert np.all(res_d.dq[k_lock:, res_d.names.index("joint2")] == 0)
 
 
 @pytest.fixture(scope="module")
@@ -329,9 +337,13 @@ def test_saturation_is_reported(fixed3):
 
 
 def test_realistic_effects_miss_the_target(fixed3):
-    """The same plan lands differently on the nominal and on the actual system."""
+    """The same plan lands differently on the nominal and on the actual system: tilted 1.5 deg
+    the link swings from 40 deg and locks at its turning point, near 148 deg on the nominal
+    system, while the friction of the actual one damps the swing to near 92 deg.  (Tilted
+    -1.5 deg it would be pushed into the fold, and since the brakes engage after 20 ms both
+    systems end on the fold's stop.)"""
     sub = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5})
-    traj = RampHoldTilt(math.radians(-1.5), 0.5, 6.0)
+    traj = RampHoldTilt(math.radians(1.5), 0.5, 6.0)
     a = simulate(
         sub, traj, 7.0, theta0=math.radians(40), effects=IDEAL, lock_at_rest=True, lock_after=0.6
     )

@@ -15,10 +15,14 @@ What it simulates
   which removes the lag a held phiddot_d(t) would cause.
 * Passive joints feel viscous friction, Coulomb friction with stiction, and a cable/hose torque
   (a spring and damper about a rest angle).  A brake is the same friction law with the brake's
-  rating as its static and kinetic level: a brake engaged on a moving joint stops it at once
-  (a plastic, momentum-consistent impulse; the kinetic energy lost is recorded), and a holding
-  torque above the rating makes it slip until it sticks again.  The joint limits [0, pi] are
-  end stops (plastic impacts).
+  rating as its static and kinetic level, acting ``Effects.brake_engage_time`` (20 ms) after
+  its command: a brake engaged on a moving joint decelerates it at the rated torque over a
+  finite travel and locks it where its velocity reaches zero (the ``brake_engage`` event
+  records the travel, the stop's duration and the brake's friction work), and a holding
+  torque above the rating makes it slip until it sticks again.  A lock at a located zero of
+  the velocity without delay holds at once.  The joint limits [0, pi] are end stops (plastic,
+  momentum-consistent impacts; the energy lost is recorded).  ``SimulationResult.energy``
+  balances the run: E(end) - E(0) = tilt work + hose spring work - dissipated.
 * The plant may differ from the model the controller uses (masses and centres of mass off by
   a given fraction, seeded).  The controller sees only quantized encoder angles (1000 pulses x 4
   per revolution on the passive joints, 2500 x 4 x 100 on the tilt motors), a noisy tilt sensor,

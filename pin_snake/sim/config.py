@@ -14,6 +14,24 @@ TWO_PI = 2.0 * math.pi
 #: the safe state levels the tilt over this time [s] (a quintic from the tilt at the fault)
 SAFE_RAMP = 0.5
 
+#: a spring-applied electromagnetic brake's engagement time [s]: INTORQ BFK458 brakes of 4 to
+#: 32 N m (operating instructions BA 14.0217, Tab. 9, DC-side switching) take t11 = 15-28 ms
+#: from the command to the first torque and t1 = 28-53 ms to full torque; 20 ms of dead time then
+#: the full rating stands for t11 plus part of the rise t12.  (fixed3's brakes are pneumatic;
+#: the thesis gives no timing for them, and we use the same value.)
+BRAKE_ENGAGE_TIME = 0.02
+#: the longest engagement time accepted [s]
+MAX_ENGAGE_TIME = 1.0
+
+
+def _check_engage_time(v) -> None:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.number)):
+        raise RangeError(f"Effects.brake_engage_time = {v!r} must be a number [s]")
+    if not 0.0 <= v <= MAX_ENGAGE_TIME:
+        raise RangeError(
+            f"Effects.brake_engage_time = {v!r} s must be in [0, {MAX_ENGAGE_TIME:g}] s"
+        )
+
 
 @dataclass(frozen=True)
 class Effects:
@@ -49,6 +67,9 @@ class Effects:
         velocity_cutoff: cutoff of the velocity estimator's low-pass filter [Hz] (None: the
             controller is given the exact velocities).
         seed: seed of every random draw (plant perturbation, noise).
+        brake_engage_time: delay between a brake's engage command and its torque [s]: the
+            link moves on freely for this long, then the brake applies its rated torque until
+            the link stops (``BRAKE_ENGAGE_TIME``; 0 in ``ideal()``).  A release acts at once.
     """
 
     viscous: float = 0.2
@@ -64,6 +85,7 @@ class Effects:
     tilt_noise: float = math.radians(0.01)
     velocity_cutoff: float | None = 20.0
     seed: int = 0
+    brake_engage_time: float = BRAKE_ENGAGE_TIME
 
     def __post_init__(self) -> None:
         for name in (
@@ -97,6 +119,7 @@ class Effects:
             raise RangeError(f"Effects.seed = {self.seed!r} must be an integer >= 0")
         if self.velocity_cutoff is not None and not self.velocity_cutoff > 0:
             raise RangeError(f"Effects.velocity_cutoff = {self.velocity_cutoff!r} Hz must be > 0")
+        _check_engage_time(self.brake_engage_time)
 
     @classmethod
     def ideal(cls) -> Effects:
@@ -113,6 +136,7 @@ class Effects:
             tilt_encoder_counts=None,
             tilt_noise=0.0,
             velocity_cutoff=None,
+            brake_engage_time=0.0,
         )
 
 

@@ -1,12 +1,24 @@
-"""Contacts of the passive joints: brakes (engage, release, slip), stiction and end stops."""
+"""Contacts of the passive joints: brakes (engagement delay, a stop at the rated torque, release,
+slip), stiction and end stops.
+
+A brake commanded to engage applies its torque ``Effects.brake_engage_time`` later.  On a link at
+rest it then holds up to its rating.  On a moving link it is the kinetic friction of the link at
+its rating (the engine's friction law): the link decelerates over a finite travel and locks
+where its velocity reaches zero, if the holding torque there is within the rating (otherwise
+it slips on).  Its ``brake_engage`` event records the stop: ``travel`` [rad] from the command to
+the lock, ``stop_duration_s``, and ``energy_lost``, the brake's friction work [J].
+"""
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+
+from .config import BrakeEvent
 
 if TYPE_CHECKING:
     from .engine import _Phase
@@ -14,6 +26,14 @@ if TYPE_CHECKING:
 
 class ContactMixin:
     """Brakes, stiction and end stops of a run (mixed into the engine's ``_Run``)."""
+
+    def init_contacts(self) -> None:
+        """The brakes' engagement state (called once by the run)."""
+        npas = len(self.sim.passive)
+        self.engage_due = np.full(npas, math.nan)  # when a commanded brake applies [s]
+        self.engage_item: list = [None] * npas  # its entry in ``pending``
+        self.stop_rec: list = [None] * npas  # the brake_engage event of a stop under way
+        self.brake_work = np.zeros(npas)  # the applied brake's friction work so far [J]
 
     def hold_torques(self, ph: _Phase, qm, vm, am) -> np.ndarray:
         """Torque each locked passive joint's brake, stop or stiction must supply [N m]."""
@@ -44,64 +64,143 @@ class ContactMixin:
         return lo, hi
 
     def impulsive_stop(self, k: int) -> float:
-        """Plastic stop of moving passive joint k (brake or end stop); energy lost [J]."""
+        """Plastic stop of moving passive joint k (an end stop, or a brake applied at a located
+        zero of the velocity); the energy it dissipates [J].
+
+        With the ideal servo the tilt's motion is held through the impulse: the tilt drive's
+        impulse then does work on the links (``self.add_impulse`` records both).
+        """
         ph = self.phase
         name = self.sim.passive[k]
         j = ph.moving.index(name)
         qm = self.q[ph.idx]
         vm = self.v[ph.idx].copy()
-        if self.sim.servo_mode == "ideal":
+        nt = ph.nt
+        ideal = self.sim.servo_mode == "ideal"
+        if ideal:
             # the ideal servo holds the tilt's motion: the impulse acts on the free joints only
-            nt = ph.nt
-            h = pin.crba(ph.plant, ph.pdata, qm)[nt:, nt:].copy()
-            lo = np.tril_indices(h.shape[0], -1)
-            h[lo] = h.T[lo]
+            hfull = pin.crba(ph.plant, ph.pdata, qm).copy()
+            lo = np.tril_indices(hfull.shape[0], -1)
+            hfull[lo] = hfull.T[lo]
             minv = np.zeros((len(vm), len(vm)))
-            minv[nt:, nt:] = np.linalg.inv(h)
+            minv[nt:, nt:] = np.linalg.inv(hfull[nt:, nt:])
         else:
             minv = pin.computeMinverse(ph.plant, ph.pdata, qm).copy()
             lo = np.tril_indices(minv.shape[0], -1)
             minv[lo] = minv.T[lo]
         p = -vm[j] / minv[j, j]
         lost = 0.5 * vm[j] ** 2 / minv[j, j]
-        vm = vm + minv[:, j] * p
+        dv = minv[:, j] * p
+        # the tilt drive's impulse hfull[:nt] dv (ideal servo) works at the unchanged tilt rate
+        tilt_work = float(hfull[:nt] @ dv @ vm[:nt]) if ideal else 0.0
+        vm = vm + dv
         vm[j] = 0.0
         self.v[ph.idx] = vm
         self.stuck[k] = True
         self.direction[k] = 0.0
+        self.add_impulse(float(lost), tilt_work)
         return float(lost)
 
     def brake_action(self, be_joint: str, action: str, t: float, cause: str) -> None:
-        sim = self.sim
-        k = sim.passive.index(be_joint)
-        idx = sim.names.index(be_joint)
+        """Command a brake (``action`` "engage" or "release") at time t [s]; ``cause`` is
+        recorded.  An engage command on a brake whose engagement is due applies it."""
+        k = self.sim.passive.index(be_joint)
         if action == "engage":
-            if self.brake[k]:
-                return
-            lost = self.impulsive_stop(k) if not self.stuck[k] else 0.0
-            self.brake[k] = True
-            self.at_stop[k] = 0.0 if self.at_stop[k] == 0 else self.at_stop[k]
-            self.events.append(
-                {
-                    "t": t,
-                    "kind": "brake_engage",
-                    "joint": be_joint,
-                    "cause": cause,
-                    "angle": float(self.q[idx]),
-                    "energy_lost": lost,
-                }
-            )
+            self._engage(k, t, cause)
         else:
-            if not self.brake[k] or self.fault is not None:
-                return
-            self.brake[k] = False
-            self.events.append(
-                {
-                    "t": t,
-                    "kind": "brake_release",
-                    "joint": be_joint,
-                    "cause": cause,
-                    "angle": float(self.q[idx]),
-                }
-            )
+            self._release(k, t, cause)
+
+    def _engage(self, k: int, t: float, cause: str) -> None:
+        """Command passive joint k's brake at t [s]: record the command, and apply the brake
+        now (no engagement time) or schedule it."""
+        sim = self.sim
+        if self.brake[k]:
+            return
+        if not math.isnan(self.engage_due[k]):  # engaging: apply once it is due
+            if t >= self.engage_due[k] - 1e-15:
+                self._apply(k, t, at_rest=False)
+            return
+        name = sim.passive[k]
+        idx = sim.names.index(name)
+        delay = float(sim.effects.brake_engage_time)
+        rec = {
+            "t": t,
+            "kind": "brake_engage",
+            "joint": name,
+            "cause": cause,
+            "angle": float(self.q[idx]),
+            "velocity": float(self.v[idx]),
+            "t_applied": t + delay,
+            "energy_lost": 0.0,
+            "travel": None,
+            "stop_duration_s": None,
+            "locked": None,
+        }
+        self.events.append(rec)
+        self.stop_rec[k] = rec
+        if delay > 0:
+            self.engage_due[k] = t + delay
+            self.engage_item[k] = item = BrakeEvent(name, "engage", at=t + delay)
+            bisect.insort(self.pending, item, key=lambda b: b.at)
+            return
+        # a lock at a located zero of the velocity (4.1.4) holds the link where it turns
+        self._apply(k, t, at_rest=cause == "zero_velocity")
+
+    def _apply(self, k: int, t: float, at_rest: bool) -> None:
+        """The brake of passive joint k applies its torque at t [s]."""
+        idx = self.sim.names.index(self.sim.passive[k])
+        self.engage_due[k] = math.nan
+        self.engage_item[k] = None
+        self.brake[k] = True
+        if self.stuck[k] or at_rest or self.v[idx] == 0.0:
+            lost = 0.0 if self.stuck[k] else self.impulsive_stop(k)
+            self.close_stop(k, t, lost, locked=True)
+        else:  # it slides against the rating until its velocity reaches zero
+            self.brake_work[k] = 0.0
+            if self.direction[k] == 0.0:
+                self.direction[k] = math.copysign(1.0, self.v[idx])
+        self.phase = self.new_phase()
+
+    def close_stop(self, k: int, t: float, lost: float, locked: bool) -> None:
+        """Complete the record of passive joint k's brake stop (if one is under way) at t [s].
+
+        Args:
+            lost: energy dissipated by an impulse that ended it [J] (added to the brake's
+                friction work).
+            locked: whether the link came to rest (False: released, or still slipping at the
+                end of the run).
+        """
+        rec = self.stop_rec[k]
+        if rec is None:
+            return
+        idx = self.sim.names.index(self.sim.passive[k])
+        rec["travel"] = float(self.q[idx] - rec["angle"])
+        rec["stop_duration_s"] = float(t - rec["t"])
+        rec["energy_lost"] = float(self.brake_work[k] + lost)
+        rec["locked"] = bool(locked)
+        self.stop_rec[k] = None
+        self.brake_work[k] = 0.0
+
+    def _release(self, k: int, t: float, cause: str) -> None:
+        """Release passive joint k's brake at t [s] (at once), or call off its engagement."""
+        engaging = not math.isnan(self.engage_due[k])
+        if not (self.brake[k] or engaging) or self.fault is not None:
+            return
+        if engaging:  # released before it applied: the engagement is called off
+            item = self.engage_item[k]
+            self.pending = [b for b in self.pending if b is not item]
+            self.engage_due[k] = math.nan
+            self.engage_item[k] = None
+        self.brake[k] = False
+        self.close_stop(k, t, 0.0, locked=False)
+        name = self.sim.passive[k]
+        self.events.append(
+            {
+                "t": t,
+                "kind": "brake_release",
+                "joint": name,
+                "cause": cause,
+                "angle": float(self.q[self.sim.names.index(name)]),
+            }
+        )
         self.phase = self.new_phase()

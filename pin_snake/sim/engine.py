@@ -15,6 +15,7 @@ from ..errors import JointNameError, PinSnakeError, RangeError
 from ..model import Arm
 from .config import DT_RANGE, TWO_PI, BrakeEvent, Effects, _check_ticks
 from .contacts import ContactMixin
+from .energy import EnergyMixin
 from .events import EventMixin
 from .result import SimulationResult
 from .sensors import SensorMixin
@@ -171,7 +172,7 @@ class Simulator:
         return _Run(self, q0, segments, t_final, released, brake_events, record_every).go()
 
 
-class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
+class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
     """State and steps of one simulation run."""
 
     def __init__(self, sim: Simulator, q0, segments, t_final, released, brake_events, record_every):
@@ -234,6 +235,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
         self.fdata = sim.plant_model.createData()
         self.hq, self.hv, self.ha = (np.zeros(len(names)) for _ in range(3))
         self.tau1 = np.zeros(1)
+        self.init_contacts()
+        self.init_energy()
         self.phase = self.new_phase()
 
     def new_phase(self) -> _Phase:
@@ -409,6 +412,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
             ev = self.find_event(rhs, t_cur, t_stop, qa, va, aa, qb, vb, ab_fn, ht1)
             if ev is None:
                 self.q[ph.idx], self.v[ph.idx] = qb, vb
+                self.account(ph, t_cur, t_stop, (qa, va, aa), (qb, vb, ab_fn()), tau_t)
                 t_cur = t_stop
                 if t_stop < t_end - 1e-15 or (
                     self.pending
@@ -430,6 +434,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
                     qe, ve = self.rk4(rhs, qe, ve, h, a1, t_cur + i_s * h)
                     a1 = None
                 self.q[ph.idx], self.v[ph.idx] = qe, ve
+                ae = rhs(qe, ve, 0, t_ev).copy()
+                self.account(ph, t_cur, t_ev, (qa, va, aa), (qe, ve, ae), tau_t)
             t_cur = t_ev
             self.apply_event(ev, tau_t)
 
@@ -484,6 +490,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
             if k_tick == self.n_ticks:
                 break
             self.advance(t, min((k_tick + 1) * sim.dt, self.t_final), tau_t)
+        for k in range(npas):  # a brake still slipping at the end: its stop so far
+            self.close_stop(k, self.t_final, 0.0, locked=False)
         wall = time.perf_counter() - t0_wall
         return SimulationResult(
             t=out_t[:i],
@@ -496,6 +504,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
             tilt_joints=sim.tilt,
             passive_joints=sim.passive,
             events=self.events,
+            energy=self.energy_report(),
             meta={
                 "model": sim.arm.name,
                 "effects": asdict(sim.effects),

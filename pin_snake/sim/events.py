@@ -164,6 +164,8 @@ class EventMixin:
             ht = self.hold_torques(ph, qm, vm, rhs(qm, vm, 0, t))[k]
             lo, hi = self.capacity(k)
             if lo <= ht <= hi:
+                if self.brake[k]:  # a brake's stop ends here
+                    self.close_stop(k, t, 0.0, locked=True)
                 self.events.append(
                     {
                         "t": t,
@@ -183,6 +185,7 @@ class EventMixin:
             lost = self.impulsive_stop(k)
             self.at_stop[k] = extra
             self.q[idx] = sim.lower[idx] if extra < 0 else sim.upper[idx]
+            self.close_stop(k, t, 0.0, locked=True)  # a brake's stop ended by the stop
             self.events.append(
                 {
                     "t": t,

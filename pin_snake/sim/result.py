@@ -33,6 +33,13 @@ class SimulationResult:
         phases: list of {name, t_start, t_end, joints, target(s), reached, error, max_tilt}
             for deployment sequences.
         meta: what was simulated (model, effects, dt, lam, wall time).
+        energy: the run's energy flows [J] (``sim.energy``): ``tilt_work_J`` (the integral of
+            tau_tilt . dphi, with ``tilt_impulse_work_J`` the part done by the ideal servo's
+            impulses at plastic stops), ``hose_spring_work_J``, and ``dissipated_J``, the
+            work against friction and brakes (``friction_J``) plus the plastic stops' loss
+            (``impulsive_J``).  E(end) - E(0) = tilt_work + hose_spring_work - dissipated, with
+            E the kinetic plus gravitational potential energy of the plant.  Empty for the
+            pendulum.
     """
 
     t: np.ndarray
@@ -47,6 +54,7 @@ class SimulationResult:
     events: list[dict] = field(default_factory=list)
     phases: list[dict] = field(default_factory=list)
     meta: dict = field(default_factory=dict)
+    energy: dict = field(default_factory=dict)
 
     def _cols(self, joints) -> list[int]:
         return [self.names.index(j) for j in joints]
@@ -101,6 +109,9 @@ class SimulationResult:
         return float(self.t[0] if idx.size == 0 else self.t[min(idx[-1] + 1, len(self.t) - 1)])
 
     def kinetic_energy_lost(self) -> float:
+        """Energy dissipated at events [J]: the brakes' friction work while they stop moving
+        links, and the plastic stops' loss (the sum of the events' ``energy_lost``; the whole
+        dissipation, friction of the free links included, is ``energy["dissipated_J"]``)."""
         return float(sum(e.get("energy_lost") or 0.0 for e in self.events))
 
     # --- files ---------------------------------------------------------------------
@@ -117,6 +128,7 @@ class SimulationResult:
             "events": self.events,
             "phases": self.phases,
             "meta": self.meta,
+            "energy": self.energy,
         }
         np.savez_compressed(
             path,
@@ -169,6 +181,7 @@ class SimulationResult:
                 events=side["events"],
                 phases=side["phases"],
                 meta=side["meta"],
+                energy=side.get("energy", {}),
             )
         n, nj, npas = res.t.size, len(res.names), len(res.passive_joints)
         shapes = {
@@ -228,6 +241,8 @@ class SimulationResult:
             "max_tilt_torque_Nm": float(np.abs(self.tau_tilt).max()),
             "saturated": self.saturated,
             "kinetic_energy_lost_J": self.kinetic_energy_lost(),
+            "energy_J": dict(self.energy),
+            "brake_stops": [_stop_deg(e) for e in self.events if e["kind"] == "brake_engage"],
             "events": [_event_deg(e) for e in self.events if e["kind"] != "reverse"],
             "event_counts": counts,
             "phases": [_phase_deg(p) for p in self.phases],
@@ -259,9 +274,26 @@ def _plain(x):
 def _event_deg(e: dict) -> dict:
     out = dict(e)
     for k in list(out):
-        if k in ("angle", "target", "excess"):
+        if k in ("angle", "target", "excess", "travel") and out[k] is not None:
             out[f"{k}_deg"] = math.degrees(out.pop(k))
+        elif k == "velocity":
+            out["velocity_deg_s"] = math.degrees(out.pop(k))
     return out
+
+
+def _stop_deg(e: dict) -> dict:
+    """A brake_engage event as a stop: the link's speed at the command, its travel and time to
+    rest, the brake's friction work."""
+    travel = e.get("travel")
+    return {
+        "t": e["t"],
+        "joint": e["joint"],
+        "velocity_deg_s": math.degrees(e.get("velocity", 0.0)),
+        "travel_deg": None if travel is None else math.degrees(travel),
+        "stop_duration_s": e.get("stop_duration_s"),
+        "locked": e.get("locked"),
+        "energy_lost_J": e.get("energy_lost"),
+    }
 
 
 def _phase_deg(p: dict) -> dict:

@@ -1,0 +1,140 @@
+"""Energy bookkeeping of a run: the work of the tilt drive and of the passive torques, and the
+energy dissipated by friction, brakes and plastic stops.
+
+With E = T + V (kinetic and gravitational potential energy of the plant) the run keeps
+
+    E(t_final) - E(0) = tilt_work + hose_spring_work - dissipated
+
+where ``tilt_work`` is the integral of tau_tilt . dphi (with the digital servo tau_tilt is held
+over each period, so each period gives tau . (phi_end - phi_start), exactly; with the ideal
+servo tau_tilt(t) is Pinocchio's RNEA on the step's cubic Hermite interpolant, integrated by
+Simpson's rule, plus the work of the drive's impulse when a plastic stop jolts a tilt whose
+motion the ideal servo holds), ``hose_spring_work`` the work of the cable/hose spring
+(conservative: minus the change of its potential 1/2 k (theta - rest)^2), and ``dissipated``
+the work against viscous and Coulomb friction, the brakes' friction and the plastic stops'
+loss (friction by Simpson's rule on the same interpolant; a stop's loss exactly).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+if TYPE_CHECKING:
+    from .engine import _Phase
+
+
+class EnergyMixin:
+    """Work and dissipation of a run (mixed into the engine's ``_Run``)."""
+
+    def init_energy(self) -> None:
+        """Zero the accumulators (called once by the run)."""
+        self.w_tilt = 0.0  # the tilt drive's work, impulses included [J]
+        self.w_tilt_impulse = 0.0  # of which its impulses (ideal servo at plastic stops) [J]
+        self.w_passive = 0.0  # work of the passive joints' friction and hose torques [J]
+        self.w_hose = 0.0  # of which the hose spring's [J]
+        self.w_impulsive = 0.0  # energy dissipated by plastic stops [J]
+        self.last_power = None  # (phase, t, accelerations, tilt power) at the last stretch's end
+
+    def add_impulse(self, lost: float, tilt_work: float) -> None:
+        """Record a plastic stop: ``lost`` [J] dissipated, ``tilt_work`` [J] done by the drive."""
+        self.w_impulsive += lost
+        self.w_tilt += tilt_work
+        self.w_tilt_impulse += tilt_work
+
+    def account(self, ph: _Phase, t0: float, t1: float, a: tuple, b: tuple, tau_t) -> None:
+        """Add the work done over a smooth stretch [t0, t1] of phase ``ph``.
+
+        Args:
+            a, b: (q [rad], v [rad/s], accelerations [rad/s^2]) of the moving joints at t0, t1.
+            tau_t: the servo torque held over the stretch [N m] (digital servo).
+        """
+        h = t1 - t0
+        if h <= 0.0:
+            return
+        nt = ph.nt
+        (qa, va, aa), (qb, vb, ab) = a, b
+        if self.sim.servo_mode == "ideal":
+            self.w_tilt += self._ideal_tilt_work(ph, t0, h, a, b)
+        else:
+            self.w_tilt += float(np.dot(tau_t, qb[:nt] - qa[:nt]))
+        if len(ph.moving) > nt:
+            self._passive_work(
+                ph, h, qa.tolist(), va.tolist(), aa.tolist(), qb.tolist(), vb.tolist(), ab.tolist()
+            )
+
+    def _ideal_tilt_work(self, ph: _Phase, t0: float, h: float, a: tuple, b: tuple) -> float:
+        """Simpson's rule on tau_tilt . dphi/dt over [t0, t0 + h], tau_tilt the plant's RNEA
+        on the step's Hermite interpolant [J].
+
+        At mid-step the accelerations are the interpolant's derivative: the servo law's lam^2
+        would turn the interpolant's O(h^4) angle error into a torque error 10^4 times larger
+        (3e-8 J against 2e-10 J over a 0.3 s ramp at 1 ms)."""
+        nt = ph.nt
+        (qa, va, aa), (qb, vb, ab) = a, b
+        qm = 0.5 * (qa + qb) + 0.125 * h * (va - vb)  # the Hermite interpolant at mid-step
+        vm = 0.5 * (va + vb) + 0.125 * h * (aa - ab)
+        rnea, m, d = pin.rnea, ph.plant, ph.pdata
+        last = self.last_power
+        if last is not None and last[0] is ph and last[1] == t0 and np.array_equal(last[2], aa):
+            pa = last[3]  # the previous stretch ended in this state
+        else:
+            pa = float(rnea(m, d, qa, va, aa)[:nt] @ va[:nt])
+        am = 1.5 * (vb - va) / h - 0.25 * (aa + ab)  # the derivative of the interpolant
+        pm = float(rnea(m, d, qm, vm, am)[:nt] @ vm[:nt])
+        pb = float(rnea(m, d, qb, vb, ab)[:nt] @ vb[:nt])
+        self.last_power = (ph, t0 + h, ab, pb)
+        return h / 6.0 * (pa + 4.0 * pm + pb)
+
+    def _passive_work(self, ph: _Phase, h: float, qa, va, aa, qb, vb, ab) -> None:
+        """Simpson's rule on the passive torques' power over a stretch of length h [s], the
+        hose spring's work, and the applied brakes' friction work (lists over the moving
+        joints: angles [rad], velocities [rad/s], accelerations [rad/s^2])."""
+        coef = getattr(ph, "energy_coef", None)
+        if coef is None:  # constant over a phase: brakes and slip directions change phases
+            n = len(ph.pas)
+            coef = ph.energy_coef = (
+                np.broadcast_to(ph.bias, (n,)).tolist(),
+                np.broadcast_to(ph.cv, (n,)).tolist(),
+                np.broadcast_to(ph.kh, (n,)).tolist(),
+                [
+                    (int(k), float(self.sim.rating[k] * self.direction[k]))
+                    if self.brake[k]
+                    else None
+                    for k in ph.pas
+                ],
+            )
+        bias, cv, kh, braking = coef
+        rest = self.sim.effects.hose_rest
+        nt = ph.nt
+        work = hose = 0.0
+        for j in range(len(bias)):
+            i = nt + j
+            q0, q1, v0, v1 = qa[i], qb[i], va[i], vb[i]
+            qm = 0.5 * (q0 + q1) + 0.125 * h * (v0 - v1)
+            vm = 0.5 * (v0 + v1) + 0.125 * h * (aa[i] - ab[i])
+            work += (
+                bias[j] * (v0 + 4.0 * vm + v1)
+                - cv[j] * (v0 * v0 + 4.0 * vm * vm + v1 * v1)
+                - kh[j] * (q0 * v0 + 4.0 * qm * vm + q1 * v1)
+            )
+            hose -= 0.5 * kh[j] * ((q1 - rest) ** 2 - (q0 - rest) ** 2)
+            if braking[j] is not None:  # an applied brake slides: its own friction work
+                k, r_dir = braking[j]
+                self.brake_work[k] += r_dir * (q1 - q0)
+        self.w_passive += h / 6.0 * work
+        self.w_hose += hose
+
+    def energy_report(self) -> dict:
+        """The run's energy flows [J] (see the module docstring)."""
+        friction = self.w_hose - self.w_passive
+        return {
+            "tilt_work_J": self.w_tilt,
+            "tilt_impulse_work_J": self.w_tilt_impulse,
+            "hose_spring_work_J": self.w_hose,
+            "dissipated_J": friction + self.w_impulsive,
+            "friction_J": friction,
+            "impulsive_J": self.w_impulsive,
+        }
