@@ -24,6 +24,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
+from pin_snake.approximate import ModulatedPendulum
 from pin_snake.errors import RangeError
 from pin_snake.sim import BrakeEvent, Effects, simulate
 from pin_snake.trajectory import RampHoldTilt, smoothstep
@@ -217,6 +218,11 @@ def test_the_default_engagement_time_is_a_catalogue_value():
     for bad in (-0.01, 2.0, math.nan, True, "20 ms"):
         with pytest.raises(RangeError, match="brake_engage_time"):
             Effects(brake_engage_time=bad)
+    # the pendulum's lock holds at once: an engagement time is refused, not ignored
+    pend = ModulatedPendulum(A=32.8, alpha=D(86.78))
+    fx = replace(IDEAL, brake_engage_time=0.02)
+    with pytest.raises(RangeError, match="brake_engage_time = 0.02 s.*limit 0 s"):
+        simulate(pend, Bump(D(1.0), 0.5), 1.0, theta0=0.3, effects=fx, lock_at_rest=True)
 
 
 # --- the energy balance ------------------------------------------------------------------
@@ -241,12 +247,12 @@ def _balance_run(arm, servo, substeps=1):
     )
 
 
-def _mechanical(arm, res, k):
-    """T + V + the hose springs' potential at sample k [J]."""
+def _mechanical(arm, res, k, fx=FRICTION):
+    """T + V + the hose springs' potential (effects ``fx``) at sample k [J]."""
     m, d = arm.model, arm.model.createData()
     q, v = res.q[k], res.dq[k]
     th = res.theta[k]
-    hose = 0.5 * FRICTION.hose_stiffness * float(np.sum((th - FRICTION.hose_rest) ** 2))
+    hose = 0.5 * fx.hose_stiffness * float(np.sum((th - fx.hose_rest) ** 2))
     return pin.computeKineticEnergy(m, d, q, v) + pin.computePotentialEnergy(m, d, q) + hose
 
 
@@ -315,3 +321,49 @@ def test_ideal_servo_tilt_work_agrees_with_the_record_where_the_torque_is_smooth
     bound = 2.0 * res.t[-1] * dt**2 / 12 * float(np.abs(np.diff(p, 2)).max() / dt**2)
     assert abs(res.energy["tilt_work_J"] - trap) < bound
     assert bound < 1e-3 * abs(trap)
+
+
+def test_a_lock_at_rest_that_turns_back_during_the_engagement_is_braked_against_its_motion(
+    fixed3,
+):
+    """The lock of 4.1.4 with a 20 ms engagement: link 2 turns back at its turning point (146.6
+    deg, gravity beyond the stiction there), falls back 0.008 deg in 20 ms, and the brake
+    stops it at once, against its motion.  (The turn is at the conditional event itself, so
+    it must set the link's friction direction: a stale one had the 20 N m brake drive the
+    link 96 deg into its stop and gain 33 J.)"""
+    fx = replace(IDEAL, coulomb=0.001, stiction=0.002, brake_engage_time=0.02)
+    sub = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5})
+    res = simulate(
+        sub,
+        RampHoldTilt(D(1.5), 0.5, 6.0),
+        5.0,
+        theta0=D(40),
+        effects=fx,
+        servo="digital",
+        lock_at_rest=True,
+        lock_after=0.6,
+    )
+    (ev,) = _engage(res)
+    assert ev["cause"] == "zero_velocity" and ev["locked"]
+    i = res.names.index("joint2")
+    model, data = fixed3.model, fixed3.model.createData()
+    q = res.q[-1].copy()
+    q[i] = ev["angle"]
+    h = pin.crba(model, data, q)[i, i]
+    g = pin.computeGeneralizedGravity(model, data, q)[i]
+    assert abs(g) > fx.stiction  # it cannot stick where it turns
+    a = -(g - math.copysign(fx.coulomb, g)) / h  # falling back against the Coulomb friction
+    fall = 0.5 * a * fx.brake_engage_time**2
+    assert math.copysign(1.0, ev["travel"]) == math.copysign(1.0, fall)
+    assert ev["travel"] == pytest.approx(fall, rel=0.01)  # the tilt moves a little: 0.2 %
+    # the brake dissipates the link's kinetic energy; over its 0.1 ms stop the servo torque is
+    # held, so the tilt gives way: the inertia is that of the tilt and link 2 together
+    sel = [0, i]
+    m_eff = 1.0 / np.linalg.inv(pin.crba(model, data, q)[np.ix_(sel, sel)])[1, 1]
+    v = a * fx.brake_engage_time
+    assert ev["energy_lost"] == pytest.approx(0.5 * m_eff * v * v, rel=0.02)
+    assert ev["stop_duration_s"] == pytest.approx(fx.brake_engage_time, abs=1e-3)
+    assert res.q[-1, i] == pytest.approx(ev["angle"] + ev["travel"], abs=1e-12)
+    e0, e1 = _mechanical(fixed3, res, 0, fx), _mechanical(fixed3, res, -1, fx)
+    work = float(np.sum(res.tau_tilt[:-1, 0] * np.diff(res.phi[:, 0])))
+    assert e0 + work - e1 - res.energy["dissipated_J"] == pytest.approx(0.0, abs=1e-10)

@@ -215,6 +215,8 @@ def cmd_simulate(args) -> int:
         "saturated": summ["saturated"],
         "max_tilt_torque_Nm": summ["max_tilt_torque_Nm"],
         "kinetic_energy_lost_J": summ["kinetic_energy_lost_J"],
+        "energy_J": summ["energy_J"],
+        "brake_stops": summ["brake_stops"],
         "events": summ["events"],
         "event_counts": summ["event_counts"],
         "final_error_deg": summ["phases"][0].get("error_deg") if summ["phases"] else None,
@@ -269,6 +271,14 @@ def cmd_simulate(args) -> int:
     lines.append(
         "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
     )
+    for b in out["brake_stops"]:
+        how = "locked" if b["locked"] else "not locked"
+        travel = "" if b["travel_deg"] is None else f", travel {b['travel_deg']:+.4f} deg"
+        took = "" if b["stop_duration_s"] is None else f" in {b['stop_duration_s']:.4f} s"
+        lines.append(
+            f"  brake {b['joint']} at {b['t']:.3f} s, {b['velocity_deg_s']:+.3f} deg/s{travel}"
+            f"{took}, {how}\n"
+        )
     if ctrl is not None:
         c = out["controller"]
         lines.append(

@@ -157,8 +157,7 @@ class ContactMixin:
             self.close_stop(k, t, lost, locked=True)
         else:  # it slides against the rating until its velocity reaches zero
             self.brake_work[k] = 0.0
-            if self.direction[k] == 0.0:
-                self.direction[k] = math.copysign(1.0, self.v[idx])
+            self.direction[k] = math.copysign(1.0, self.v[idx])
         self.phase = self.new_phase()
 
     def close_stop(self, k: int, t: float, lost: float, locked: bool) -> None:

@@ -152,7 +152,11 @@ class EventMixin:
         if kind == "conditional":
             extra[1] = True
             self.brake_action(name, extra[0].action, t, "zero_velocity")
-            return
+            if self.stuck[k]:
+                return
+            # the brake is still engaging: the crossing itself makes the link stick or turn
+            # back (else it would slide on against a stale friction direction)
+            kind = "zero_velocity"
         if kind == "zero_velocity":
             self.v[idx] = 0.0
             self.stuck[k] = True
