@@ -5,8 +5,11 @@ A brake commanded to engage applies its torque ``Effects.brake_engage_time`` lat
 rest it then holds up to its rating.  On a moving link it is the kinetic friction of the link at
 its rating (the engine's friction law): the link decelerates over a finite travel and locks
 where its velocity reaches zero, if the holding torque there is within the rating (otherwise
-it slips on).  Its ``brake_engage`` event records the stop: ``travel`` [rad] from the command to
-the lock, ``stop_duration_s``, and ``energy_lost``, the brake's friction work [J].
+it slips on).  Its ``brake_engage`` event records the stop: ``velocity`` [rad/s] at the command,
+``t_applied`` [s], ``travel`` [rad] and ``stop_duration_s`` from the command to the lock,
+``locked``, and ``energy_lost``, the brake's friction work [J].  The torque is a step at
+``t_applied`` (a real brake's rises over some ms): a quick stop's deceleration can make a
+locked outboard joint's brake slip for an instant (by about 1e-11 rad on hexapod4).
 """
 
 from __future__ import annotations

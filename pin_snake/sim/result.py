@@ -29,7 +29,9 @@ class SimulationResult:
         stuck: joint not moving (brake holding, stiction or end stop), shape (N, n_passive).
         names, tilt_joints, passive_joints: joint names.
         events: list of {t, kind, joint, ...} (brake engage/release/slip, stick, slip,
-            end_stop, saturation start/end).
+            end_stop, saturation start/end).  A ``brake_engage`` event also holds the stop it
+            commands: ``velocity`` [rad/s], ``t_applied`` [s], ``travel`` [rad],
+            ``stop_duration_s``, ``locked`` and ``energy_lost`` [J] (sim.contacts).
         phases: list of {name, t_start, t_end, joints, target(s), reached, error, max_tilt}
             for deployment sequences.
         meta: what was simulated (model, effects, dt, lam, wall time).
