@@ -367,3 +367,28 @@ def test_a_lock_at_rest_that_turns_back_during_the_engagement_is_braked_against_
     e0, e1 = _mechanical(fixed3, res, 0, fx), _mechanical(fixed3, res, -1, fx)
     work = float(np.sum(res.tau_tilt[:-1, 0] * np.diff(res.phi[:, 0])))
     assert e0 + work - e1 - res.energy["dissipated_J"] == pytest.approx(0.0, abs=1e-10)
+
+
+def test_a_brake_engaged_at_t0_is_the_initial_state(fixed3):
+    """Engaged at t = 0 (before the run: the CLI's --release-after holds a released link so),
+    the brake is on from the start despite the 20 ms engagement time: the link stays until
+    the release at 0.5 s, though the tilt ramps from t = 0."""
+    res = simulate(
+        fixed3,
+        RampHoldTilt(D(2.0), 0.3, 1.0),
+        0.8,
+        free=["joint2"],
+        locked={"joint3": 0.5},
+        theta0=D(60.0),
+        effects=replace(IDEAL, brake_engage_time=0.02),
+        brake_events=[
+            BrakeEvent("joint2", "engage", at=0.0),
+            BrakeEvent("joint2", "release", at=0.5),
+        ],
+    )
+    i = res.names.index("joint2")
+    (ev,) = _engage(res)
+    assert ev["t_applied"] == 0.0 and ev["locked"] and ev["travel"] == 0.0
+    held = res.t < 0.5
+    assert np.all(res.brake[held, 0]) and np.all(res.q[held, i] == D(60.0))
+    assert abs(res.q[-1, i] - D(60.0)) > 1e-3

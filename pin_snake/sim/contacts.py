@@ -104,18 +104,21 @@ class ContactMixin:
         self.add_impulse(float(lost), tilt_work)
         return float(lost)
 
-    def brake_action(self, be_joint: str, action: str, t: float, cause: str) -> None:
+    def brake_action(
+        self, be_joint: str, action: str, t: float, cause: str, initial: bool = False
+    ) -> None:
         """Command a brake (``action`` "engage" or "release") at time t [s]; ``cause`` is
-        recorded.  An engage command on a brake whose engagement is due applies it."""
+        recorded.  An engage command on a brake whose engagement is due applies it; one that
+        sets the ``initial`` state (at t = 0, before the run) applies at once."""
         k = self.sim.passive.index(be_joint)
         if action == "engage":
-            self._engage(k, t, cause)
+            self._engage(k, t, cause, initial)
         else:
             self._release(k, t, cause)
 
-    def _engage(self, k: int, t: float, cause: str) -> None:
+    def _engage(self, k: int, t: float, cause: str, initial: bool = False) -> None:
         """Command passive joint k's brake at t [s]: record the command, and apply the brake
-        now (no engagement time) or schedule it."""
+        now (no engagement time, or the initial state) or schedule it."""
         sim = self.sim
         if self.brake[k]:
             return
@@ -125,7 +128,7 @@ class ContactMixin:
             return
         name = sim.passive[k]
         idx = sim.names.index(name)
-        delay = float(sim.effects.brake_engage_time)
+        delay = 0.0 if initial else float(sim.effects.brake_engage_time)
         rec = {
             "t": t,
             "kind": "brake_engage",

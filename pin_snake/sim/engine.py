@@ -463,10 +463,11 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         out_b = np.empty((n_rec, npas), bool)
         out_s = np.empty((n_rec, npas), bool)
         i = 0
-        # brake events scheduled at t = 0 act before the first step
+        # brake events scheduled at t = 0 set the initial state: they act before the first step,
+        # their engagement time elapsed before the run
         while self.pending and self.pending[0].at <= 1e-15:
             be = self.pending.pop(0)
-            self.brake_action(be.joint, be.action, 0.0, "scheduled")
+            self.brake_action(be.joint, be.action, 0.0, "scheduled", initial=True)
         self.hold_end = None
         for k_tick in range(self.n_ticks + 1):
             t = k_tick * sim.dt
