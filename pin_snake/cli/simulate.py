@@ -271,14 +271,7 @@ def cmd_simulate(args) -> int:
     lines.append(
         "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
     )
-    for b in out["brake_stops"]:
-        how = "locked" if b["locked"] else "not locked"
-        travel = "" if b["travel_deg"] is None else f", travel {b['travel_deg']:+.4f} deg"
-        took = "" if b["stop_duration_s"] is None else f" in {b['stop_duration_s']:.4f} s"
-        lines.append(
-            f"  brake {b['joint']} at {b['t']:.3f} s, {b['velocity_deg_s']:+.3f} deg/s{travel}"
-            f"{took}, {how}\n"
-        )
+    lines += [_stop_line(b) for b in out["brake_stops"]]
     if ctrl is not None:
         c = out["controller"]
         lines.append(
@@ -300,3 +293,14 @@ def cmd_simulate(args) -> int:
         )
     _emit(out, args.json, "".join(lines))
     return 1 if faults else 0
+
+
+def _stop_line(b: dict) -> str:
+    """One line of text for a brake stop of ``SimulationResult.summary()["brake_stops"]``."""
+    how = "locked" if b["locked"] else "not locked"
+    travel = "" if b["travel_deg"] is None else f", travel {b['travel_deg']:+.4f} deg"
+    took = "" if b["stop_duration_s"] is None else f" in {b['stop_duration_s']:.4f} s"
+    return (
+        f"  brake {b['joint']} at {b['t']:.3f} s, {b['velocity_deg_s']:+.3f} deg/s{travel}"
+        f"{took}, {how}\n"
+    )

@@ -137,6 +137,11 @@ def _on_pendulum(pend, driver, run, unused, opts):
             f"{', '.join(unused)} would be ignored (the tilt is a pseudo-input)"
         )
     t_final, theta0, effects, target = run
+    if effects is not None and effects.brake_engage_time:  # its lock holds at once
+        raise RangeError(
+            f"Effects.brake_engage_time = {effects.brake_engage_time!r} s: the modulated "
+            "pendulum's lock holds at once (limit 0 s); simulate an arm for a brake's engagement"
+        )
     dt, lock_at_rest, lock_after, substeps, record_every = opts
     res = _simulate_pendulum(
         pend,

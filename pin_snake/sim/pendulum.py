@@ -36,11 +36,6 @@ def _simulate_pendulum(
             "the modulated pendulum takes viscous friction and sensor effects only; "
             "use Effects.ideal() with viscous=..., encoder_counts=..., or simulate an arm"
         )
-    if e.brake_engage_time:  # its lock holds at once: it has no brake rating to stop with
-        raise RangeError(
-            f"Effects.brake_engage_time = {e.brake_engage_time!r} s: the modulated pendulum's "
-            "lock holds at once (limit 0 s); simulate an arm for a brake's engagement"
-        )
     if e.viscous and pend.inertia is None:
         raise RangeError(
             f"viscous friction {e.viscous} N m s needs the pendulum's inertia [kg m^2]: "
