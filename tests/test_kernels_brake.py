@@ -129,7 +129,8 @@ def test_brake_action_engages_once_releases_and_is_refused_after_a_fault(fixed3)
     assert len(run.events) == n
     run.brake_action("joint2", "release", 0.4, "scheduled")
     assert not run.brake[k] and run.events[-1]["kind"] == "brake_release"
-    assert "joint2" in run.phase.commanded
+    assert "joint2" in run.phase.released
+    assert "joint2" not in run.phase.commanded  # stuck: the servo's model locks it too
     # engaging a stuck joint loses nothing
     run.brake_action("joint2", "engage", 0.5, "scheduled")
     assert run.events[-1]["energy_lost"] == 0.0

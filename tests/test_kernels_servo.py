@@ -33,7 +33,13 @@ def _run(arm, released=(), effects=IDEAL, servo="digital", q0=None):
         if "joint3" in sim.names:
             q[sim.names.index("joint3")] = 0.5
         q[: sim.n_tilt] = 0.02
-    return sim, _Run(sim, q, [], 1.0, released, [], 1)
+    run = _Run(sim, q, [], 1.0, released, [], 1)
+    # the released joints are moving: the servo models the plant's contact state (a stuck
+    # joint is locked in its model, tests/test_servo_contact.py)
+    for n in released:
+        run.stuck[sim.passive.index(n)] = False
+    run.phase = run.new_phase()
+    return sim, run
 
 
 def _tilt_acc(sim, released, q, v, tau_t):

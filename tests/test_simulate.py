@@ -329,15 +329,17 @@ def test_saturation_is_reported(fixed3):
 
 
 def test_realistic_effects_miss_the_target(fixed3):
-    """The same plan lands differently on the nominal and on the actual system."""
+    """The same plan lands differently on the nominal and on the actual system (a 40 -> 60
+    deg plan without friction: neither run ends on an end stop)."""
     sub = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5})
-    traj = RampHoldTilt(math.radians(-1.5), 0.5, 6.0)
-    a = simulate(
-        sub, traj, 7.0, theta0=math.radians(40), effects=IDEAL, lock_at_rest=True, lock_after=0.6
-    )
-    b = simulate(sub, traj, 7.0, theta0=math.radians(40), lock_at_rest=True, lock_after=0.6)
+    plan = ps.plan_sigmoid(sub, math.radians(40), math.radians(60), 4.0)
+    kw = dict(theta0=math.radians(40), lock_at_rest=True, lock_after=3.0)
+    a = simulate(sub, plan, 5.0, effects=IDEAL, **kw)
+    b = simulate(sub, plan, 5.0, **kw)
     da = a.final_theta()["joint2"]
     db = b.final_theta()["joint2"]
+    assert abs(da - math.radians(60)) < math.radians(0.1)
+    assert math.radians(5) < db < math.radians(175)  # not on a stop
     assert abs(da - db) > math.radians(0.2)
 
 

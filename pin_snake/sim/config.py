@@ -42,9 +42,14 @@ class Effects:
             the thesis's 1000 pulses/rev read in quadrature (x4), as the tilt encoders are.
             Read x1 (1000), one count is 0.36 deg, and no correction of 4.1.4 or feedback can
             confirm the 0.1 deg the issues ask for.
-        tilt_encoder_counts: counts per revolution of the tilt joints: the 2500-line encoder
-            usual on an AC servo of the prototypes' kind, read in quadrature (x4), through the
-            100:1 harmonic drive (the thesis gives 1000 pulses/rev only for the joints).
+        tilt_encoder_counts: counts per revolution of the tilt joints: the 23-bit absolute
+            encoder (2^23 = 8 388 608 counts/rev) of a 200 W AC servo of the thesis's rating
+            (0.64 N m, 3000 rpm; e.g. Panasonic MINAS A6 MSMF022), through the 100:1
+            harmonic drive (the thesis gives 1000 pulses/rev only for the joints).  A 2500-line
+            encoder read x4 (1e6 counts/rev at the tilt) made the servo hunt by a count at
+            lam^2 x count = 0.06 rad/s^2, which put 0.03 N m peak to peak on a stuck link
+            of fixed3 (H12 = 0.13 kg m^2) and shook it out of a 0.05 N m stiction at 0.99x
+            its breakaway tilt; at 2^23 x 100 the ripple is 3e-5 N m.
         tilt_noise: standard deviation of the tilt sensor's noise [rad].
         velocity_cutoff: cutoff of the velocity estimator's low-pass filter [Hz] (None: the
             controller is given the exact velocities).
@@ -60,7 +65,7 @@ class Effects:
     mass_error: float = 0.05
     com_error: float = 0.05
     encoder_counts: int | None = 4000
-    tilt_encoder_counts: int | None = 1_000_000
+    tilt_encoder_counts: int | None = 100 * 2**23
     tilt_noise: float = math.radians(0.01)
     velocity_cutoff: float | None = 20.0
     seed: int = 0

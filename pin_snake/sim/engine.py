@@ -47,16 +47,23 @@ def _driver_kind(driver) -> str:
 
 
 class _Phase:
-    """Reduced models for one set of moving joints (plant) and commanded joints (servo)."""
+    """Reduced models for one set of moving joints: the plant's, and the servo's nominal one.
+
+    The servo models the same contact state as the plant: a joint held by its brake, by
+    stiction or at an end stop is locked in the servo's model too, until it breaks away (a
+    released joint that stiction holds is not free; modelling it as free made the servo's
+    torque off by H12 G2 / H22 and broke the stiction, audit-ch3-sim 5(c)).
+    """
 
     def __init__(
         self,
         sim: Simulator,
         q_full: np.ndarray,
         moving: tuple[str, ...],
-        commanded: tuple[str, ...],
+        released: tuple[str, ...],
     ):
         self.moving = moving
+        commanded = moving
         self.commanded = commanded
         full = sim.arm.model
         lock_ids = [full.getJointId(n) for n in sim.names if n not in moving]
@@ -70,7 +77,7 @@ class _Phase:
         self.nt = sim.n_tilt
         self.pas = np.array([sim.passive.index(n) for n in moving[self.nt :]], int)
         self.clower = np.tril_indices(len(commanded), -1)
-        self.released = tuple(n for n in commanded[self.nt :])
+        self.released = released  # passive joints whose brakes are off (the controller's view)
         self.stage = [self.plant.createData() for _ in range(4)]
         self.tau = np.zeros(len(moving))
 
@@ -221,6 +228,11 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
         )
         self.prev_meas = None
         self.vel_est = np.zeros(len(names))
+        self.tilt_pos = np.zeros(sim.n_tilt)  # the servo's tilt observer [rad] ...
+        self.tilt_vel = np.zeros(sim.n_tilt)  # ... and [rad/s] (sensors.observe_tilt)
+        pole = math.exp(-3.0 * sim.lam * sim.dt)  # its double pole at -3 lam
+        self.obs_l1, self.obs_l2 = 1.0 - pole * pole, (1.0 - pole) ** 2
+        self.servo_acc = np.zeros(sim.n_tilt)  # the tilt acceleration it held [rad/s^2]
         self.noise = (
             sim.rng.normal(0.0, e.tilt_noise, size=(self.n_ticks + 1, sim.n_tilt))
             if e.tilt_noise
@@ -239,8 +251,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
     def new_phase(self) -> _Phase:
         sim = self.sim
         moving = (*sim.tilt, *(n for k, n in enumerate(sim.passive) if not self.stuck[k]))
-        commanded = (*sim.tilt, *(n for k, n in enumerate(sim.passive) if not self.brake[k]))
-        ph = _Phase(sim, self.q, moving, commanded)
+        released = tuple(n for k, n in enumerate(sim.passive) if not self.brake[k])
+        ph = _Phase(sim, self.q, moving, released)
         ph.set_friction(sim, self.brake, self.direction)
         ph.stuck_k = np.nonzero(self.stuck)[0]
         caps = np.array([self.capacity(int(k)) for k in ph.stuck_k]).reshape(-1, 2)

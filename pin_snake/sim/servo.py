@@ -159,7 +159,10 @@ class ServoMixin:
         """Computed torque (3.7) with the feedback of (D.1), nominal model, measured state."""
         sim, ph = self.sim, self.phase
         nt = ph.nt
-        qc, vc = meas.q[ph.cidx], meas.dq[ph.cidx]
+        qc, vc = meas.q[ph.cidx].copy(), meas.dq[ph.cidx].copy()
+        if self.alpha_f is not None:  # estimated velocities: the drive's observer (sensors)
+            qc[:nt] = self.tilt_pos
+            vc[:nt] = self.tilt_vel
         phi_d, dphi_d, ddphi_d = cmd
         lam = sim.lam
         mm = pin.crba(ph.ctrl, ph.cdata, qc)
@@ -171,10 +174,11 @@ class ServoMixin:
                 - 2 * lam * (float(vc[0]) - float(dphi_d[0]))
                 - lam * lam * (float(qc[0]) - float(phi_d[0]))
             )
-            vt = float(self.v[0])
+            vt = float(vc[0])
             over = abs(vt) >= sim.vmax[0] and a * vt > 0
             if over:
                 a = 0.0
+            self.servo_acc[0] = a
             if nc == 2:
                 m01 = mm[0, 1]
                 tau = mm[0, 0] * a + m01 * (-(m01 * a + nle[1]) / mm[1, 1]) + nle[0]
@@ -193,11 +197,12 @@ class ServoMixin:
             peak_tau, peak_v = abs(tau), abs(vt)
         else:
             a_t = ddphi_d - 2 * lam * (vc[:nt] - dphi_d) - lam * lam * (qc[:nt] - phi_d)
-            vt = self.v[:nt]
+            vt = vc[:nt]
             over_v = (np.abs(vt) >= sim.vmax) & (a_t * vt > 0)
             over = bool(over_v.any())
             if over:
                 a_t = np.where(over_v, 0.0, a_t)
+            self.servo_acc[:] = a_t
             m = mm.copy()
             m[ph.clower] = m.T[ph.clower]
             if nc > nt:

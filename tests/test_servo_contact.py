@@ -1,0 +1,112 @@
+"""The digital servo and stiction (issue 13 part 2, audit-ch3-sim 5(c)): a released link that
+stiction holds is locked in the servo's model too, and the servo's loop (its tilt observer
+and encoder) is quiet enough that the stiction holds up to its breakaway tilt.
+
+The breakaway tilt is computed here, independently of the simulator, by a static torque
+balance on the model with Pinocchio: the tilt at which the gravity torque at joint 2 equals
+the stiction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import brentq
+
+from pin_snake.sim import Effects, Simulator
+
+TH2, TH3 = math.radians(10), math.radians(30)
+STICTION, COULOMB = 0.05, 0.04
+
+
+class _Hold:
+    """The tilt held at ``phi`` from t = 0."""
+
+    def __init__(self, phi):
+        self.value = np.atleast_1d(float(phi))
+        self.duration = math.inf
+
+    def evaluate(self, t):
+        z = np.zeros(1)
+        return self.value, z, z
+
+    def phi(self, t):
+        return self.value
+
+    def dphi(self, t):
+        return np.zeros(1)
+
+    def ddphi(self, t):
+        return np.zeros(1)
+
+
+def _breakaway_tilt(arm) -> float:
+    """Tilt [rad] at which |G_joint2| (at rest, Pinocchio's generalized gravity on the full
+    URDF model) reaches the stiction."""
+    model = pin.buildModelFromUrdf(str(arm.source))
+    data = model.createData()
+    i = model.joints[model.getJointId("joint2")].idx_v
+
+    def excess(phi):
+        q = pin.neutral(model)
+        for name, value in (("tilt", phi), ("joint2", TH2), ("joint3", TH3)):
+            q[model.joints[model.getJointId(name)].idx_q] = value
+        return abs(pin.computeGeneralizedGravity(model, data, q)[i]) - STICTION
+
+    return brentq(excess, 1e-6, math.radians(10), xtol=1e-15)
+
+
+def _run(arm, phi, effects, t_final=2.0):
+    sim = Simulator(arm, effects)
+    q0 = arm.configuration({"tilt": phi, "joint2": TH2, "joint3": TH3})
+    return sim.run(q0, [(0.0, t_final, _Hold(phi))], t_final, released=("joint2",))
+
+
+EFFECTS = {
+    # the default sensors and servo; the plant exact so that the balance above is its own
+    "default sensors": replace(
+        Effects(), coulomb=COULOMB, stiction=STICTION, hose_stiffness=0.0, mass_error=0.0,
+        com_error=0.0,
+    ),
+    # exact sensors: only the servo's model of the stuck link is in play
+    "exact sensors": replace(
+        Effects.ideal(), coulomb=COULOMB, stiction=STICTION, viscous=0.2
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(EFFECTS))
+def test_stiction_holds_below_breakaway_under_the_digital_servo(fixed3, name):
+    fx = EFFECTS[name]
+    phi_b = _breakaway_tilt(fixed3)
+    assert 0.5 < math.degrees(phi_b) < 1.0  # about 0.68 deg
+    res = _run(fixed3, 0.99 * phi_b, fx)
+    j = res.joint("joint2")
+    assert np.all(j == TH2), f"moved {math.degrees(np.ptp(j)):.3g} deg"
+    assert not [e for e in res.events if e["kind"] in ("slip", "reverse")]
+    assert np.all(res.stuck[:, 0])
+    # the holding torque is the static balance, to the ripple of the servo's encoder
+    hold = res.tau[:, res.names.index("joint2")]
+    assert np.abs(hold).max() < 0.995 * STICTION
+    # above breakaway it slips at once and moves
+    res = _run(fixed3, 1.05 * phi_b, fx)
+    slips = [e for e in res.events if e["kind"] == "slip"]
+    assert slips and slips[0]["t"] < 0.01
+    assert np.ptp(res.joint("joint2")) > math.radians(1.0)
+
+
+def test_servo_models_a_stuck_released_joint_as_locked(fixed3):
+    """The servo's reduced model has the plant's moving joints, not the brake-released ones:
+    its torque on a stuck link is the locked arm's (3.7)."""
+    fx = EFFECTS["exact sensors"]
+    sim = Simulator(fixed3, fx)
+    q0 = fixed3.configuration({"tilt": 0.005, "joint2": TH2, "joint3": TH3})
+    from pin_snake.sim.engine import _Run
+
+    run = _Run(sim, q0, [], 1.0, ("joint2",), [], 1)
+    assert run.phase.released == ("joint2",)
+    assert run.phase.moving == run.phase.commanded == ("tilt",)
