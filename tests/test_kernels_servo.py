@@ -58,6 +58,7 @@ def _tilt_acc(sim, released, q, v, tau_t):
 def _servo(sim, run, q, v, cmd):
     run.q[:] = q
     run.v[:] = v
+    run.tau_i[:] = 0.0  # no integral yet: the torque is (3.7) with (D.1) alone
     meas = Measurement(0.0, q.copy(), v.copy(), sim.names, sim.tilt, run.phase.released)
     return np.array(run.servo(meas, cmd, 0.0), float).copy()
 
@@ -256,3 +257,24 @@ def test_two_slipping_joints_feel_their_own_friction(fixed3):
     want = pin.aba(ph.plant, ph.plant.createData(), qm, vm, tau)
     ph.tau[:] = 0.0
     np.testing.assert_allclose(ph.rhs(qm, vm, 0, 0.0), want, rtol=1e-12, atol=1e-12)
+
+
+def test_servo_integral_is_kept_as_a_torque_and_stops_when_saturated(fixed3):
+    """Each period adds -k_i dt m_eff e to the integral torque (k_i = lam^3 / 10, m_eff the
+    tilt's effective inertia on the servo's model); the next torque carries it; a saturated
+    period adds nothing."""
+    sim, run = _run(fixed3, ())
+    nt = sim.n_tilt
+    q, v = run.q.copy(), np.zeros(len(sim.names))
+    z = np.zeros(nt)
+    e = 1e-5
+    tau0 = _servo(sim, run, q, v, (q[:nt] - e, z, z))
+    m_eff, _ = run.tilt_model(q[run.phase.cidx], v[run.phase.cidx])
+    want = -0.1 * LAM**3 * sim.dt * m_eff * e
+    np.testing.assert_allclose(run.tau_i, want, rtol=1e-12)
+    meas = Measurement(0.0, q.copy(), v.copy(), sim.names, sim.tilt, run.phase.released)
+    tau1 = run.servo(meas, (q[:nt] - e, z, z), 0.0)
+    np.testing.assert_allclose(tau1 - tau0, want, rtol=1e-9)
+    np.testing.assert_allclose(run.tau_i, 2 * want, rtol=1e-12)
+    run.servo(meas, (q[:nt] + 0.2, z, z), 0.0)  # saturated
+    np.testing.assert_allclose(run.tau_i, 2 * want, rtol=1e-12)

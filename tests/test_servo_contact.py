@@ -110,3 +110,36 @@ def test_servo_models_a_stuck_released_joint_as_locked(fixed3):
     run = _Run(sim, q0, [], 1.0, ("joint2",), [], 1)
     assert run.phase.released == ("joint2",)
     assert run.phase.moving == run.phase.commanded == ("tilt",)
+
+
+def test_stiction_holds_below_breakaway_on_the_perturbed_plant(fixed3):
+    """Default effects with the 5 % plant error: the breakaway tilt is the perturbed plant's
+    (its own static balance), and the servo's integral holds the tilt there, not 1e-4 rad off
+    as (D.1) alone would with the model's gravity error."""
+    fx = replace(Effects(), coulomb=COULOMB, stiction=STICTION, hose_stiffness=0.0)
+    sim = Simulator(fixed3, fx)
+    model = sim.plant_model
+    data = model.createData()
+    i = model.joints[model.getJointId("joint2")].idx_v
+
+    def excess(phi):
+        q = fixed3.configuration({"tilt": phi, "joint2": TH2, "joint3": TH3})
+        return abs(pin.computeGeneralizedGravity(model, data, q)[i]) - STICTION
+
+    phi_b = brentq(excess, 1e-6, math.radians(10), xtol=1e-15)
+    assert abs(phi_b / _breakaway_tilt(fixed3) - 1) > 1e-3  # the plant differs
+    res = _run(fixed3, 0.99 * phi_b, fx, t_final=3.0)
+    assert np.all(res.joint("joint2") == TH2)
+    assert not [e for e in res.events if e["kind"] in ("slip", "reverse")]
+    assert np.abs(res.q[:, 0] - 0.99 * phi_b).max() < 1e-7  # the tilt is where it was sent
+    res = _run(fixed3, 1.05 * phi_b, fx, t_final=3.0)
+    assert np.ptp(res.joint("joint2")) > math.radians(1.0)
+
+
+def test_no_stick_slip_relay_at_level_tilt(fixed3):
+    """Default effects, the tilt held level, link 2 released at 10 deg: the servo leaves it
+    alone (before the contact state and the integral: 443 'reverse' events in 5 s)."""
+    res = _run(fixed3, 0.0, Effects(), t_final=5.0)
+    kinds = [e["kind"] for e in res.events]
+    assert kinds.count("reverse") + kinds.count("slip") <= 4
+    assert abs(res.joint("joint2")[-1] - TH2) < math.radians(0.01)

@@ -121,11 +121,13 @@ def test_servo_tracks_and_locked_joints_stay(hexapod4):
 
 def _reference(sub: ps.Subsystem, traj, t_final, theta0, lam=100.0, dt=1e-3):
     """Independent integration: the same sampled servo law (feedforward: the period's mean
-    acceleration), solve_ivp (DOP853, 1e-12) on pinocchio.aba over each control period."""
+    acceleration; the integral of the tilt error k_i = lam^3 / 10 kept as a torque),
+    solve_ivp (DOP853, 1e-12) on pinocchio.aba over each control period."""
     m = sub.model
     d = m.createData()
     x = np.r_[0.0, theta0, 0.0, 0.0]
     out = [x[:2].copy()]
+    tau_i = 0.0
     for k in range(int(round(t_final / dt))):
         t = k * dt
         q, v = x[:2], x[2:]
@@ -136,7 +138,8 @@ def _reference(sub: ps.Subsystem, traj, t_final, theta0, lam=100.0, dt=1e-3):
         h = np.triu(h) + np.triu(h, 1).T
         nle = pin.nonLinearEffects(m, d, q, v)
         aff = -(h[1, 0] * a + nle[1]) / h[1, 1]
-        tau = np.array([h[0, 0] * a + h[0, 1] * aff + nle[0], 0.0])
+        tau = np.array([h[0, 0] * a + h[0, 1] * aff + nle[0] + tau_i, 0.0])
+        tau_i -= 0.1 * lam**3 * dt * (h[0, 0] - h[0, 1] ** 2 / h[1, 1]) * (q[0] - phi_d)
 
         def f(_t, y, tau=tau):
             return np.r_[y[2:], pin.aba(m, d, y[:2], y[2:], tau)]

@@ -233,6 +233,11 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
         pole = math.exp(-3.0 * sim.lam * sim.dt)  # its double pole at -3 lam
         self.obs_l1, self.obs_l2 = 1.0 - pole * pole, (1.0 - pole) ** 2
         self.servo_acc = np.zeros(sim.n_tilt)  # the tilt acceleration it held [rad/s^2]
+        # the servo's integral torque [N m]: it has held the arm at q0, brakes engaged, before
+        # the run, so its integral has settled to the plant's gravity less the model's
+        g_plant = pin.computeGeneralizedGravity(sim.plant_model, sim.plant_model.createData(), q)
+        g_model = pin.computeGeneralizedGravity(sim.arm.model, sim.arm.model.createData(), q)
+        self.tau_i = (g_plant - g_model)[: sim.n_tilt].copy()
         self.noise = (
             sim.rng.normal(0.0, e.tilt_noise, size=(self.n_ticks + 1, sim.n_tilt))
             if e.tilt_noise
@@ -245,7 +250,6 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
         self.tau_rec = np.zeros(len(names))
         self.fdata = sim.plant_model.createData()
         self.hq, self.hv, self.ha = (np.zeros(len(names)) for _ in range(3))
-        self.tau1 = np.zeros(1)
         self.phase = self.new_phase()
 
     def new_phase(self) -> _Phase:

@@ -52,8 +52,9 @@ class SensorMixin:
         It predicts with the acceleration the servo held over the last period (the
         computed-torque loop makes the tilt a double integrator on the servo's model) and
         corrects with the encoder, its error poles a double pole at -3 lam [1/s].  By
-        separation the sampled loop's poles are then those of (D.1) held over each period
-        (-83.4 and -133.5 1/s at lam = 100, dt = 1 ms) and the observer's (-300, -300).
+        separation the sampled loop's poles are then the servo's (D.1 held over each period:
+        -83.4 and -133.5 1/s at lam = 100, dt = 1 ms; with the servo's integral -13.4, -56.3
+        and -147.3) and the observer's (-300, -300).
         Closing the loop through the controller's 20 Hz velocity filter instead gave poles
         at -39.5 and -34 +- 175j (damping 0.19), and the lightly damped mode, excited by the
         encoder's quantization, shook a released link loose of its stiction.

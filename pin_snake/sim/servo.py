@@ -155,72 +155,99 @@ class ServoMixin:
         self.sat = over
         return tau
 
+    def tilt_model(self, qc: np.ndarray, vc: np.ndarray):
+        """The servo's model of the tilt, tau = m_eff a + bias (3.7), on the phase's reduced
+        nominal model at the measured state: the joints the plant moves are free (no torque),
+        the others locked.
+
+        Args:
+            qc, vc: the servo's model coordinates [rad] and velocities [rad/s].
+
+        Returns:
+            ``(m_eff, bias)``: the tilt's effective inertia [kg m^2] and the torque at zero
+            tilt acceleration [N m]; floats on a fixed axis, else an (nt, nt) and an (nt,)
+            array.
+        """
+        ph = self.phase
+        nt = ph.nt
+        mm = pin.crba(ph.ctrl, ph.cdata, qc)
+        nle = pin.nonLinearEffects(ph.ctrl, ph.cdata, qc, vc)
+        nc = mm.shape[0]
+        if nt == 1 and nc == 2:  # fixed axis, one free link: floats
+            m01 = mm[0, 1]
+            return mm[0, 0] - m01 * m01 / mm[1, 1], nle[0] - m01 * nle[1] / mm[1, 1]
+        if nt == 1 and nc == 1:
+            return mm[0, 0], nle[0]
+        m = mm.copy()
+        m[ph.clower] = m.T[ph.clower]
+        if nc > nt:
+            sol = np.linalg.solve(m[nt:, nt:], np.column_stack((m[nt:, :nt], nle[nt:])))
+            m_eff = m[:nt, :nt] - m[:nt, nt:] @ sol[:, :nt]
+            bias = nle[:nt] - m[:nt, nt:] @ sol[:, nt]
+        else:
+            m_eff, bias = m[:nt, :nt], nle[:nt]
+        if nt == 1:
+            return float(m_eff[0, 0]), float(bias[0])
+        return m_eff, bias
+
     def servo(self, meas: Measurement, cmd, t: float) -> np.ndarray:
-        """Computed torque (3.7) with the feedback of (D.1), nominal model, measured state."""
+        """Computed torque (3.7) with the feedback of (D.1), nominal model, measured state,
+        and a slow integral of the encoder's tilt error kept as a torque.
+
+        The integral, k_i = lam^3 / 10, takes up the nominal model's
+        error (a 5 % mass error is a bias of 0.1-1 N m in the tilt's gravity torque) as a
+        torque, not as the steady tilt error and fictitious acceleration lam^2 e of (D.1)
+        alone; that acceleration times the change of m_eff when a link sticks or slips made
+        the torque jump at every contact change, a relay that shook links out of their
+        stiction.  It does not integrate while the drive saturates.  The sampled loop with
+        the tilt observer (sensors.observe_tilt) has its poles at -13.4, -56.3, -147.3 and
+        -300, -300 1/s at lam = 100, dt = 1 ms, all real (linearised on the servo's model).
+
+        Args:
+            meas: the measurement of this tick.
+            cmd: ``(phi_d, dphi_d, ddphi_d)`` [rad, rad/s, rad/s^2], each shape (nt,).
+            t: time [s] (for the saturation events).
+
+        Returns:
+            The tilt torque [N m], shape (nt,), held over the period.
+        """
         sim, ph = self.sim, self.phase
         nt = ph.nt
         qc, vc = meas.q[ph.cidx].copy(), meas.dq[ph.cidx].copy()
+        err_i = qc[:nt] - cmd[0]  # the encoder's error, for the integral
         if self.alpha_f is not None:  # estimated velocities: the drive's observer (sensors)
             qc[:nt] = self.tilt_pos
             vc[:nt] = self.tilt_vel
         phi_d, dphi_d, ddphi_d = cmd
         lam = sim.lam
-        mm = pin.crba(ph.ctrl, ph.cdata, qc)
-        nle = pin.nonLinearEffects(ph.ctrl, ph.cdata, qc, vc)
-        nc = mm.shape[0]
-        if nt == 1:  # fixed axis: floats
-            a = (
-                float(ddphi_d[0])
-                - 2 * lam * (float(vc[0]) - float(dphi_d[0]))
-                - lam * lam * (float(qc[0]) - float(phi_d[0]))
-            )
-            vt = float(vc[0])
-            over = abs(vt) >= sim.vmax[0] and a * vt > 0
-            if over:
-                a = 0.0
-            self.servo_acc[0] = a
-            if nc == 2:
-                m01 = mm[0, 1]
-                tau = mm[0, 0] * a + m01 * (-(m01 * a + nle[1]) / mm[1, 1]) + nle[0]
-            elif nc == 1:
-                tau = mm[0, 0] * a + nle[0]
-            else:
-                m = mm.copy()
-                m[ph.clower] = m.T[ph.clower]
-                aff = -np.linalg.solve(m[1:, 1:], m[1:, 0] * a + nle[1:])
-                tau = m[0, 0] * a + m[0, 1:] @ aff + nle[0]
-            lim = sim.effort[0]
-            clipped = min(max(tau, -lim), lim)
-            now = over or clipped != tau
-            out = self.tau1
-            out[0] = clipped
-            peak_tau, peak_v = abs(tau), abs(vt)
+        a = ddphi_d - 2 * lam * (vc[:nt] - dphi_d) - lam * lam * (qc[:nt] - phi_d)
+        vt = vc[:nt]
+        over_v = (np.abs(vt) >= sim.vmax) & (a * vt > 0)
+        if over_v.any():
+            a = np.where(over_v, 0.0, a)
+        m_eff, bias = self.tilt_model(qc, vc)
+        if nt == 1:
+            tau = np.array([m_eff * float(a[0]) + bias]) + self.tau_i
         else:
-            a_t = ddphi_d - 2 * lam * (vc[:nt] - dphi_d) - lam * lam * (qc[:nt] - phi_d)
-            vt = vc[:nt]
-            over_v = (np.abs(vt) >= sim.vmax) & (a_t * vt > 0)
-            over = bool(over_v.any())
-            if over:
-                a_t = np.where(over_v, 0.0, a_t)
-            self.servo_acc[:] = a_t
-            m = mm.copy()
-            m[ph.clower] = m.T[ph.clower]
-            if nc > nt:
-                aff = -np.linalg.solve(m[nt:, nt:], m[nt:, :nt] @ a_t + nle[nt:])
-                tau = m[:nt, :nt] @ a_t + m[:nt, nt:] @ aff + nle[:nt]
-            else:
-                tau = m[:nt, :nt] @ a_t + nle[:nt]
-            out = np.minimum(np.maximum(tau, -sim.effort), sim.effort)
-            now = over or bool((out != tau).any())
-            peak_tau, peak_v = float(np.abs(tau).max()), float(np.abs(vt).max())
+            tau = m_eff @ a + bias + self.tau_i
+        out = np.minimum(np.maximum(tau, -sim.effort), sim.effort)
+        clipped = bool((out != tau).any())
+        if not clipped:
+            step = (0.1 * lam**3 * sim.dt) * err_i
+            self.tau_i -= m_eff * step if nt == 1 else m_eff @ step
+        # the acceleration the observer predicts: (D.1)'s, less what saturation cut off (the
+        # integral torque is taken to cancel the model's error)
+        d = out - tau
+        self.servo_acc[:] = a + (d / m_eff if nt == 1 else np.linalg.solve(m_eff, d))
+        now = bool(over_v.any()) or clipped
         if now and not self.sat:
             self.events.append(
                 {
                     "t": t,
                     "kind": "saturation_start",
                     "joint": ",".join(sim.tilt),
-                    "torque_Nm": peak_tau,
-                    "speed_rad_s": peak_v,
+                    "torque_Nm": float(np.abs(tau).max()),
+                    "speed_rad_s": float(np.abs(vt).max()),
                 }
             )
         elif self.sat and not now:
