@@ -192,7 +192,11 @@ def run_demo(
         q0 = np.array([q[j] for j in joints])
         qf = np.radians([targets[j] for j in joints])
         tf = 8.0
-        pre = plan_concurrent(dp, q0, qf, tf, friction=fx.viscous)
+        # the planner takes one b_v for both links: the smaller of the simulator's two (a
+        # plan that underestimates a link's friction undershoots, which the corrections
+        # recover; one that overestimates it swings the lighter link far past its target)
+        b_v = float(min(sim.viscous[sim.passive.index(j)] for j in joints))
+        pre = plan_concurrent(dp, q0, qf, tf, friction=b_v)
         if pre.status == 1:
             raise RangeError(f"the concurrent plan failed: {pre.message}")
         ctrl = IntermittentController(

@@ -90,7 +90,8 @@ def test_intermittent_update_on_the_actual_system(two_free):
     dp = two_free.double_pendulum()
     q0, qf = np.radians([0.0, 0.0]), np.radians([100.0, 120.0])
     p0 = ps.plan_concurrent(dp, q0, qf, 8.0, friction=0.2)
-    fx = replace(Effects(), mass_error=0.2, com_error=0.2, seed=2)
+    # the plan's b_v = 0.2 at both joints: the discrepancy here is the plant's mass error
+    fx = replace(Effects(), viscous=0.2, mass_error=0.2, com_error=0.2, seed=2)
     opened = ps.simulate(two_free, p0, 8.5, theta0=q0, effects=fx)
     e_open = _error_at(opened, 8.0, qf)
     c = IntermittentController(dp, p0, check_times=[4.77], delta_tf=6.0)

@@ -4,6 +4,7 @@ measurement a controller sees, and the bounds on a run's size."""
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,9 +22,20 @@ class Effects:
     ``Effects.ideal()`` switches every one off (the nominal model, exact sensors).
 
     Attributes:
-        viscous: viscous friction b_v at each passive joint [N m s] (0.2, 6.1.1).
-        coulomb: kinetic Coulomb friction at each passive joint [N m].
-        stiction: breakaway torque at each passive joint [N m] (>= coulomb).
+        viscous: viscous friction b_v of the passive joints [N m s]: a number (every joint),
+            a mapping {joint name: b_v} (joints it does not name take the default), or None,
+            the default: each joint gets the damping ratio that the thesis's b_v = 0.2 N m s
+            (6.1.1) gives fixed3's link 2, zeta = 1.02 at a 1 deg tilt
+            (:func:`~pin_snake.sim.friction.damping_matched_viscous`: fixed3 0.200 and 0.0203;
+            hexapod4 0.657, 0.266, 0.147 N m s).  One 0.2 at every joint made fixed3's link 3
+            overdamped ten times over (zeta = 10 at 1 deg) and hexapod4's link 2 underdamped
+            (0.31).
+        coulomb: kinetic Coulomb friction of the passive joints [N m]: a number or a mapping
+            as ``viscous`` (joints not named: 0.001).  The default is the same at every
+            joint: it and the stiction model the joint unit's seals and brake drag, the same
+            hardware at every joint, sized against link 2 (below).
+        stiction: breakaway torque of the passive joints [N m] (>= coulomb at each joint): a
+            number or a mapping (joints not named: 0.002).
         hose_stiffness: cable/hose spring about ``hose_rest`` [N m/rad].
 
             The defaults of these three are sized against the thesis's experiments: a 1 deg
@@ -56,9 +68,9 @@ class Effects:
         seed: seed of every random draw (plant perturbation, noise).
     """
 
-    viscous: float = 0.2
-    coulomb: float = 0.001
-    stiction: float = 0.002
+    viscous: float | Mapping[str, float] | None = None
+    coulomb: float | Mapping[str, float] = 0.001
+    stiction: float | Mapping[str, float] = 0.002
     hose_stiffness: float = 0.002
     hose_damping: float = 0.0
     hose_rest: float = 0.0
@@ -71,10 +83,9 @@ class Effects:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        for name in ("viscous", "coulomb", "stiction"):
+            _check_friction(name, getattr(self, name), none_ok=name == "viscous")
         for name in (
-            "viscous",
-            "coulomb",
-            "stiction",
             "hose_stiffness",
             "hose_damping",
             "mass_error",
@@ -86,7 +97,7 @@ class Effects:
                 raise RangeError(f"Effects.{name} = {v!r} must be a number")
             if not (v >= 0 and math.isfinite(v)):
                 raise RangeError(f"Effects.{name} = {v!r} must be >= 0 and finite")
-        if self.stiction < self.coulomb:
+        if _is_number(self.stiction) and _is_number(self.coulomb) and self.stiction < self.coulomb:
             raise RangeError(
                 f"Effects.stiction = {self.stiction} N m must be >= coulomb = {self.coulomb} N m"
             )
@@ -119,6 +130,27 @@ class Effects:
             tilt_noise=0.0,
             velocity_cutoff=None,
         )
+
+
+def _is_number(v) -> bool:
+    return not isinstance(v, bool) and isinstance(v, (int, float, np.number))
+
+
+def _check_friction(name: str, value, none_ok: bool) -> None:
+    """A friction field: a number >= 0, a mapping {joint name: number >= 0}, or (if
+    ``none_ok``) None; else a RangeError naming the field and the value."""
+    if value is None and none_ok:
+        return
+    items = value.items() if isinstance(value, Mapping) else [(None, value)]
+    for joint, v in items:
+        where = f"Effects.{name}" + (f"[{joint!r}]" if joint is not None else "")
+        if joint is not None and not isinstance(joint, str):
+            raise RangeError(f"Effects.{name} has the key {joint!r}: keys are joint names")
+        if not _is_number(v):
+            kinds = "a number, a mapping {joint: number}" + (" or None" if none_ok else "")
+            raise RangeError(f"{where} = {v!r} must be {kinds}")
+        if not (v >= 0 and math.isfinite(v)):
+            raise RangeError(f"{where} = {v!r} must be >= 0 and finite")
 
 
 #: the control period's range [s]

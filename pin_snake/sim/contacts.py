@@ -31,8 +31,7 @@ class ContactMixin:
         return tau[pidx] + e.hose_stiffness * (qf[pidx] - e.hose_rest)
 
     def capacity(self, k: int) -> tuple[float, float]:
-        e = self.sim.effects
-        static = self.sim.rating[k] if self.brake[k] else e.stiction
+        static = self.sim.rating[k] if self.brake[k] else self.sim.stiction[k]
         # a floor of 1e-9 N m: without stiction, a link at rest (or at an end stop) whose
         # holding torque is round-off would break away and stop again forever at one instant
         static = max(static, 1e-9)

@@ -16,6 +16,7 @@ from ..model import Arm
 from .config import DT_RANGE, TWO_PI, BrakeEvent, Effects, _check_ticks
 from .contacts import ContactMixin
 from .events import EventMixin
+from .friction import resolve_friction
 from .result import SimulationResult
 from .sensors import SensorMixin
 from .servo import ServoMixin
@@ -82,15 +83,16 @@ class _Phase:
         self.tau = np.zeros(len(moving))
 
     def set_friction(self, sim: Simulator, brake: np.ndarray, direction: np.ndarray) -> None:
-        """Constant friction/hose data of this phase: tau_p = bias - cv v - kh q."""
+        """Constant friction/hose data of this phase: tau_p = bias - cv v - kh q (per joint)."""
         e = sim.effects
         k = self.pas
-        kin = np.where(brake[k], sim.rating[k], e.coulomb)
-        self.cv = e.viscous + e.hose_damping
+        kin = np.where(brake[k], sim.rating[k], sim.coulomb[k])
+        self.cv = sim.viscous[k] + e.hose_damping
         self.kh = e.hose_stiffness
         self.bias = e.hose_stiffness * e.hose_rest - kin * direction[k]
         self.scalar = len(k) == 1
         self.bias0 = float(self.bias[0]) if self.scalar else 0.0
+        self.cv0 = float(self.cv[0]) if self.scalar else 0.0
 
 
 class Simulator:
@@ -155,6 +157,8 @@ class Simulator:
         self.effort = np.array([lim("effortLimit", n) for n in self.tilt])
         self.vmax = np.array([lim("velocityLimit", n) for n in self.tilt])
         self.rating = np.array([lim("effortLimit", n) for n in self.passive])
+        # friction of each passive joint: viscous [N m s], Coulomb and stiction [N m]
+        self.viscous, self.coulomb, self.stiction = resolve_friction(self.effects, arm)
         self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
 
     def run(
@@ -308,7 +312,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin):
 
             return rhs
         if ph.scalar:
-            b0 = ph.bias0
+            b0, cv = ph.bias0, ph.cv0
 
             def rhs(qm, vm, stage=0, t=0.0):
                 tau[nt] = b0 - cv * vm[nt] - kh * qm[nt]

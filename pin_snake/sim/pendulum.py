@@ -36,6 +36,11 @@ def _simulate_pendulum(
             "the modulated pendulum takes viscous friction and sensor effects only; "
             "use Effects.ideal() with viscous=..., encoder_counts=..., or simulate an arm"
         )
+    if isinstance(e.viscous, bool) or not isinstance(e.viscous, (int, float, np.number)):
+        raise RangeError(
+            f"Effects.viscous = {e.viscous!r}: the modulated pendulum has one joint, give its "
+            "viscous friction as a number [N m s]"
+        )
     if e.viscous and pend.inertia is None:
         raise RangeError(
             f"viscous friction {e.viscous} N m s needs the pendulum's inertia [kg m^2]: "
