@@ -76,6 +76,11 @@ def _moving_run(arm, servo):
     return sim, run
 
 
+def _kinetic(m, d, q, v):
+    """Kinetic energy [J] of the bodies and of the tilt drive's rotor (armature)."""
+    return pin.computeKineticEnergy(m, d, q, v) + 0.5 * float(m.armature @ (v * v))
+
+
 @pytest.mark.parametrize("servo", ["digital", "ideal"])
 @pytest.mark.parametrize("joint", ["joint2", "joint3"])
 def test_plastic_stop_is_an_impulse_along_the_stopped_joint(fixed3, servo, joint):
@@ -104,8 +109,8 @@ def test_plastic_stop_is_an_impulse_along_the_stopped_joint(fixed3, servo, joint
         dp = h @ (v1 - v0)
         others = [i for i in range(len(idx)) if i != j]
         np.testing.assert_allclose(dp[others], 0.0, atol=1e-12)
-        t0 = pin.computeKineticEnergy(m, d, q, v0)
-        t1 = pin.computeKineticEnergy(m, d, q, v1)
+        t0 = _kinetic(m, d, q, v0)
+        t1 = _kinetic(m, d, q, v1)
     assert lost == pytest.approx(t0 - t1, rel=1e-10)
     assert lost > 0
 
@@ -114,12 +119,12 @@ def test_brake_action_engages_once_releases_and_is_refused_after_a_fault(fixed3)
     sim, run = _moving_run(fixed3, "digital")
     k = sim.passive.index("joint2")
     m, d = sim.plant_model, sim.plant_model.createData()  # locked joints have v = 0
-    t0 = pin.computeKineticEnergy(m, d, run.q, run.v)
+    t0 = _kinetic(m, d, run.q, run.v)
     run.brake_action("joint2", "engage", 0.25, "scheduled")
     ev = run.events[-1]
     assert ev["kind"] == "brake_engage" and ev["t"] == 0.25 and ev["cause"] == "scheduled"
     assert run.brake[k] and run.stuck[k] and run.v[sim.names.index("joint2")] == 0.0
-    t1 = pin.computeKineticEnergy(m, d, run.q, run.v)
+    t1 = _kinetic(m, d, run.q, run.v)
     assert ev["energy_lost"] == pytest.approx(t0 - t1, rel=1e-9) and ev["energy_lost"] > 0
     assert "joint2" not in run.phase.moving  # the new phase locks it
     assert run.at_stop[k] == 0.0  # not on a stop: the brake holds both ways

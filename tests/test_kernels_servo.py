@@ -43,9 +43,13 @@ def _run(arm, released=(), effects=IDEAL, servo="digital", q0=None):
 
 
 def _tilt_acc(sim, released, q, v, tau_t):
-    """Tilt acceleration of the nominal arm under tau_t: released joints free (no torque),
-    every other passive joint and the azimuth locked."""
-    full = sim.arm.model
+    """Tilt acceleration of the nominal arm with its tilt drive's inertia under tau_t:
+    released joints free (no torque), every other passive joint and the azimuth locked.  The
+    drive's inertia is set here on a copy of the URDF's model (tests/test_drives.py checks
+    its value)."""
+    full = pin.Model(sim.arm.model)
+    for n, j in zip(sim.tilt, sim.drive.armature, strict=True):
+        full.armature[full.joints[full.getJointId(n)].idx_v] = j
     keep = (*sim.tilt, *released)
     lock = [full.getJointId(n) for n in sim.names if n not in keep]
     red = pin.buildReducedModel(full, lock, q)
@@ -156,7 +160,7 @@ def test_saturation_event_records_the_peak_torque(fixed3):
     # the unclipped computed torque: H_tt a + G_t with a = lam^2 * 0.2 (at rest)
     m = pin.buildReducedModel(fixed3.model, [fixed3.model.getJointId(n) for n in sim.names[1:]], q)
     d = m.createData()
-    h = pin.crba(m, d, q[:1])[0, 0]
+    h = pin.crba(m, d, q[:1])[0, 0] + 100.0**2 * 0.14e-4  # and the drive's N^2 J_rotor
     g = pin.computeGeneralizedGravity(m, d, q[:1])[0]
     assert ev["torque_Nm"] == pytest.approx(h * LAM**2 * 0.2 + g, rel=1e-9)
 

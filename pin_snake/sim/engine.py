@@ -15,6 +15,7 @@ from ..errors import JointNameError, PinSnakeError, RangeError
 from ..model import Arm
 from .config import DT_RANGE, TWO_PI, BrakeEvent, Effects, _check_ticks
 from .contacts import ContactMixin
+from .drives import tilt_drive
 from .events import EventMixin
 from .friction import resolve_friction
 from .result import SimulationResult
@@ -71,7 +72,7 @@ class _Phase:
         self.plant = pin.buildReducedModel(sim.plant_model, lock_ids, q_full)
         self.pdata = self.plant.createData()
         lock_c = [full.getJointId(n) for n in sim.names if n not in commanded]
-        self.ctrl = pin.buildReducedModel(full, lock_c, q_full)
+        self.ctrl = pin.buildReducedModel(sim.nominal_model, lock_c, q_full)
         self.cdata = self.ctrl.createData()
         self.idx = np.array([sim.names.index(n) for n in moving], int)
         self.cidx = np.array([sim.names.index(n) for n in commanded], int)
@@ -99,7 +100,9 @@ class Simulator:
     """The actual system for one arm (see the module docstring).
 
     Args:
-        arm: the loaded arm (its model is the nominal one the servo uses).
+        arm: the loaded arm (its model, with the tilt drive's reflected inertia as armature
+            (drives.py), is the nominal one the servo uses; the plant has the armature too,
+            and the hexapod's tilt limits are its legs', not the URDF's).
         effects: unmodelled effects (default ``Effects()``, plausible values).
         dt: control period [s]: servo, controller and sensors run at 1/dt.
         lam: servo gain lambda of (D.1) [1/s] (100: a 16 Hz loop, usual for a harmonic
@@ -154,8 +157,19 @@ class Simulator:
 
         self.lower = np.array([lim("lowerPositionLimit", n) for n in self.names])
         self.upper = np.array([lim("upperPositionLimit", n) for n in self.names])
-        self.effort = np.array([lim("effortLimit", n) for n in self.tilt])
-        self.vmax = np.array([lim("velocityLimit", n) for n in self.tilt])
+        # the tilt drive (drives.py): its reflected inertia on the plant and on the servo's
+        # nominal model (the servo knows its drive), and its limits
+        self.drive = tilt_drive(
+            arm,
+            np.array([lim("effortLimit", n) for n in self.tilt]),
+            np.array([lim("velocityLimit", n) for n in self.tilt]),
+        )
+        self.effort, self.vmax = self.drive.effort.copy(), self.drive.velocity.copy()
+        self.nominal_model = pin.Model(arm.model)
+        for n, j_drive in zip(self.tilt, self.drive.armature, strict=True):
+            iv = m.joints[m.getJointId(n)].idx_v
+            self.plant_model.armature[iv] = j_drive
+            self.nominal_model.armature[iv] = j_drive
         self.rating = np.array([lim("effortLimit", n) for n in self.passive])
         # friction of each passive joint: viscous [N m s], Coulomb and stiction [N m]
         self.viscous, self.coulomb, self.stiction = resolve_friction(self.effects, arm)
