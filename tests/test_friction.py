@@ -78,8 +78,9 @@ def test_friction_takes_a_number_or_a_mapping(fixed3):
     sim = Simulator(fixed3, Effects(viscous={"joint3": 0.05}))
     np.testing.assert_array_equal(sim.viscous, [matched[0], 0.05])
     # each slipping joint feels its own friction
-    fx = replace(Effects.ideal(), viscous={"joint2": 0.3, "joint3": 0.02}, coulomb=0.01,
-                 stiction=0.01)
+    fx = replace(
+        Effects.ideal(), viscous={"joint2": 0.3, "joint3": 0.02}, coulomb=0.01, stiction=0.01
+    )
     sim = Simulator(fixed3, fx)
     q = fixed3.configuration({"joint2": 1.0, "joint3": 0.5})
     run = _Run(sim, q, [], 1.0, ("joint2", "joint3"), [], 1)

@@ -69,13 +69,15 @@ def _run(arm, phi, effects, t_final=2.0):
 EFFECTS = {
     # the default sensors and servo; the plant exact so that the balance above is its own
     "default sensors": replace(
-        Effects(), coulomb=COULOMB, stiction=STICTION, hose_stiffness=0.0, mass_error=0.0,
+        Effects(),
+        coulomb=COULOMB,
+        stiction=STICTION,
+        hose_stiffness=0.0,
+        mass_error=0.0,
         com_error=0.0,
     ),
     # exact sensors: only the servo's model of the stuck link is in play
-    "exact sensors": replace(
-        Effects.ideal(), coulomb=COULOMB, stiction=STICTION, viscous=0.2
-    ),
+    "exact sensors": replace(Effects.ideal(), coulomb=COULOMB, stiction=STICTION, viscous=0.2),
 }
 
 
