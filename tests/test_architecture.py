@@ -10,13 +10,15 @@ from .conftest import REPO
 #: rank of each top-level module or subpackage of pin_snake (lower imports nothing higher)
 LAYERS = {
     "errors": 0,
-    "generator": 1,
+    "models": 1,
     "approximate": 1,
     "trajectory": 1,
-    "urdf": 1,
     "model": 2,
-    "dynamics": 3,
+    "generator": 2,  # the old address of models, re-exported
+    "reports": 3,
+    "dynamics": 4,  # the old address of reports, re-exported
     "kinematics": 3,
+    "mjcf": 3,  # MJCF export: needs only the model
     "appendix_a": 3,
     "calibration": 3,
     "analysis": 3,
@@ -30,6 +32,7 @@ LAYERS = {
     "demo": 6,
     "reproduce": 6,
     "cli": 7,
+    "studies": 7,  # the scripts behind reproduce: they may use all of pin_snake
 }
 
 
@@ -91,3 +94,29 @@ def test_the_import_reader_sees_known_imports():
     assert ("sim", "model") in edges
     assert ("planning", "trajectory") in edges
     assert ("cli", "sim") in edges
+
+
+def test_top_level_names_the_readme_uses():
+    """What the README and DESIGN §5 use is importable from ``pin_snake`` itself (review §3.1:
+    ``simulate_sequence``, ``Move``, ``BrakeEvent``, ``IntermittentController``, ``AxisPlan``
+    and ``sigmoid_reference`` were only in subpackages)."""
+    import pin_snake as ps
+
+    for name in (
+        "load",
+        "ModulatedPendulum",
+        "plan_sigmoid",
+        "plan_axis",
+        "AxisPlan",
+        "simulate",
+        "simulate_sequence",
+        "Move",
+        "BrakeEvent",
+        "Effects",
+        "LyapunovController",
+        "IntermittentController",
+        "sigmoid_reference",
+    ):
+        assert name in ps.__all__ and getattr(ps, name) is not None, name
+    assert ps.simulate_sequence is __import__("pin_snake.sim", fromlist=["x"]).simulate_sequence
+    assert sorted(set(ps.__all__)) == sorted(ps.__all__)  # no name twice

@@ -1,7 +1,8 @@
 """The ``pin-snake`` console script.
 
     pin-snake demo [--quick] [--out DIR] [--json]         (the main job)
-    pin-snake reproduce [--quick] [--out DIR] [--json]    (analysis/ -> report.md, .json)
+    pin-snake reproduce [--quick] [--out DIR] [--json]    (studies/ -> report.md, .json)
+    pin-snake export ARM --mjcf OUT.xml [--free J ...] [--lock J=DEG ...]   (MuJoCo model)
     pin-snake models [--json]
     pin-snake inspect MODEL [--free J ...] [--lock J=DEG ...] [--json]
     pin-snake simulate MODEL --free J --tilt DEG [--gamma DEG] [...] [--json] [--out F.npz]
@@ -24,7 +25,7 @@ import sys
 
 from .. import __version__
 from ..errors import PinSnakeError
-from . import demo, generate, inspect, models, plan, play, reproduce, show, simulate
+from . import demo, export, generate, inspect, models, plan, play, reproduce, show, simulate
 
 __all__ = ["main", "build_parser"]
 
@@ -37,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pin-snake {__version__}")
     sp = parser.add_subparsers(dest="command", required=True)
-    for mod in (models, inspect, simulate, plan, demo, reproduce, play, generate, show):
+    for mod in (models, inspect, simulate, plan, demo, reproduce, play, generate, show, export):
         mod.add_parser(sp)
     return parser
 

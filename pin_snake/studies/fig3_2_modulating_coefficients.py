@@ -10,7 +10,7 @@ their ordering depends on the unit of length: here max|g2/H22| / max|H12/H22| is
 contributions to the free link's acceleration, g g2/H22 sin(phi), H12/H22 phiddot and
 f2/H22 phidot^2, at the pseudo-input bounds of a sigmoid plan (1.5 deg over 1.32 s).
 
-    python analysis/fig3_2_modulating_coefficients.py [--quick] [--out DIR]
+    python -m pin_snake.studies.fig3_2_modulating_coefficients [--quick] [--out DIR]
 """
 
 from __future__ import annotations
@@ -23,10 +23,22 @@ from pathlib import Path
 import numpy as np
 
 import pin_snake as ps
-from pin_snake.dynamics import modulating_report, sigmoid_bounds
+from pin_snake.reports import modulating_report, sigmoid_bounds
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Compute the modulating coefficients of (3.6) on fixed3, write fig3-2.png, print the JSON.
+
+    Args:
+        argv: command-line arguments (default ``sys.argv[1:]``): ``--quick`` (37 instead of 181
+            values of theta2), ``--out`` (output folder, ``out/analysis``).
+
+    Returns:
+        {"joint3_0deg", "joint3_30deg": {max_gravity_per_m [1/m], max_inertial, max_centrifugal
+        (dimensionless), the two ratios, ordering_holds, g2_sign_change_deg [deg], and
+        accel_gravity_max, accel_inertial_max, accel_centrifugal_max [rad/s^2]: the three
+        contributions at the sigmoid's pseudo-input bounds}; "png": the figure's path}.
+    """
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
