@@ -397,9 +397,8 @@ def simulate_mujoco(
     The servo is the simulator's (``pin_snake.simulate`` with ``servo="digital"`` and exact
     measurements): at each tick the computed torque (3.7) with the feedback (D.1), from
     MuJoCo's own mass matrix and bias forces (``mj_forward``, ``mj_fullM``, ``qfrc_bias``),
-    with the period's mean acceleration fed forward and the servo's slow integral of the tilt
-    error kept as a torque (k_i = lam^3 / 10 times the tilt's effective inertia, not while
-    clipped), is held over the period (the tilt motors,
+    with the period's mean acceleration fed forward and the servo's integral torque of the
+    tilt error (:func:`_held_torque`), is held over the period (the tilt motors,
     clamped to the URDF effort) while MuJoCo takes ``substeps`` steps of its integrator
     (RK4).  Nothing else of the simulator (friction, sensors, events, the velocity limit) is
     modelled.  Needs the ``mujoco`` package (the ``test`` and ``bench`` extras).
@@ -415,9 +414,8 @@ def simulate_mujoco(
         dt: control period [s].
         lam: servo gain lambda of (D.1) [1/s].
         substeps: MuJoCo integrator steps per control period.
-        armature: the tilt drives' reflected inertia [kg m^2], shape (n_tilt,), set on
-            MuJoCo's tilt dofs (the simulator's are ``Simulator(arm).drive.armature``,
-            pin_snake.sim.drives); default the model's own (0 in the URDFs).
+        armature: the tilt dofs' reflected drive inertia [kg m^2], shape (n_tilt,) (the
+            simulator's: ``Simulator(arm).drive.armature``); default the URDF's, 0.
 
     Returns:
         The :class:`MujocoRun`, with ``round(t_final / dt) + 1`` ticks.
@@ -433,21 +431,16 @@ def simulate_mujoco(
         raise ModelError("simulate_mujoco needs mujoco: pip install 'pin-snake[bench]'") from exc
     m = mujoco.MjModel.from_xml_string(to_mjcf(sub, timestep=dt / substeps, geometry=False))
     nt, nv = len(sub.tilt_joints), m.nv
-    if armature is not None:
-        arm_t = np.asarray(armature, float)
-        if arm_t.shape != (nt,) or not (np.isfinite(arm_t).all() and (arm_t >= 0).all()):
-            raise RangeError(f"armature = {armature!r}: {nt} inertia(s) >= 0 [kg m^2]")
-        m.dof_armature[:nt] = arm_t
+    _set_armature(m, nt, armature)
     d = mujoco.MjData(m)
     d.qpos[nt:] = _initial(sub, theta0)
     dur = float(getattr(trajectory, "duration", math.inf))
     n = int(round(t_final / dt))
     q, dq, tau = np.empty((n + 1, nv)), np.empty((n + 1, nv)), np.empty((n + 1, nt))
-    mm = np.zeros((nv, nv))
+    mm, tau_i = np.zeros((nv, nv)), np.zeros(nt)  # tau_i: the servo's integral [N m]
     limited = m.actuator_ctrllimited.astype(bool)
     lo = np.where(limited, m.actuator_ctrlrange[:, 0], -np.inf)
     hi = np.where(limited, m.actuator_ctrlrange[:, 1], np.inf)
-    tau_i = np.zeros(nt)  # the servo's integral torque [N m]
     wall = time.perf_counter()
     for k in range(n + 1):
         q[k], dq[k] = d.qpos, d.qvel
@@ -461,10 +454,7 @@ def simulate_mujoco(
         a = (nxt - dphi) / dt - 2 * lam * (d.qvel[:nt] - dphi) - lam * lam * (d.qpos[:nt] - phi)
         mujoco.mj_forward(m, d)
         _full_mass_matrix(mujoco, m, d, mm)
-        raw = _computed_torque(mm, d.qfrc_bias, a) + tau_i
-        tau[k] = np.clip(raw, lo, hi)  # the URDF effort
-        if np.array_equal(tau[k], raw):  # the servo's integral, kept as a torque (sim/servo.py)
-            tau_i -= (0.1 * lam**3 * dt) * (_effective_inertia(mm, nt) @ (d.qpos[:nt] - phi))
+        tau[k] = _held_torque(mm, d.qfrc_bias, a, tau_i, (lo, hi), dt, lam, d.qpos[:nt] - phi)
         d.ctrl[:] = tau[k]
         for _ in range(int(substeps)):
             mujoco.mj_step(m, d)
@@ -518,6 +508,40 @@ def _computed_torque(mm: np.ndarray, bias: np.ndarray, a: np.ndarray) -> np.ndar
     # the free joints' accelerations that the tilt's acceleration implies
     aff = -np.linalg.solve(mm[nt:, nt:], mm[nt:, :nt] @ a + bias[nt:])
     return mm[:nt, :nt] @ a + mm[:nt, nt:] @ aff + bias[:nt]
+
+
+def _set_armature(m, nt: int, armature) -> None:
+    """Set the tilt dofs' armature [kg m^2] of MuJoCo model ``m`` (None: leave it)."""
+    if armature is None:
+        return
+    arm_t = np.asarray(armature, float)
+    if arm_t.shape != (nt,) or not (np.isfinite(arm_t).all() and (arm_t >= 0).all()):
+        raise RangeError(f"armature = {armature!r}: {nt} inertia(s) >= 0 [kg m^2]")
+    m.dof_armature[:nt] = arm_t
+
+
+def _held_torque(mm, bias, a, tau_i, limits, dt, lam, err) -> np.ndarray:
+    """The servo's torque for one period [N m], and its integral's update (sim/servo.py).
+
+    Args:
+        mm: mass matrix, shape (nv, nv), tilt joints first.
+        bias: bias forces, shape (nv,).
+        a: the tilt accelerations (D.1) asks for [rad/s^2], shape (nt,).
+        tau_i: the integral torque [N m], shape (nt,); unless the torque is clipped it takes
+            -k_i dt m_eff err with k_i = lam^3 / 10 (updated in place).
+        limits: (lower, upper) torque limits [N m].
+        dt: control period [s].
+        lam: servo gain [1/s].
+        err: the tilt error [rad], shape (nt,).
+
+    Returns:
+        (3.7) for ``a`` plus ``tau_i``, clipped to ``limits``.
+    """
+    raw = _computed_torque(mm, bias, a) + tau_i
+    out = np.clip(raw, *limits)
+    if np.array_equal(out, raw):
+        tau_i -= (0.1 * lam**3 * dt) * (_effective_inertia(mm, len(a)) @ err)
+    return out
 
 
 def _effective_inertia(mm: np.ndarray, nt: int) -> np.ndarray:
