@@ -247,13 +247,20 @@ def _balance_run(arm, servo, substeps=1):
     )
 
 
+#: the tilt drive's reflected rotor inertia on fixed3 [kg m^2]: 100^2 x 0.14e-4 (sim/drives.py)
+ROTOR = 100.0**2 * 0.14e-4
+
+
 def _mechanical(arm, res, k, fx=FRICTION):
-    """T + V + the hose springs' potential (effects ``fx``) at sample k [J]."""
+    """T + V + the tilt rotor's kinetic energy + the hose springs' potential (effects ``fx``)
+    at sample k [J].  Pinocchio's kinetic energy leaves out the armature, so the rotor's
+    1/2 J_r dphi^2 is added here."""
     m, d = arm.model, arm.model.createData()
     q, v = res.q[k], res.dq[k]
     th = res.theta[k]
     hose = 0.5 * fx.hose_stiffness * float(np.sum((th - fx.hose_rest) ** 2))
-    return pin.computeKineticEnergy(m, d, q, v) + pin.computePotentialEnergy(m, d, q) + hose
+    rotor = 0.5 * ROTOR * float(v[res.names.index("tilt")] ** 2)
+    return pin.computeKineticEnergy(m, d, q, v) + pin.computePotentialEnergy(m, d, q) + hose + rotor
 
 
 def _check_events(res):
@@ -357,9 +364,12 @@ def test_a_lock_at_rest_that_turns_back_during_the_engagement_is_braked_against_
     assert math.copysign(1.0, ev["travel"]) == math.copysign(1.0, fall)
     assert ev["travel"] == pytest.approx(fall, rel=0.01)  # the tilt moves a little: 0.2 %
     # the brake dissipates the link's kinetic energy; over its 0.1 ms stop the servo torque is
-    # held, so the tilt gives way: the inertia is that of the tilt and link 2 together
+    # held, so the tilt gives way: the inertia is that of the tilt (with its drive's rotor)
+    # and link 2 together
     sel = [0, i]
-    m_eff = 1.0 / np.linalg.inv(pin.crba(model, data, q)[np.ix_(sel, sel)])[1, 1]
+    h2 = pin.crba(model, data, q)[np.ix_(sel, sel)].copy()
+    h2[0, 0] += ROTOR
+    m_eff = 1.0 / np.linalg.inv(h2)[1, 1]
     v = a * fx.brake_engage_time
     assert ev["energy_lost"] == pytest.approx(0.5 * m_eff * v * v, rel=0.02)
     assert ev["stop_duration_s"] == pytest.approx(fx.brake_engage_time, abs=1e-3)

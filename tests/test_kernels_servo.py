@@ -33,13 +33,23 @@ def _run(arm, released=(), effects=IDEAL, servo="digital", q0=None):
         if "joint3" in sim.names:
             q[sim.names.index("joint3")] = 0.5
         q[: sim.n_tilt] = 0.02
-    return sim, _Run(sim, q, [], 1.0, released, [], 1)
+    run = _Run(sim, q, [], 1.0, released, [], 1)
+    # the released joints are moving: the servo models the plant's contact state (a stuck
+    # joint is locked in its model, tests/test_servo_contact.py)
+    for n in released:
+        run.stuck[sim.passive.index(n)] = False
+    run.phase = run.new_phase()
+    return sim, run
 
 
 def _tilt_acc(sim, released, q, v, tau_t):
-    """Tilt acceleration of the nominal arm under tau_t: released joints free (no torque),
-    every other passive joint and the azimuth locked."""
-    full = sim.arm.model
+    """Tilt acceleration of the nominal arm with its tilt drive's inertia under tau_t:
+    released joints free (no torque), every other passive joint and the azimuth locked.  The
+    drive's inertia is set here on a copy of the URDF's model (tests/test_drives.py checks
+    its value)."""
+    full = pin.Model(sim.arm.model)
+    for n, j in zip(sim.tilt, sim.drive.armature, strict=True):
+        full.armature[full.joints[full.getJointId(n)].idx_v] = j
     keep = (*sim.tilt, *released)
     lock = [full.getJointId(n) for n in sim.names if n not in keep]
     red = pin.buildReducedModel(full, lock, q)
@@ -52,6 +62,7 @@ def _tilt_acc(sim, released, q, v, tau_t):
 def _servo(sim, run, q, v, cmd):
     run.q[:] = q
     run.v[:] = v
+    run.tau_i[:] = 0.0  # no integral yet: the torque is (3.7) with (D.1) alone
     meas = Measurement(0.0, q.copy(), v.copy(), sim.names, sim.tilt, run.phase.released)
     return np.array(run.servo(meas, cmd, 0.0), float).copy()
 
@@ -149,7 +160,7 @@ def test_saturation_event_records_the_peak_torque(fixed3):
     # the unclipped computed torque: H_tt a + G_t with a = lam^2 * 0.2 (at rest)
     m = pin.buildReducedModel(fixed3.model, [fixed3.model.getJointId(n) for n in sim.names[1:]], q)
     d = m.createData()
-    h = pin.crba(m, d, q[:1])[0, 0]
+    h = pin.crba(m, d, q[:1])[0, 0] + 100.0**2 * 0.14e-4  # and the drive's N^2 J_rotor
     g = pin.computeGeneralizedGravity(m, d, q[:1])[0]
     assert ev["torque_Nm"] == pytest.approx(h * LAM**2 * 0.2 + g, rel=1e-9)
 
@@ -250,3 +261,24 @@ def test_two_slipping_joints_feel_their_own_friction(fixed3):
     want = pin.aba(ph.plant, ph.plant.createData(), qm, vm, tau)
     ph.tau[:] = 0.0
     np.testing.assert_allclose(ph.rhs(qm, vm, 0, 0.0), want, rtol=1e-12, atol=1e-12)
+
+
+def test_servo_integral_is_kept_as_a_torque_and_stops_when_saturated(fixed3):
+    """Each period adds -k_i dt m_eff e to the integral torque (k_i = lam^3 / 10, m_eff the
+    tilt's effective inertia on the servo's model); the next torque carries it; a saturated
+    period adds nothing."""
+    sim, run = _run(fixed3, ())
+    nt = sim.n_tilt
+    q, v = run.q.copy(), np.zeros(len(sim.names))
+    z = np.zeros(nt)
+    e = 1e-5
+    tau0 = _servo(sim, run, q, v, (q[:nt] - e, z, z))
+    m_eff, _ = run.tilt_model(q[run.phase.cidx], v[run.phase.cidx])
+    want = -0.1 * LAM**3 * sim.dt * m_eff * e
+    np.testing.assert_allclose(run.tau_i, want, rtol=1e-12)
+    meas = Measurement(0.0, q.copy(), v.copy(), sim.names, sim.tilt, run.phase.released)
+    tau1 = run.servo(meas, (q[:nt] - e, z, z), 0.0)
+    np.testing.assert_allclose(tau1 - tau0, want, rtol=1e-9)
+    np.testing.assert_allclose(run.tau_i, 2 * want, rtol=1e-12)
+    run.servo(meas, (q[:nt] + 0.2, z, z), 0.0)  # saturated
+    np.testing.assert_allclose(run.tau_i, 2 * want, rtol=1e-12)

@@ -203,7 +203,9 @@ def test_fixed3_swing_agrees_with_mujoco(mujoco, substeps):
     (measured 9.0e-12 rad): the default settings reach 1e-9 rad."""
     sub = _fixed3_sub()
     plan, res, th0 = _swing(sub)
-    run = simulate_mujoco(sub, plan, 5.0, th0, substeps=substeps)
+    # the simulator's tilt drive has the rotor's reflected inertia (sim/drives.py): MuJoCo too
+    drive = ps.sim.Simulator(sub.arm).drive.armature
+    run = simulate_mujoco(sub, plan, 5.0, th0, substeps=substeps, armature=drive)
     np.testing.assert_array_equal(run.t, res.t)
     j = res.names.index("joint2")
     assert run.names == ("tilt", "joint2")
@@ -218,7 +220,7 @@ def test_hexapod4_swing_on_both_tilt_axes_agrees_with_mujoco(mujoco):
     move), link 2 free, joints 3 and 4 and the azimuth welded."""
     sub = ps.load("hexapod4").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     plan, res, th0 = _swing(sub, gamma=math.radians(35))
-    run = simulate_mujoco(sub, plan, 5.0, th0)
+    run = simulate_mujoco(sub, plan, 5.0, th0, armature=ps.sim.Simulator(sub.arm).drive.armature)
     assert run.names == ("tilt_x", "tilt_y", "joint2")
     assert np.abs(run.q[:, 1]).max() > 1e-3  # tilt_y moves
     diff = np.abs(run.q[:, 2] - res.q[:, res.names.index("joint2")]).max()

@@ -121,11 +121,13 @@ def test_servo_tracks_and_locked_joints_stay(hexapod4):
 
 def _reference(sub: ps.Subsystem, traj, t_final, theta0, lam=100.0, dt=1e-3):
     """Independent integration: the same sampled servo law (feedforward: the period's mean
-    acceleration), solve_ivp (DOP853, 1e-12) on pinocchio.aba over each control period."""
+    acceleration; the integral of the tilt error k_i = lam^3 / 10 kept as a torque),
+    solve_ivp (DOP853, 1e-12) on pinocchio.aba over each control period."""
     m = sub.model
     d = m.createData()
     x = np.r_[0.0, theta0, 0.0, 0.0]
     out = [x[:2].copy()]
+    tau_i = 0.0
     for k in range(int(round(t_final / dt))):
         t = k * dt
         q, v = x[:2], x[2:]
@@ -136,7 +138,8 @@ def _reference(sub: ps.Subsystem, traj, t_final, theta0, lam=100.0, dt=1e-3):
         h = np.triu(h) + np.triu(h, 1).T
         nle = pin.nonLinearEffects(m, d, q, v)
         aff = -(h[1, 0] * a + nle[1]) / h[1, 1]
-        tau = np.array([h[0, 0] * a + h[0, 1] * aff + nle[0], 0.0])
+        tau = np.array([h[0, 0] * a + h[0, 1] * aff + nle[0] + tau_i, 0.0])
+        tau_i -= 0.1 * lam**3 * dt * (h[0, 0] - h[0, 1] ** 2 / h[1, 1]) * (q[0] - phi_d)
 
         def f(_t, y, tau=tau):
             return np.r_[y[2:], pin.aba(m, d, y[:2], y[2:], tau)]
@@ -337,19 +340,17 @@ def test_saturation_is_reported(fixed3):
 
 
 def test_realistic_effects_miss_the_target(fixed3):
-    """The same plan lands differently on the nominal and on the actual system: tilted 1.5 deg
-    the link swings from 40 deg and locks at its turning point, near 148 deg on the nominal
-    system, while the friction of the actual one damps the swing to near 92 deg.  (Tilted
-    -1.5 deg it would be pushed into the fold, and since the brakes engage after 20 ms both
-    systems end on the fold's stop.)"""
+    """The same plan lands differently on the nominal and on the actual system (a 40 -> 60
+    deg plan without friction: neither run ends on an end stop)."""
     sub = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.5})
-    traj = RampHoldTilt(math.radians(1.5), 0.5, 6.0)
-    a = simulate(
-        sub, traj, 7.0, theta0=math.radians(40), effects=IDEAL, lock_at_rest=True, lock_after=0.6
-    )
-    b = simulate(sub, traj, 7.0, theta0=math.radians(40), lock_at_rest=True, lock_after=0.6)
+    plan = ps.plan_sigmoid(sub, math.radians(40), math.radians(60), 4.0)
+    kw = dict(theta0=math.radians(40), lock_at_rest=True, lock_after=3.0)
+    a = simulate(sub, plan, 5.0, effects=IDEAL, **kw)
+    b = simulate(sub, plan, 5.0, **kw)
     da = a.final_theta()["joint2"]
     db = b.final_theta()["joint2"]
+    assert abs(da - math.radians(60)) < math.radians(0.1)
+    assert math.radians(5) < db < math.radians(175)  # not on a stop
     assert abs(da - db) > math.radians(0.2)
 
 

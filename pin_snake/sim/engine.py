@@ -15,8 +15,10 @@ from ..errors import JointNameError, PinSnakeError, RangeError
 from ..model import Arm
 from .config import DT_RANGE, TWO_PI, BrakeEvent, Effects, _check_ticks
 from .contacts import ContactMixin
+from .drives import tilt_drive
 from .energy import EnergyMixin
 from .events import EventMixin
+from .friction import resolve_friction
 from .result import SimulationResult
 from .sensors import SensorMixin
 from .servo import ServoMixin
@@ -48,50 +50,60 @@ def _driver_kind(driver) -> str:
 
 
 class _Phase:
-    """Reduced models for one set of moving joints (plant) and commanded joints (servo)."""
+    """Reduced models for one set of moving joints: the plant's, and the servo's nominal one.
+
+    The servo models the same contact state as the plant: a joint held by its brake, by
+    stiction or at an end stop is locked in the servo's model too, until it breaks away (a
+    released joint that stiction holds is not free; modelling it as free made the servo's
+    torque off by H12 G2 / H22 and broke the stiction, audit-ch3-sim 5(c)).
+    """
 
     def __init__(
         self,
         sim: Simulator,
         q_full: np.ndarray,
         moving: tuple[str, ...],
-        commanded: tuple[str, ...],
+        released: tuple[str, ...],
     ):
         self.moving = moving
+        commanded = moving
         self.commanded = commanded
         full = sim.arm.model
         lock_ids = [full.getJointId(n) for n in sim.names if n not in moving]
         self.plant = pin.buildReducedModel(sim.plant_model, lock_ids, q_full)
         self.pdata = self.plant.createData()
         lock_c = [full.getJointId(n) for n in sim.names if n not in commanded]
-        self.ctrl = pin.buildReducedModel(full, lock_c, q_full)
+        self.ctrl = pin.buildReducedModel(sim.nominal_model, lock_c, q_full)
         self.cdata = self.ctrl.createData()
         self.idx = np.array([sim.names.index(n) for n in moving], int)
         self.cidx = np.array([sim.names.index(n) for n in commanded], int)
         self.nt = sim.n_tilt
         self.pas = np.array([sim.passive.index(n) for n in moving[self.nt :]], int)
         self.clower = np.tril_indices(len(commanded), -1)
-        self.released = tuple(n for n in commanded[self.nt :])
+        self.released = released  # passive joints whose brakes are off (the controller's view)
         self.stage = [self.plant.createData() for _ in range(4)]
         self.tau = np.zeros(len(moving))
 
     def set_friction(self, sim: Simulator, brake: np.ndarray, direction: np.ndarray) -> None:
-        """Constant friction/hose data of this phase: tau_p = bias - cv v - kh q."""
+        """Constant friction/hose data of this phase: tau_p = bias - cv v - kh q (per joint)."""
         e = sim.effects
         k = self.pas
-        kin = np.where(brake[k], sim.rating[k], e.coulomb)
-        self.cv = e.viscous + e.hose_damping
+        kin = np.where(brake[k], sim.rating[k], sim.coulomb[k])
+        self.cv = sim.viscous[k] + e.hose_damping
         self.kh = e.hose_stiffness
         self.bias = e.hose_stiffness * e.hose_rest - kin * direction[k]
         self.scalar = len(k) == 1
         self.bias0 = float(self.bias[0]) if self.scalar else 0.0
+        self.cv0 = float(self.cv[0]) if self.scalar else 0.0
 
 
 class Simulator:
     """The actual system for one arm (see the module docstring).
 
     Args:
-        arm: the loaded arm (its model is the nominal one the servo uses).
+        arm: the loaded arm (its model, with the tilt drive's reflected inertia as armature
+            (drives.py), is the nominal one the servo uses; the plant has the armature too,
+            and the hexapod's tilt limits are its legs', not the URDF's).
         effects: unmodelled effects (default ``Effects()``, plausible values).
         dt: control period [s]: servo, controller and sensors run at 1/dt.
         lam: servo gain lambda of (D.1) [1/s] (100: a 16 Hz loop, usual for a harmonic
@@ -146,9 +158,22 @@ class Simulator:
 
         self.lower = np.array([lim("lowerPositionLimit", n) for n in self.names])
         self.upper = np.array([lim("upperPositionLimit", n) for n in self.names])
-        self.effort = np.array([lim("effortLimit", n) for n in self.tilt])
-        self.vmax = np.array([lim("velocityLimit", n) for n in self.tilt])
+        # the tilt drive (drives.py): its reflected inertia on the plant and on the servo's
+        # nominal model (the servo knows its drive), and its limits
+        self.drive = tilt_drive(
+            arm,
+            np.array([lim("effortLimit", n) for n in self.tilt]),
+            np.array([lim("velocityLimit", n) for n in self.tilt]),
+        )
+        self.effort, self.vmax = self.drive.effort.copy(), self.drive.velocity.copy()
+        self.nominal_model = pin.Model(arm.model)
+        for n, j_drive in zip(self.tilt, self.drive.armature, strict=True):
+            iv = m.joints[m.getJointId(n)].idx_v
+            self.plant_model.armature[iv] = j_drive
+            self.nominal_model.armature[iv] = j_drive
         self.rating = np.array([lim("effortLimit", n) for n in self.passive])
+        # friction of each passive joint: viscous [N m s], Coulomb and stiction [N m]
+        self.viscous, self.coulomb, self.stiction = resolve_friction(self.effects, arm)
         self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
 
     def run(
@@ -222,6 +247,16 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         )
         self.prev_meas = None
         self.vel_est = np.zeros(len(names))
+        self.tilt_pos = np.zeros(sim.n_tilt)  # the servo's tilt observer [rad] ...
+        self.tilt_vel = np.zeros(sim.n_tilt)  # ... and [rad/s] (sensors.observe_tilt)
+        pole = math.exp(-3.0 * sim.lam * sim.dt)  # its double pole at -3 lam
+        self.obs_l1, self.obs_l2 = 1.0 - pole * pole, (1.0 - pole) ** 2
+        self.servo_acc = np.zeros(sim.n_tilt)  # the tilt acceleration it held [rad/s^2]
+        # the servo's integral torque [N m]: it has held the arm at q0, brakes engaged, before
+        # the run, so its integral has settled to the plant's gravity less the model's
+        g_plant = pin.computeGeneralizedGravity(sim.plant_model, sim.plant_model.createData(), q)
+        g_model = pin.computeGeneralizedGravity(sim.arm.model, sim.arm.model.createData(), q)
+        self.tau_i = (g_plant - g_model)[: sim.n_tilt].copy()
         self.noise = (
             sim.rng.normal(0.0, e.tilt_noise, size=(self.n_ticks + 1, sim.n_tilt))
             if e.tilt_noise
@@ -234,7 +269,6 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         self.tau_rec = np.zeros(len(names))
         self.fdata = sim.plant_model.createData()
         self.hq, self.hv, self.ha = (np.zeros(len(names)) for _ in range(3))
-        self.tau1 = np.zeros(1)
         self.init_contacts()
         self.init_energy()
         self.phase = self.new_phase()
@@ -242,8 +276,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
     def new_phase(self) -> _Phase:
         sim = self.sim
         moving = (*sim.tilt, *(n for k, n in enumerate(sim.passive) if not self.stuck[k]))
-        commanded = (*sim.tilt, *(n for k, n in enumerate(sim.passive) if not self.brake[k]))
-        ph = _Phase(sim, self.q, moving, commanded)
+        released = tuple(n for k, n in enumerate(sim.passive) if not self.brake[k])
+        ph = _Phase(sim, self.q, moving, released)
         ph.set_friction(sim, self.brake, self.direction)
         ph.stuck_k = np.nonzero(self.stuck)[0]
         caps = np.array([self.capacity(int(k)) for k in ph.stuck_k]).reshape(-1, 2)
@@ -295,7 +329,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
 
             return rhs
         if ph.scalar:
-            b0 = ph.bias0
+            b0, cv = ph.bias0, ph.cv0
 
             def rhs(qm, vm, stage=0, t=0.0):
                 tau[nt] = b0 - cv * vm[nt] - kh * qm[nt]
