@@ -145,3 +145,31 @@ def test_no_stick_slip_relay_at_level_tilt(fixed3):
     kinds = [e["kind"] for e in res.events]
     assert kinds.count("reverse") + kinds.count("slip") <= 4
     assert abs(res.joint("joint2")[-1] - TH2) < math.radians(0.01)
+
+
+def test_servo_integral_does_not_wind_up_at_the_speed_limit(fixed3):
+    """A 14.3 deg tilt commanded in 0.1 s asks for more than the drive's 3.14 rad/s.  The
+    integral froze only at the torque limit, so it wound up while the speed limiter held the
+    acceleration at zero and carried the tilt to 16.6 deg (past the URDF's 15 deg) at
+    4.55 rad/s (independent review).  Frozen at either limit, the tilt stays near its command
+    and the speed near the limit (the limiter acts once per period)."""
+    from pin_snake.sim import simulate
+    from pin_snake.trajectory import RampHoldTilt
+
+    sub = fixed3.subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
+    res = simulate(sub, RampHoldTilt(0.25, 0.1, 0.5), 1.0, theta0=math.radians(10))
+    i = res.names.index("tilt")
+    assert res.saturated
+    assert np.abs(res.q[:, i]).max() < 0.25 + math.radians(0.3)
+    assert np.abs(res.dq[:, i]).max() < 1.05 * 3.14
+
+
+def test_digital_servo_refuses_an_unstable_sampling(fixed3):
+    """lam * dt >= 1 makes the sampled loop unstable (a 1 deg command reached 4.1 deg with
+    23 saturations at dt = 20 ms); the simulator refuses lam * dt > 0.5 in one line."""
+    from pin_snake.errors import RangeError
+
+    with pytest.raises(RangeError, match=r"lam \* dt = 2 .*needs lam \* dt <= 0.5"):
+        Simulator(fixed3, dt=0.02)
+    Simulator(fixed3, dt=0.02, servo="ideal")  # the ideal servo has no sampled loop
+    Simulator(fixed3, dt=0.005)

@@ -23,6 +23,11 @@ from .result import SimulationResult
 from .sensors import SensorMixin
 from .servo import ServoMixin
 
+#: the largest lam * dt the digital servo takes: its sampled loop (D.1 with the tilt observer
+#: and the integral) is unstable from 1 (|z| = 1.000 at lam = 100 1/s, dt = 10 ms; 4.2 at
+#: 20 ms), so half of that keeps a margin
+LAM_DT_MAX = 0.5
+
 
 def _perturbed(model: pin.Model, mass_error: float, com_error: float, rng) -> pin.Model:
     m = pin.Model(model)
@@ -134,6 +139,13 @@ class Simulator:
             )
         if not (lam > 0 and math.isfinite(lam)):
             raise RangeError(f"lam = {lam!r} 1/s must be > 0")
+        if servo == "digital" and lam * dt > LAM_DT_MAX:
+            # the sampled loop of (D.1) with its observer is unstable from lam * dt = 1
+            raise RangeError(
+                f"lam * dt = {lam * dt:g} (lam = {lam:g} 1/s, dt = {dt:g} s): the digital "
+                f"servo's sampled loop needs lam * dt <= {LAM_DT_MAX:g} (unstable from 1); "
+                "shorten dt or lower lam"
+            )
         if int(substeps) != substeps or substeps < 1:
             raise RangeError(f"substeps = {substeps!r} must be a positive integer")
         self.arm = arm

@@ -51,10 +51,12 @@ class SensorMixin:
 
         It predicts with the acceleration the servo held over the last period (the
         computed-torque loop makes the tilt a double integrator on the servo's model) and
-        corrects with the encoder, its error poles a double pole at -3 lam [1/s].  By
-        separation the sampled loop's poles are then the servo's (D.1 held over each period:
-        -83.4 and -133.5 1/s at lam = 100, dt = 1 ms; with the servo's integral -13.4, -56.3
-        and -147.3) and the observer's (-300, -300).
+        corrects with the encoder, its error poles a double pole at -3 lam [1/s].  Without the
+        servo's integral, separation holds and the sampled loop's poles are (D.1)'s held over
+        each period (-83.4 and -133.5 1/s at lam = 100, dt = 1 ms) and the observer's (-300,
+        -300).  The integral's acceleration is not predicted, so with it the poles do not
+        separate: -24.9 +- 29.7j (damping 0.64), -189.7, -251.7, -325.8 1/s (linearised on
+        one tilt inertia; an independent review's derivation).
         Closing the loop through the controller's 20 Hz velocity filter instead gave poles
         at -39.5 and -34 +- 175j (damping 0.19), and the lightly damped mode, excited by the
         encoder's quantization, shook a released link loose of its stiction.

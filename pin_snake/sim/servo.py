@@ -12,6 +12,10 @@ import pinocchio as pin
 from ..errors import PinSnakeError, RangeError
 from .config import SAFE_RAMP, Measurement
 
+#: the tilt error [rad] beyond which the servo's integral stops: a 5 % mass error leaves
+#: (D.1) alone about 3e-4 rad off, a move that outruns the drive far more
+INTEGRAL_BAND = 1e-3
+
 
 class ServoMixin:
     """The command path of a run (mixed into the engine's ``_Run``)."""
@@ -199,9 +203,15 @@ class ServoMixin:
         torque, not as the steady tilt error and fictitious acceleration lam^2 e of (D.1)
         alone; that acceleration times the change of m_eff when a link sticks or slips made
         the torque jump at every contact change, a relay that shook links out of their
-        stiction.  It does not integrate while the drive saturates.  The sampled loop with
-        the tilt observer (sensors.observe_tilt) has its poles at -13.4, -56.3, -147.3 and
-        -300, -300 1/s at lam = 100, dt = 1 ms, all real (linearised on the servo's model).
+        stiction.  It does not integrate while the drive saturates in torque or in speed, nor
+        while the tilt error exceeds ``INTEGRAL_BAND`` (it wound up at the speed limit and
+        carried the tilt past its command and its limit).  The sampled loop with the
+        tilt observer (sensors.observe_tilt), linearised on one tilt inertia, has its poles
+        at -24.9 +- 29.7j (damping 0.64), -189.7, -251.7 and -325.8 1/s at lam = 100,
+        dt = 1 ms (an independent review's derivation, which reproduces the simulator's
+        step response to 1e-4): the observer does not predict the integral's acceleration,
+        so the two do not separate.  A tilt step overshoots by about 29 % with default
+        sensors (0 % without the integral); plans, which are smooth, do not see it.
 
         Args:
             meas: the measurement of this tick.
@@ -232,7 +242,9 @@ class ServoMixin:
             tau = m_eff @ a + bias + self.tau_i
         out = np.minimum(np.maximum(tau, -sim.effort), sim.effort)
         clipped = bool((out != tau).any())
-        if not clipped:
+        # no wind-up: the integral takes up the model's slow bias (a tilt error of a few 1e-4
+        # rad), so it runs only off the torque and speed limits and within INTEGRAL_BAND
+        if not clipped and not over_v.any() and bool((np.abs(err_i) < INTEGRAL_BAND).all()):
             step = (0.1 * lam**3 * sim.dt) * err_i
             self.tau_i -= m_eff * step if nt == 1 else m_eff @ step
         # the acceleration the observer predicts: (D.1)'s, less what saturation cut off (the
