@@ -9,7 +9,9 @@ it slips on).  Its ``brake_engage`` event records the stop: ``velocity`` [rad/s]
 ``t_applied`` [s], ``travel`` [rad] and ``stop_duration_s`` from the command to the lock,
 ``locked``, and ``energy_lost``, the brake's friction work [J].  The torque is a step at
 ``t_applied`` (a real brake's rises over some ms): a quick stop's deceleration can make a
-locked outboard joint's brake slip for an instant (by about 1e-11 rad on hexapod4).
+locked outboard joint's brake slip for an instant: about 1e-11 rad on hexapod4 with the
+outboard joint on its stop, 3.5e-3 deg with joint4 locked at 90 deg (its 12 N m brake sees
+14 N m while joint2's brake stops the arm).
 """
 
 from __future__ import annotations

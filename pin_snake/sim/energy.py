@@ -1,7 +1,9 @@
 """Energy bookkeeping of a run: the work of the tilt drive and of the passive torques, and the
 energy dissipated by friction, brakes and plastic stops.
 
-With E = T + V (kinetic and gravitational potential energy of the plant) the run keeps
+With E = T + V (kinetic and gravitational potential energy of the plant, the perturbed
+masses of ``Effects.mass_error``, with the tilt rotor's 1/2 J_r dphi^2 in T: Pinocchio's
+``computeKineticEnergy`` leaves the armature out) the run keeps
 
     E(t_final) - E(0) = tilt_work + hose_spring_work - dissipated
 

@@ -26,7 +26,10 @@ from .config import Effects
 #: (the configuration of its identification, 6.1.2): H = 0.12966 kg m^2, tau_g = 4.2530 N m.
 #: zeta = D / sqrt(sin(phi)): 1.019 at a 1 deg tilt, 0.72 at 2 deg.
 DAMPING_NUMBER = 0.1346623529
-#: the lock angle of the joints beyond a joint when its H and tau_g are taken [rad]
+#: the lock angle of the joints beyond a joint when its H and tau_g are taken [rad].  The
+#: damping ratio depends on it: with the defaults, outer links folded (0 deg) / at 90 / 180 deg
+#: give hexapod4's link 2 zeta = 1.25 / 0.47 / 0.30 and fixed3's link 2 1.01 / 0.89 / 0.72
+#: (independent review); 30 deg is fixed3's identification set-up (6.1.2).
 REFERENCE_LOCK = math.radians(30.0)
 
 

@@ -40,8 +40,8 @@ class SimulationResult:
             impulses at plastic stops), ``hose_spring_work_J``, and ``dissipated_J``, the
             work against friction and brakes (``friction_J``) plus the plastic stops' loss
             (``impulsive_J``).  E(end) - E(0) = tilt_work + hose_spring_work - dissipated, with
-            E the kinetic plus gravitational potential energy of the plant.  Empty for the
-            pendulum.
+            E the kinetic (with the tilt rotor's 1/2 J_r dphi^2) plus gravitational potential
+            energy of the plant (its perturbed masses).  Empty for the pendulum.
     """
 
     t: np.ndarray

@@ -214,6 +214,10 @@ def main(argv: list[str] | None = None) -> dict:
             )
         }
     }
+    if real.viscous is None:  # the default: per joint, each link damped as b_v = 0.2 does link 2
+        from pin_snake.sim.friction import damping_matched_viscous
+
+        out["6.1.2"]["effects"]["viscous"] = damping_matched_viscous(fixed3)
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     runs = {}
     for k, k1, k2 in GAINS_612:
