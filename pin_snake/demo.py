@@ -37,7 +37,16 @@ from .planning import plan_concurrent
 from .sim import BrakeEvent, Effects, SimulationResult, Simulator
 from .trajectory import RampHoldTilt
 
-__all__ = ["DemoPhase", "DemoResult", "run_demo", "WORKING", "SECOND"]
+__all__ = [
+    "DemoPhase",
+    "DemoResult",
+    "run_demo",
+    "plot_joints",
+    "plot_tilt",
+    "save_demo",
+    "WORKING",
+    "SECOND",
+]
 
 D = math.radians
 #: the working configuration (sequential phase) and the concurrent phase's target [deg]
@@ -49,6 +58,9 @@ FINE_GAINS = (8.0, 2.0, 0.35)
 
 @dataclass
 class DemoPhase:
+    """One phase of the demo: a move of ``joints`` to ``target_deg``, what it reached, the
+    largest tilt [deg], its simulated ``duration_s``, brake events and ``wall_s``."""
+
     name: str
     joints: list[str]
     target_deg: list[float]
@@ -62,13 +74,45 @@ class DemoPhase:
     def error_deg(self) -> list[float]:
         return [r - t for r, t in zip(self.reached_deg, self.target_deg, strict=True)]
 
+    def row(self) -> dict:
+        """The phase as a row of the demo's table (degrees, seconds)."""
+        return {
+            "phase": self.name,
+            "links": self.joints,
+            "target_deg": self.target_deg,
+            "reached_deg": self.reached_deg,
+            "error_deg": self.error_deg,
+            "max_tilt_deg": self.max_tilt_deg,
+            "duration_s": self.duration_s,
+            "brake_events": self.brake_events,
+        }
+
 
 @dataclass
 class DemoResult:
+    """The demo: its phases, the whole run as one result, the end-effector at the two
+    fasteners [m] and the wall-clock time [s]."""
+
     phases: list[DemoPhase]
     result: SimulationResult
     fasteners: dict
     wall_s: float
+
+    def summary(self, wall_s: float | None = None) -> dict:
+        """Phases, simulated and wall time [s], the largest tilt [deg] and every passive
+        joint's final angle [deg] (folded again: target 0).
+
+        Args:
+            wall_s: the wall-clock time to report [s]; None: :attr:`wall_s`.
+        """
+        r = self.result
+        return {
+            "phases": len(self.phases),
+            "simulated_s": float(r.t[-1]),
+            "wall_s": self.wall_s if wall_s is None else wall_s,
+            "max_tilt_deg": max(p.max_tilt_deg for p in self.phases),
+            "final_fold_error_deg": [math.degrees(float(r.joint(j)[-1])) for j in r.passive_joints],
+        }
 
 
 def _concat(parts: list[tuple[float, SimulationResult]]) -> SimulationResult:
@@ -271,3 +315,72 @@ def run_demo(
         "y = +0.6 m, the arm plane at z = 0.35 m",
     }
     return DemoResult(phases, result, fasteners, time.perf_counter() - t_wall)
+
+
+def plot_joints(result: SimulationResult):
+    """The passive joints' angles [deg] against time [s], as a matplotlib ``Figure``."""
+    from matplotlib.figure import Figure  # no pyplot, no backend switch
+
+    fig = Figure(figsize=(9, 4))
+    ax = fig.subplots()
+    for j in result.passive_joints:
+        ax.plot(result.t, np.degrees(result.joint(j)), label=j)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("joint angle [deg]")
+    ax.legend()
+    ax.set_title("demo: passive joints")
+    fig.tight_layout()
+    return fig
+
+
+def plot_tilt(result: SimulationResult):
+    """The table's tilt joints [deg] against time [s], as a matplotlib ``Figure``."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 3.5))
+    ax = fig.subplots()
+    for k, j in enumerate(result.tilt_joints):
+        ax.plot(result.t, np.degrees(result.q[:, k]), label=j)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("tilt [deg]")
+    ax.legend()
+    ax.set_title("demo: table tilt")
+    fig.tight_layout()
+    return fig
+
+
+def save_demo(demo: DemoResult, out_dir, model: str = "hexapod4", fps: float = 10.0) -> dict:
+    """Write the demo's result (``demo.npz``), its playback (``playback.html``) and the plots
+    (``joints.png``, ``tilt.png``) to ``out_dir`` (made if missing).
+
+    Args:
+        demo: what :func:`run_demo` returned.
+        out_dir: the output folder.
+        model: the arm it ran on (drawn in the playback).
+        fps: playback frames per second of simulated time.
+
+    Returns:
+        The paths written: ``result``, ``playback``, ``joints_png``, ``tilt_png``.
+    """
+    from pathlib import Path
+
+    from .viz import export_html
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    npz = demo.result.save(out_dir / "demo.npz")
+    html = export_html(
+        out_dir / "playback.html",
+        load(model),
+        demo.result,
+        fps=fps,
+        title="pin_snake demo: hexapod4 in the wing-box",
+    )
+    plot_joints(demo.result).savefig(out_dir / "joints.png", dpi=110)
+    plot_tilt(demo.result).savefig(out_dir / "tilt.png", dpi=110)
+    return {
+        "result": str(npz),
+        "playback": html["html"],
+        "joints_png": str(out_dir / "joints.png"),
+        "tilt_png": str(out_dir / "tilt.png"),
+    }

@@ -23,6 +23,8 @@ __all__ = [
     "double_pendulum_error",
     "tilt_small_angle",
     "tilt_exact",
+    "link_summary",
+    "double_pendulum_summary",
 ]
 
 
@@ -195,4 +197,54 @@ def double_pendulum_error(
         "accel_rms_rel": float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
         "bounds": bounds,
         "samples": n,
+    }
+
+
+def link_summary(sub: Subsystem) -> dict:
+    """The one free link of ``sub`` as ``pin-snake inspect`` reports it (degrees in ``_deg``).
+
+    Args:
+        sub: a subsystem with one free joint.
+
+    Returns:
+        ``A`` [s^-2], ``alpha_deg``, ``gamma_deg`` of its pendulum (3.18), ``H22`` [kg m^2]
+        (the free link's inertia at zero tilt), ``moving_mass_kg``, ``com_radius_m``,
+        ``modulating_max`` (the maxima of :func:`modulating_report`: two ratios, one in 1/m,
+        and the gravity acceleration [s^-2]) and ``gravity_dominant`` (Fig. 3-2's ordering).
+    """
+    pend = sub.pendulum()
+    rep = modulating_report(sub)
+    h22 = float(sub.mass_matrix(np.zeros(sub.nq))[sub.n_tilt, sub.n_tilt])
+    return {
+        "A": pend.A,
+        "alpha_deg": math.degrees(pend.alpha),
+        "gamma_deg": math.degrees(pend.gamma),
+        "H22": h22,
+        "moving_mass_kg": pend.mass,
+        "com_radius_m": pend.radius,
+        "modulating_max": {
+            "inertial_H12_over_H22": rep["max"]["inertial"],
+            "centrifugal_f2_over_H22": rep["max"]["centrifugal"],
+            "gravity_g2_over_H22_per_m": rep["max"]["gravity"],
+            "gravity_accel_s-2": rep["max"]["gravity_accel"],
+        },
+        "gravity_dominant": rep["ordering_holds"],
+    }
+
+
+def double_pendulum_summary(dp) -> dict:
+    """The parameters of a :class:`~pin_snake.approximate.ModulatedDoublePendulum` (3.22)
+    with units in the names: masses [kg], radii and length [m], angles [deg], inertias
+    ``Izz2``, ``Izz3`` [kg m^2] and ``s``."""
+    return {
+        "m2_kg": dp.m2,
+        "m3_kg": dp.m3,
+        "r2_m": dp.r2,
+        "r3_m": dp.r3,
+        "l2_m": dp.l2,
+        "alpha2_deg": math.degrees(dp.alpha2),
+        "alpha3_deg": math.degrees(dp.alpha3),
+        "Izz2": dp.I2,
+        "Izz3": dp.I3,
+        "s": dp.s,
     }

@@ -10,6 +10,7 @@ from .conftest import REPO
 #: rank of each top-level module or subpackage of pin_snake (lower imports nothing higher)
 LAYERS = {
     "errors": 0,
+    "_json": 0,
     "models": 1,
     "approximate": 1,
     "trajectory": 1,

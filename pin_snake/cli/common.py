@@ -1,22 +1,37 @@
-"""Helpers shared by the subcommands: argument parsing, JSON output, output-path checks."""
+"""Helpers shared by the subcommands: argument parsing, JSON output, output-path checks.
+
+Every subcommand module has ``add_parser(sp)``, ``run(args) -> dict`` (calls the library and
+builds the JSON-able result) and ``render(result) -> str`` (the text), and its
+``cmd_<name>`` is :func:`finish`: the result printed as JSON (``--json``) or as text.  Keys of
+a result that start with ``_`` are the text's context only (for example the angles as typed)
+and are left out of the JSON.
+"""
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from ..analysis.controllability import singular_free_angles
+from .._json import dumps_line
 from ..errors import DataError, RangeError
 from ..model import load
-from ..reports import modulating_report
+
+__all__ = [
+    "parse_locks",
+    "emit",
+    "finish",
+    "model_from_args",
+    "check_writable",
+    "check_out_dir",
+    "visual_outputs",
+    "render_visual",
+    "add_visual_args",
+]
 
 
-def _parse_locks(items: list[str] | None) -> dict[str, float]:
+def parse_locks(items: list[str] | None) -> dict[str, float]:
     out: dict[str, float] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -30,52 +45,21 @@ def _parse_locks(items: list[str] | None) -> dict[str, float]:
     return out
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def _emit(obj: dict, as_json: bool, text: str) -> None:
+def emit(result: dict, as_json: bool, text: str) -> None:
+    """Write ``result`` as one line of JSON (its ``_`` keys left out) or ``text`` to stdout."""
     if as_json:
-        sys.stdout.write(json.dumps(_jsonable(obj), sort_keys=False) + "\n")
+        sys.stdout.write(dumps_line({k: v for k, v in result.items() if not k.startswith("_")}))
     else:
         sys.stdout.write(text)
 
 
-def _single_link(arm, free: str, locked: dict[str, float]) -> dict:
-    sub = arm.subsystem(free=[free], locked=locked)
-    pend = sub.pendulum()
-    rep = modulating_report(sub)
-    h22 = float(sub.mass_matrix(np.zeros(sub.nq))[sub.n_tilt, sub.n_tilt])
-    return {
-        "joint": free,
-        "A": pend.A,
-        "alpha_deg": math.degrees(pend.alpha),
-        "gamma_deg": math.degrees(pend.gamma),
-        "H22": h22,
-        "moving_mass_kg": pend.mass,
-        "com_radius_m": pend.radius,
-        "modulating_max": {
-            "inertial_H12_over_H22": rep["max"]["inertial"],
-            "centrifugal_f2_over_H22": rep["max"]["centrifugal"],
-            "gravity_g2_over_H22_per_m": rep["max"]["gravity"],
-            "gravity_accel_s-2": rep["max"]["gravity_accel"],
-        },
-        "gravity_dominant": rep["ordering_holds"],
-        "singular_theta_deg": np.degrees(singular_free_angles(sub)).tolist(),
-    }
+def finish(result: dict, args, render, code: int = 0) -> int:
+    """Emit ``result`` (JSON with ``--json``, else ``render(result)``) and return ``code``."""
+    emit(result, args.json, "" if args.json else render(result))
+    return code
 
 
-def _model_from_args(args):
+def model_from_args(args):
     """The approximate pendulum (--A, --alpha) or the subsystem MODEL --free --lock."""
     from ..approximate import ModulatedPendulum
 
@@ -91,7 +75,7 @@ def _model_from_args(args):
         raise RangeError("give an embedded model (fixed3, hexapod4), a URDF path, or --A/--alpha")
     arm = load(args.model)
     free = list(args.free) if args.free else [arm.passive_joints[0]]
-    return arm.subsystem(free=free, locked=_parse_locks(args.lock))
+    return arm.subsystem(free=free, locked=parse_locks(args.lock))
 
 
 def _wingbox(args):
@@ -116,21 +100,21 @@ def _probe_folder(folder: Path, flag: str, named: Path) -> None:
         raise DataError(f"{flag} {named}: cannot write there ({why})") from exc
 
 
-def _check_writable(path: Path, flag: str) -> None:
+def check_writable(path: Path, flag: str) -> None:
     """A one-line DataError if the file ``path`` cannot be written."""
     if path.is_dir():
         raise DataError(f"{flag} {path} is a folder; give a file name")
     _probe_folder(path.parent if str(path.parent) else Path("."), flag, path)
 
 
-def _check_out_dir(path: Path, flag: str = "--out") -> None:
+def check_out_dir(path: Path, flag: str = "--out") -> None:
     """A one-line DataError if the folder ``path`` cannot be written."""
     if path.exists() and not path.is_dir():
         raise DataError(f"{flag} {path} exists and is not a folder")
     _probe_folder(path, flag, path)
 
 
-def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
+def visual_outputs(args, arm, result, q, default_html: str) -> dict:
     import tempfile
 
     from ..viz import (
@@ -156,7 +140,7 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
     for flag in ("html", "png"):
         target = getattr(args, flag)
         if target is not None:
-            _check_writable(Path(target), f"--{flag}")
+            check_writable(Path(target), f"--{flag}")
     scratch = None
     if args.html:
         html = args.html
@@ -202,7 +186,7 @@ def _visual_outputs(args, arm, result, q, default_html: str) -> dict:
     return out
 
 
-def _emit_visual(out: dict, as_json: bool) -> None:
+def render_visual(out: dict) -> str:
     lines = [f"{out['model']}:"]
     if "html" in out:
         lines.append(
@@ -218,10 +202,10 @@ def _emit_visual(out: dict, as_json: bool) -> None:
             f" hexapod legs out of their +-{1e3 * out['stroke_m']:.0f} mm stroke in "
             f"{len(t)} frames ({t[0]:.2f}-{t[-1]:.2f} s)"
         )
-    _emit(out, as_json, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
 
 
-def _add_visual_args(p) -> None:
+def add_visual_args(p) -> None:
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
     p.add_argument("--png", metavar="OUT.png", help="write a PNG snapshot")
     p.add_argument("--at", type=float, metavar="S", help="snapshot time (default: the end)")

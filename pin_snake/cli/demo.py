@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import math
 import sys
+import time
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import RangeError
-from ..model import DEFAULT_MODEL, load
-from .common import (
-    _check_out_dir,
-    _emit,
-)
+from ..model import DEFAULT_MODEL
+from .common import check_out_dir, finish
 
 
 def add_parser(sp) -> None:
@@ -30,11 +25,15 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_demo)
 
 
-def cmd_demo(args) -> int:
-    import time
+def run(args) -> dict:
+    """Run the demo and write its files to ``--out``.
 
-    from ..demo import demo_arm, run_demo
-    from ..viz import export_html
+    Returns:
+        ``model``, the phase ``table``, the ``summary`` (``wall_s`` counts the whole command),
+        the ``fasteners`` and the ``files`` written (``_out_dir``, the folder, is for the
+        text).
+    """
+    from ..demo import demo_arm, run_demo, save_demo
 
     t0 = time.perf_counter()
 
@@ -44,95 +43,47 @@ def cmd_demo(args) -> int:
     demo_arm(args.model)  # a bad model fails now, before any folder is made
     if not (0 < args.fps <= 240):
         raise RangeError(f"--fps {args.fps:g} must be in (0, 240] frames per second")
-    _check_out_dir(Path(args.out))  # before the run, not after it
+    check_out_dir(Path(args.out))  # before the run, not after it
     res = run_demo(args.model, quick=args.quick, progress=say)
-    out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
     say("writing the result, the playback and the plots ...")
-    npz = res.result.save(out_dir / "demo.npz")
-    arm = load(args.model)
-    html = export_html(
-        out_dir / "playback.html",
-        arm,
-        res.result,
-        fps=args.fps,
-        title="pin_snake demo: hexapod4 in the wing-box",
-    )
-    from matplotlib.figure import Figure  # no pyplot, no backend switch
-
-    r = res.result
-    fig = Figure(figsize=(9, 4))
-    ax = fig.subplots()
-    for j in r.passive_joints:
-        ax.plot(r.t, np.degrees(r.joint(j)), label=j)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("joint angle [deg]")
-    ax.legend()
-    ax.set_title("demo: passive joints")
-    fig.tight_layout()
-    fig.savefig(out_dir / "joints.png", dpi=110)
-    fig = Figure(figsize=(9, 3.5))
-    ax = fig.subplots()
-    for k, j in enumerate(r.tilt_joints):
-        ax.plot(r.t, np.degrees(r.q[:, k]), label=j)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("tilt [deg]")
-    ax.legend()
-    ax.set_title("demo: table tilt")
-    fig.tight_layout()
-    fig.savefig(out_dir / "tilt.png", dpi=110)
-    rows = [
-        {
-            "phase": p.name,
-            "links": p.joints,
-            "target_deg": p.target_deg,
-            "reached_deg": p.reached_deg,
-            "error_deg": p.error_deg,
-            "max_tilt_deg": p.max_tilt_deg,
-            "duration_s": p.duration_s,
-            "brake_events": p.brake_events,
-        }
-        for p in res.phases
-    ]
-    summary = {
-        "phases": len(rows),
-        "simulated_s": float(r.t[-1]),
-        "wall_s": time.perf_counter() - t0,
-        "max_tilt_deg": max(p.max_tilt_deg for p in res.phases),
-        # folded again: every passive joint's final angle (target 0)
-        "final_fold_error_deg": [math.degrees(float(r.joint(j)[-1])) for j in r.passive_joints],
-    }
-    out = {
+    files = save_demo(res, Path(args.out), args.model, fps=args.fps)
+    return {
         "model": args.model,
-        "table": rows,
-        "summary": summary,
+        "table": [p.row() for p in res.phases],
+        "summary": res.summary(wall_s=time.perf_counter() - t0),
         "fasteners": res.fasteners,
-        "files": {
-            "result": str(npz),
-            "playback": html["html"],
-            "joints_png": str(out_dir / "joints.png"),
-            "tilt_png": str(out_dir / "tilt.png"),
-        },
+        "files": files,
+        "_out_dir": str(Path(args.out)),
     }
+
+
+def _fmt(v, w=1) -> str:
+    return "/".join(f"{x:.{w}f}" for x in v)
+
+
+def render(out: dict) -> str:
+    """The phase table and a summary line."""
     lines = [
         f"{'phase':<25} {'links':<15} {'target':>14} {'reached':>16} {'error':>14} "
         f"{'max tilt':>8} {'time':>6} {'brakes':>6}"
     ]
-    for row in rows:
-
-        def f(v, w=1):
-            return "/".join(f"{x:.{w}f}" for x in v)
-
+    for row in out["table"]:
         lines.append(
-            f"{row['phase']:<25} {','.join(row['links']):<15} {f(row['target_deg']):>14} "
-            f"{f(row['reached_deg'], 2):>16} {f(row['error_deg'], 2):>14} "
+            f"{row['phase']:<25} {','.join(row['links']):<15} {_fmt(row['target_deg']):>14} "
+            f"{_fmt(row['reached_deg'], 2):>16} {_fmt(row['error_deg'], 2):>14} "
             f"{row['max_tilt_deg']:>8.2f} {row['duration_s']:>6.1f} {row['brake_events']:>6d}"
         )
+    summary = out["summary"]
+    out_dir = out["_out_dir"]
     lines.append(
         f"summary: {summary['phases']} phases, {summary['simulated_s']:.1f} s simulated in "
         f"{summary['wall_s']:.1f} s, max tilt {summary['max_tilt_deg']:.2f} deg, folded again "
         f"within {max(abs(x) for x in summary['final_fold_error_deg']):.2f} deg; wrote "
         f"{out_dir}/ (demo.npz, playback.html, joints.png, tilt.png)"
     )
-    _emit(out, args.json, "\n".join(lines) + "\n")
-    return 0
+    return "\n".join(lines) + "\n"
+
+
+def cmd_demo(args) -> int:
+    """``pin-snake demo``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)

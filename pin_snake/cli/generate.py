@@ -7,9 +7,7 @@ from pathlib import Path
 
 from ..errors import PinSnakeError
 from ..model import load
-from .common import (
-    _emit,
-)
+from .common import finish
 
 
 def add_parser(sp) -> None:
@@ -26,29 +24,43 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_generate)
 
 
-def cmd_generate(args) -> int:
-    """Validate the spec, check it loads, then write <name>.json and <name>.urdf to --out."""
-    import tempfile
-
+def _read_spec(path: Path):
+    """The :class:`~pin_snake.models.ArmSpec` in the JSON file ``path``, or a one-line
+    GeometryError naming the file."""
     from ..errors import GeometryError
-    from ..models import ArmSpec, build_urdf, deployed_reach, porthole_margin, write_model
+    from ..models import ArmSpec
 
     try:
-        text = args.spec.read_text()
+        text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
-        raise GeometryError(f"cannot read the spec {args.spec}: {exc}") from exc
+        raise GeometryError(f"cannot read the spec {path}: {exc}") from exc
     try:
         raw = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise GeometryError(f"the spec {args.spec} is not JSON: {exc}") from exc
+        raise GeometryError(f"the spec {path} is not JSON: {exc}") from exc
     try:
         spec = ArmSpec.from_dict(raw)
     except PinSnakeError as exc:
-        raise GeometryError(f"the spec {args.spec}: {exc}") from exc
+        raise GeometryError(f"the spec {path}: {exc}") from exc
     except KeyError as exc:
-        raise GeometryError(f"the spec {args.spec} lacks the field {exc}") from exc
+        raise GeometryError(f"the spec {path} lacks the field {exc}") from exc
     except (TypeError, ValueError, AttributeError) as exc:
-        raise GeometryError(f"the spec {args.spec} is not an arm's parameter file: {exc}") from exc
+        raise GeometryError(f"the spec {path} is not an arm's parameter file: {exc}") from exc
+    return spec
+
+
+def run(args) -> dict:
+    """Validate the spec, check it loads, then write <name>.json and <name>.urdf to --out.
+
+    Returns:
+        ``name``, ``porthole_fit`` (<= 1 passes), ``reach_m`` and the ``written`` paths.
+    """
+    import tempfile
+
+    from ..errors import GeometryError
+    from ..models import build_urdf, deployed_reach, porthole_margin, write_model
+
+    spec = _read_spec(args.spec)
     with tempfile.TemporaryDirectory() as tmp:  # it must load before anything is written
         probe = Path(tmp) / f"{spec.name}.urdf"
         probe.write_text(build_urdf(spec))
@@ -64,16 +76,22 @@ def cmd_generate(args) -> int:
         written = write_model(spec, out)
     except OSError as exc:
         raise GeometryError(f"cannot write to --out {out}: {exc}") from exc
-    result = {
+    return {
         "name": spec.name,
         "porthole_fit": porthole_margin(spec),
         "reach_m": deployed_reach(spec),
         "written": [str(p) for p in written],
     }
-    _emit(
-        result,
-        args.json,
-        f"{spec.name}: porthole fit {result['porthole_fit']:.3f} (<= 1 passes), reach "
-        f"{result['reach_m']:.3f} m\n" + "".join(f"wrote {p}\n" for p in written),
+
+
+def render(out: dict) -> str:
+    """The fit, the reach and the files written."""
+    return (
+        f"{out['name']}: porthole fit {out['porthole_fit']:.3f} (<= 1 passes), reach "
+        f"{out['reach_m']:.3f} m\n" + "".join(f"wrote {p}\n" for p in out["written"])
     )
-    return 0
+
+
+def cmd_generate(args) -> int:
+    """``pin-snake generate``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)

@@ -6,13 +6,10 @@ import math
 
 import numpy as np
 
-from ..analysis.controllability import concurrent_singular_set
+from ..analysis.controllability import concurrent_singular_set, singular_free_angles
 from ..model import EMBEDDED_MODELS, load
-from .common import (
-    _emit,
-    _parse_locks,
-    _single_link,
-)
+from ..reports import double_pendulum_summary, link_summary
+from .common import finish, parse_locks
 
 
 def add_parser(sp) -> None:
@@ -27,15 +24,26 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_inspect)
 
 
-def cmd_inspect(args) -> int:
+def _link(arm, joint: str, locked: dict[str, float]) -> dict:
+    sub = arm.subsystem(free=[joint], locked=locked)
+    return {
+        "joint": joint,
+        **link_summary(sub),
+        "singular_theta_deg": np.degrees(singular_free_angles(sub)).tolist(),
+    }
+
+
+def run(args) -> dict:
+    """Each free link's pendulum, coefficients and singular angles; with two free links the
+    double pendulum (3.22) and the concurrent singular set (3.41)."""
     arm = load(args.model)
-    locked = _parse_locks(args.lock)
+    locked = parse_locks(args.lock)
     free = list(args.free) if args.free else [arm.passive_joints[0]]
     arm.subsystem(free=free, locked=locked)  # validates names and ranges once
     per = []
     for j in free:
         others = {n: locked.get(n, 0.0) for n in free if n != j}
-        per.append(_single_link(arm, j, {**locked, **others}))
+        per.append(_link(arm, j, {**locked, **others}))
     out: dict = {
         "model": arm.name,
         "free": free,
@@ -49,31 +57,23 @@ def cmd_inspect(args) -> int:
         out["links"] = per
     if len(free) == 2:
         sub2 = arm.subsystem(free=free, locked=locked)
-        dp = sub2.double_pendulum()
-        out["double_pendulum"] = {
-            "m2_kg": dp.m2,
-            "m3_kg": dp.m3,
-            "r2_m": dp.r2,
-            "r3_m": dp.r3,
-            "l2_m": dp.l2,
-            "alpha2_deg": math.degrees(dp.alpha2),
-            "alpha3_deg": math.degrees(dp.alpha3),
-            "Izz2": dp.I2,
-            "Izz3": dp.I3,
-            "s": dp.s,
-        }
+        out["double_pendulum"] = double_pendulum_summary(sub2.double_pendulum())
         if sub2.n_tilt == 2:
             pts = concurrent_singular_set(sub2, [0.0], n=181)
             out["concurrent_singular_theta3_deg"] = np.degrees(pts[:, 1]).tolist()
+    out["_per"] = per
+    return out
+
+
+def render(out: dict) -> str:
+    """The text of :func:`run`'s result."""
+    locked = out["locked_deg"]
     lines = [
-        f"{arm.name}: free {', '.join(free)}; locked "
-        + (
-            ", ".join(f"{k}={math.degrees(v):g} deg" for k, v in locked.items())
-            or "none (all at 0)"
-        )
+        f"{out['model']}: free {', '.join(out['free'])}; locked "
+        + (", ".join(f"{k}={v:g} deg" for k, v in locked.items()) or "none (all at 0)")
         + "\n"
     ]
-    for p in per:
+    for p in out["_per"]:
         m = p["modulating_max"]
         lines += [
             f"  {p['joint']}: A = {p['A']:.4f} s^-2, alpha = {p['alpha_deg']:.4f} deg, "
@@ -97,5 +97,9 @@ def cmd_inspect(args) -> int:
                 + ", ".join(f"{x:.4f}" for x in out["concurrent_singular_theta3_deg"])
                 + " deg\n"
             )
-    _emit(out, args.json, "".join(lines))
-    return 0
+    return "".join(lines)
+
+
+def cmd_inspect(args) -> int:
+    """``pin-snake inspect``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)

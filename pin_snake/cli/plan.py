@@ -8,10 +8,7 @@ import numpy as np
 
 from ..errors import RangeError
 from ..sim import simulate
-from .common import (
-    _emit,
-    _model_from_args,
-)
+from .common import finish, model_from_args
 
 
 def add_parser(sp) -> None:
@@ -57,87 +54,77 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_plan)
 
 
-def cmd_plan(args) -> int:
-    from ..planning import plan_axis, plan_concurrent, plan_optimal, plan_sigmoid, plan_sinusoid
+def _concurrent(args, model) -> dict:
+    """``plan concurrent``: both free links at once (4.2), optionally replayed."""
+    from ..planning import plan_concurrent
 
-    model = _model_from_args(args)
-    if args.kind == "concurrent":
-        if len(args.theta0) != 2 or len(args.thetaf) != 2:
-            raise RangeError("plan concurrent needs --theta0 and --thetaf with two angles each")
-        if args.tf is None:
-            raise RangeError("plan concurrent needs --tf (seconds)")
-        m = model.double_pendulum() if args.approx else model
-        plan = plan_concurrent(
-            m,
-            np.radians(args.theta0),
-            np.radians(args.thetaf),
-            args.tf,
-            max_tilt=None if args.max_tilt is None else math.radians(args.max_tilt),
-        )
-        out = plan.summary()
-        if args.replay and plan.success:
-            from ..sim import Effects
+    if len(args.theta0) != 2 or len(args.thetaf) != 2:
+        raise RangeError("plan concurrent needs --theta0 and --thetaf with two angles each")
+    if args.tf is None:
+        raise RangeError("plan concurrent needs --tf (seconds)")
+    m = model.double_pendulum() if args.approx else model
+    plan = plan_concurrent(
+        m,
+        np.radians(args.theta0),
+        np.radians(args.thetaf),
+        args.tf,
+        max_tilt=None if args.max_tilt is None else math.radians(args.max_tilt),
+    )
+    out = plan.summary()
+    if args.replay and plan.success:
+        from ..sim import Effects
 
-            res = simulate(
-                model, plan, plan.duration, theta0=np.radians(args.theta0), effects=Effects.ideal()
-            )
-            out["replay_final_deg"] = [
-                math.degrees(float(res.joint(j)[-1])) for j in model.free_joints
-            ]
-        text = (
-            f"concurrent plan on {plan.model}: success {plan.success} ({plan.message})\n  "
-            + ", ".join(
-                f"{k} = {v:.4f}"
-                for k, v in out.items()
-                if k.startswith("phi_") and k.endswith("_deg")
-            )
-            + f"\n  max tilt {out['max_tilt_deg']:.4f} deg, {out['solve_ms']:.1f} ms\n"
+        res = simulate(
+            model, plan, plan.duration, theta0=np.radians(args.theta0), effects=Effects.ideal()
         )
-        _emit(out, args.json, text)
-        return 0 if plan.success else 1
-    if len(args.theta0) != 1 or len(args.thetaf) != 1:
-        raise RangeError(f"plan {args.kind} moves one link: give one --theta0 and one --thetaf")
-    args.theta0, args.thetaf = args.theta0[0], args.thetaf[0]
-    th0, thf = math.radians(args.theta0), math.radians(args.thetaf)
-    if args.kind == "axis":
-        ap = plan_axis(model, th0, thf, math.radians(args.tilt))
-        out = {
-            "success": ap.success,
-            "status": ap.status,
-            "message": ap.message,
-            "landing_error_deg": [math.degrees(float(x)) for x in ap.landing_error],
-            "gamma_deg": math.degrees(ap.gamma),
-            "phi0_deg": math.degrees(ap.phi0),
-            "phi_x_deg": math.degrees(ap.phi_xy[0]),
-            "phi_y_deg": math.degrees(ap.phi_xy[1]),
-            "max_tilt_deg": abs(math.degrees(ap.phi0)),
-            "swing_time_s": ap.swing_time,
-            "solve_ms": 1e3 * ap.solve_time,
-        }
-        if args.replay:
-            from ..deploy import deploy_axis
-            from ..sim import Effects
+        out["replay_final_deg"] = [math.degrees(float(res.joint(j)[-1])) for j in model.free_joints]
+    return out
 
-            d = deploy_axis(
-                model.arm,
-                model.free_joints[0],
-                thf,
-                q0={**model.locked, model.free_joints[0]: th0},
-                phi0=math.radians(args.tilt),
-                effects=Effects.ideal(),
-                max_moves=1,
-            )
-            out["replay_final_deg"] = math.degrees(d.reached[-1])
-            out["replay_error_deg"] = math.degrees(d.final_error)
-        text = (
-            f"axis plan (4.1.4): tilt {out['phi0_deg']:.4f} deg about gamma = "
-            f"{out['gamma_deg']:.4f} deg (phi_x {out['phi_x_deg']:.4f}, phi_y "
-            f"{out['phi_y_deg']:.4f} deg), swing {ap.swing_time:.3f} s; {ap.message}\n"
+
+def _axis_summary(ap) -> dict:
+    """An :class:`~pin_snake.planning.AxisPlan` with degrees in ``_deg`` and ms in ``_ms``."""
+    return {
+        "success": ap.success,
+        "status": ap.status,
+        "message": ap.message,
+        "landing_error_deg": [math.degrees(float(x)) for x in ap.landing_error],
+        "gamma_deg": math.degrees(ap.gamma),
+        "phi0_deg": math.degrees(ap.phi0),
+        "phi_x_deg": math.degrees(ap.phi_xy[0]),
+        "phi_y_deg": math.degrees(ap.phi_xy[1]),
+        "max_tilt_deg": abs(math.degrees(ap.phi0)),
+        "swing_time_s": ap.swing_time,
+        "solve_ms": 1e3 * ap.solve_time,
+    }
+
+
+def _axis(args, model, th0: float, thf: float) -> dict:
+    """``plan axis``: the constant tilt of 4.1.4, optionally deployed on the nominal arm."""
+    from ..planning import plan_axis
+
+    out = _axis_summary(plan_axis(model, th0, thf, math.radians(args.tilt)))
+    if args.replay:
+        from ..deploy import deploy_axis
+        from ..sim import Effects
+
+        d = deploy_axis(
+            model.arm,
+            model.free_joints[0],
+            thf,
+            q0={**model.locked, model.free_joints[0]: th0},
+            phi0=math.radians(args.tilt),
+            effects=Effects.ideal(),
+            max_moves=1,
         )
-        if "replay_error_deg" in out:
-            text += f"  replayed on the nominal arm: error {out['replay_error_deg']:+.4f} deg\n"
-        _emit(out, args.json, text)
-        return 0 if ap.success else 1
+        out["replay_final_deg"] = math.degrees(d.reached[-1])
+        out["replay_error_deg"] = math.degrees(d.final_error)
+    return out
+
+
+def _one_link(args, model, th0: float, thf: float) -> dict:
+    """``plan sigmoid|optimal|sinusoid`` for one link, optionally replayed on the arm."""
+    from ..planning import plan_optimal, plan_sigmoid, plan_sinusoid
+
     common = dict(
         friction=args.friction,
         gamma=None if args.gamma is None else math.radians(args.gamma),
@@ -166,12 +153,62 @@ def cmd_plan(args) -> int:
             res = simulate(model, plan, plan.duration, theta0=th0, effects=Effects.ideal())
             j = model.free_joints[0]
             out["replay_final_deg"] = math.degrees(float(res.joint(j)[-1]))
-            out["replay_error_deg"] = out["replay_final_deg"] - args.thetaf
+            out["replay_error_deg"] = out["replay_final_deg"] - args.thetaf[0]
+    return out
+
+
+def run(args) -> dict:
+    """The plan of ``args.kind`` as its summary (degrees in ``_deg``, ``success``, ...), with
+    ``replay_*`` fields after ``--replay``; ``_kind``, ``_theta0``, ``_thetaf`` (the angles as
+    typed [deg]) are for the text."""
+    model = model_from_args(args)
+    if args.kind == "concurrent":
+        out = _concurrent(args, model)
+    else:
+        if len(args.theta0) != 1 or len(args.thetaf) != 1:
+            raise RangeError(f"plan {args.kind} moves one link: give one --theta0 and one --thetaf")
+        th0, thf = math.radians(args.theta0[0]), math.radians(args.thetaf[0])
+        if args.kind == "axis":
+            out = _axis(args, model, th0, thf)
+        else:
+            out = _one_link(args, model, th0, thf)
+    out.update(_kind=args.kind, _theta0=args.theta0, _thetaf=args.thetaf)
+    return out
+
+
+def _render_concurrent(out: dict) -> str:
+    return (
+        f"concurrent plan on {out['model']}: success {out['success']} ({out['message']})\n  "
+        + ", ".join(
+            f"{k} = {v:.4f}" for k, v in out.items() if k.startswith("phi_") and k.endswith("_deg")
+        )
+        + f"\n  max tilt {out['max_tilt_deg']:.4f} deg, {out['solve_ms']:.1f} ms\n"
+    )
+
+
+def _render_axis(out: dict) -> str:
+    text = (
+        f"axis plan (4.1.4): tilt {out['phi0_deg']:.4f} deg about gamma = "
+        f"{out['gamma_deg']:.4f} deg (phi_x {out['phi_x_deg']:.4f}, phi_y "
+        f"{out['phi_y_deg']:.4f} deg), swing {out['swing_time_s']:.3f} s; {out['message']}\n"
+    )
+    if "replay_error_deg" in out:
+        text += f"  replayed on the nominal arm: error {out['replay_error_deg']:+.4f} deg\n"
+    return text
+
+
+def render(out: dict) -> str:
+    """The plan in a few lines: success, tilt parameters, max tilt, solve time, replay."""
+    if out["_kind"] == "concurrent":
+        return _render_concurrent(out)
+    if out["_kind"] == "axis":
+        return _render_axis(out)
     lines = [
-        f"{args.kind} plan on {plan.model}: {args.theta0:g} -> {args.thetaf:g} deg\n",
-        f"  success: {plan.success} ({plan.message})\n",
+        f"{out['_kind']} plan on {out['model']}: {out['_theta0'][0]:g} -> "
+        f"{out['_thetaf'][0]:g} deg\n",
+        f"  success: {out['success']} ({out['message']})\n",
         f"  max tilt {out['max_tilt_deg']:.4f} deg, solved in {out['solve_ms']:.2f} ms "
-        f"({plan.iterations} solver iterations)\n",
+        f"({out['iterations']} solver iterations)\n",
     ]
     params = ", ".join(
         f"{k} = {v:.4f}" for k, v in out.items() if k.endswith("_deg") and k.startswith("phi")
@@ -183,5 +220,11 @@ def cmd_plan(args) -> int:
             f"  replayed on the nominal arm: lands at {out['replay_final_deg']:.4f} deg "
             f"(error {out['replay_error_deg']:+.4f} deg)\n"
         )
-    _emit(out, args.json, "".join(lines))
-    return 0 if plan.success else 1
+    return "".join(lines)
+
+
+def cmd_plan(args) -> int:
+    """``pin-snake plan``: :func:`run`, printed as JSON or :func:`render`; exit 1 if the plan
+    failed."""
+    out = run(args)
+    return finish(out, args, render, 0 if out["success"] else 1)

@@ -6,11 +6,7 @@ from pathlib import Path
 
 from ..errors import RangeError
 from ..model import EMBEDDED_MODELS, load
-from .common import (
-    _add_visual_args,
-    _emit_visual,
-    _visual_outputs,
-)
+from .common import add_visual_args, finish, render_visual, visual_outputs
 
 
 def add_parser(sp) -> None:
@@ -21,11 +17,12 @@ def add_parser(sp) -> None:
     )
     p.add_argument("result", help="a result file written by `pin-snake simulate --out F.npz`")
     p.add_argument("--model", help="the arm (default: the one named in the result)")
-    _add_visual_args(p)
+    add_visual_args(p)
     p.set_defaults(func=cmd_play)
 
 
-def cmd_play(args) -> int:
+def run(args) -> dict:
+    """The saved result played in the wing-box (``--html`` / ``--png`` / ``--open``)."""
     from ..sim import SimulationResult
 
     res = SimulationResult.load(args.result)
@@ -41,6 +38,12 @@ def cmd_play(args) -> int:
             f"the result's joints {list(res.names)} are not those of {arm.name} "
             f"{list(arm.joint_names)}: give the model it was made on with --model"
         )
-    out = _visual_outputs(args, arm, res, None, str(Path(args.result).with_suffix(".html")))
-    _emit_visual(out, args.json)
-    return 0
+    return visual_outputs(args, arm, res, None, str(Path(args.result).with_suffix(".html")))
+
+
+render = render_visual
+
+
+def cmd_play(args) -> int:
+    """``pin-snake play``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)

@@ -6,11 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import DataError
-from .common import (
-    _check_out_dir,
-    _check_writable,
-    _emit,
-)
+from .common import check_out_dir, check_writable, finish
 
 
 def add_parser(sp) -> None:
@@ -33,25 +29,35 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_reproduce)
 
 
-def cmd_reproduce(args) -> int:
+def _check_readme(readme: Path) -> None:
+    """A one-line DataError unless ``readme`` can be read, written and has the markers."""
+    from ..reproduce import BEGIN, END
+
+    check_writable(readme, "--readme")
+    try:
+        text = readme.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"--readme {readme}: cannot read it ({exc})") from exc
+    i, j = text.find(BEGIN), text.find(END)
+    if i < 0 or j < i:
+        raise DataError(
+            f"--readme {readme} has no reproduce-table markers ({BEGIN} ... -->, then {END})"
+        )
+
+
+def run(args) -> dict:
+    """Run the studies, write the report (and the README's table with ``--readme``).
+
+    Returns:
+        The paths of ``report.md`` and ``report.json``, the figure ids, the number of
+        comparisons, ``total_seconds`` and ``finite`` (no inf in any number).
+    """
     from ..reproduce import run_reproduce, studies_dir
 
     analysis = Path(args.studies) if args.studies else studies_dir()
     if args.readme is not None:
-        from ..reproduce import BEGIN, END
-
-        readme = Path(args.readme)
-        _check_writable(readme, "--readme")
-        try:
-            text = readme.read_text()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise DataError(f"--readme {readme}: cannot read it ({exc})") from exc
-        i, j = text.find(BEGIN), text.find(END)
-        if i < 0 or j < i:
-            raise DataError(
-                f"--readme {readme} has no reproduce-table markers ({BEGIN} ... -->, then {END})"
-            )
-    _check_out_dir(Path(args.out))  # after the README: a refused command makes no folder
+        _check_readme(Path(args.readme))
+    check_out_dir(Path(args.out))  # after the README: a refused command makes no folder
     print(f"running the study scripts from {analysis} ...", file=sys.stderr, flush=True)
     rep = run_reproduce(
         analysis,
@@ -63,7 +69,7 @@ def cmd_reproduce(args) -> int:
         from ..reproduce import update_readme
 
         update_readme(args.readme, rep)
-    out = {
+    return {
         "report_md": str(Path(args.out) / "report.md"),
         "report_json": str(Path(args.out) / "report.json"),
         "figures": sorted(rep["figures"]),
@@ -71,10 +77,16 @@ def cmd_reproduce(args) -> int:
         "total_seconds": rep["total_seconds"],
         "finite": rep["finite"],
     }
-    _emit(
-        out,
-        args.json,
+
+
+def render(out: dict) -> str:
+    """One line: what was written."""
+    return (
         f"wrote {out['report_md']} and {out['report_json']}: {len(out['figures'])} figures, "
-        f"{out['comparisons']} numbers beside the thesis's, in {out['total_seconds']:.0f} s\n",
+        f"{out['comparisons']} numbers beside the thesis's, in {out['total_seconds']:.0f} s\n"
     )
-    return 0
+
+
+def cmd_reproduce(args) -> int:
+    """``pin-snake reproduce``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)

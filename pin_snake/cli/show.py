@@ -3,12 +3,7 @@
 from __future__ import annotations
 
 from ..model import DEFAULT_MODEL, load
-from .common import (
-    _add_visual_args,
-    _emit_visual,
-    _parse_locks,
-    _visual_outputs,
-)
+from .common import add_visual_args, finish, parse_locks, render_visual, visual_outputs
 
 
 def add_parser(sp) -> None:
@@ -16,13 +11,20 @@ def add_parser(sp) -> None:
     p = sp.add_parser("show", help="a model at rest in the wing-box (HTML, PNG or live)")
     p.add_argument("model", nargs="?", default=DEFAULT_MODEL, help="embedded model or URDF")
     p.add_argument("--lock", nargs="+", metavar="J=DEG", help="joint angles to show")
-    _add_visual_args(p)
+    add_visual_args(p)
     p.set_defaults(func=cmd_show)
 
 
-def cmd_show(args) -> int:
+def run(args) -> dict:
+    """The model at rest drawn as ``--html`` / ``--png`` / ``--open``; what was written."""
     arm = load(args.model)
-    q = arm.configuration(_parse_locks(args.lock))
-    out = _visual_outputs(args, arm, None, q, f"{arm.name}.html")
-    _emit_visual(out, args.json)
-    return 0
+    q = arm.configuration(parse_locks(args.lock))
+    return visual_outputs(args, arm, None, q, f"{arm.name}.html")
+
+
+render = render_visual
+
+
+def cmd_show(args) -> int:
+    """``pin-snake show``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)

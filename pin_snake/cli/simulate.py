@@ -10,11 +10,7 @@ import numpy as np
 from ..errors import DataError, RangeError
 from ..sim import BrakeEvent, Effects, simulate
 from ..trajectory import RampHoldTilt
-from .common import (
-    _check_writable,
-    _emit,
-    _model_from_args,
-)
+from .common import check_writable, finish, model_from_args
 
 
 def add_parser(sp) -> None:
@@ -96,12 +92,11 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_simulate)
 
 
-def cmd_simulate(args) -> int:
-    from ..approximate import ModulatedPendulum
-
+def _effects(args) -> Effects:
+    """The unmodelled effects the flags ask for (checked before the run)."""
     for flag, value in (("--out", args.out), ("--csv", args.csv)):
         if value:  # checked before the run, not after it
-            _check_writable(Path(value), flag)
+            check_writable(Path(value), flag)
     if args.ideal and args.seed is not None:
         raise RangeError("--seed draws the plant error and noise, which --ideal switches off")
     effects = Effects.ideal() if args.ideal else Effects(seed=args.seed or 0)
@@ -109,102 +104,90 @@ def cmd_simulate(args) -> int:
         from dataclasses import replace
 
         effects = replace(effects, viscous=args.viscous)
-    theta0 = [math.radians(x) for x in (args.theta0 or [])]
-    # --gamma: the controller's axis relative to the arm (default the model's own), or the
-    # open-loop profile's axis on the table (default 0: tilt_x, or the fixed axis)
-    gamma = None if args.gamma is None else math.radians(args.gamma)
-    model = _model_from_args(args)
-    if isinstance(model, ModulatedPendulum):
-        n_tilt = 1
-        if not args.ideal and args.viscous is None:
-            effects = Effects.ideal()
-        free = ["theta"]
-    else:
-        free = list(model.free_joints)
-        n_tilt = model.n_tilt
-    ctrl = None
-    if args.controller == "lyapunov":
-        from ..control import LyapunovController
+    return effects
 
-        missing = [n for n in ("k", "k1", "k2", "thetaf") if getattr(args, n) is None]
-        if missing:
-            raise RangeError("--controller lyapunov needs " + ", ".join(f"--{n}" for n in missing))
-        if args.tilt is not None:
-            raise RangeError("--tilt sets the open-loop profile; the controller sets the tilt")
-        if len(free) != 1:
-            raise RangeError(f"the Lyapunov law steers one free link; --free gives {free}")
-        ctrl = LyapunovController(
-            model,
-            math.radians(args.thetaf),
-            k=args.k,
-            k1=args.k1,
-            k2=args.k2,
-            tf1=args.tf1,
-            max_tilt=math.radians(args.max_tilt) if args.max_tilt is not None else None,
-            gamma=gamma,
-            filter_omega=("auto" if args.filter_omega is None else (args.filter_omega or None)),
-        )
-        driver = ctrl
-        t_final = args.t_final if args.t_final is not None else (args.tf1 or 10.0) + 10.0
-        target = [math.radians(args.thetaf)]
-        if args.target:
-            raise RangeError("with --controller the target is --thetaf; drop --target")
-    else:
-        for n in ("k", "k1", "k2", "thetaf", "tf1", "max_tilt", "filter_omega"):
-            if getattr(args, n) is not None:
-                raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
-        if args.tilt is None:
-            raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
-        limit = 90.0 if isinstance(model, ModulatedPendulum) else math.degrees(model.tilt_limit)
-        if not math.isfinite(args.tilt):
-            raise RangeError(f"--tilt {args.tilt} deg must be finite")
-        if not abs(args.tilt) <= limit:
-            raise RangeError(
-                f"--tilt {args.tilt:g} deg is beyond the tilt joint's limit +-{limit:.4g} deg"
-            )
-        driver = RampHoldTilt(
-            math.radians(args.tilt), args.ramp, args.hold, gamma=gamma or 0.0, n_tilt=n_tilt
-        )
-        t_final = args.t_final if args.t_final is not None else driver.duration + 1.0
-        target = [math.radians(x) for x in args.target] if args.target else None
-    brake_events = []
-    if args.release_after is not None:
-        if isinstance(model, ModulatedPendulum):
-            raise RangeError("--release-after needs an arm: the pendulum has no brake")
-        if not (args.release_after >= 0 and math.isfinite(args.release_after)):
-            raise RangeError(f"--release-after {args.release_after!r} s must be >= 0")
-        brake_events = [
-            ev
-            for j in free
-            for ev in (
-                BrakeEvent(j, "engage", at=0.0),
-                BrakeEvent(j, "release", at=args.release_after),
-            )
-        ]
-    lock_after = args.lock_after if args.lock_after is not None else args.ramp
-    if args.release_after is not None:
-        lock_after = max(lock_after, args.release_after)
-    res = simulate(
+
+def _controller(args, model, free: list[str], gamma):
+    """The Lyapunov law of ``--controller lyapunov``: (controller, t_final [s], target [rad])."""
+    from ..control import LyapunovController
+
+    missing = [n for n in ("k", "k1", "k2", "thetaf") if getattr(args, n) is None]
+    if missing:
+        raise RangeError("--controller lyapunov needs " + ", ".join(f"--{n}" for n in missing))
+    if args.tilt is not None:
+        raise RangeError("--tilt sets the open-loop profile; the controller sets the tilt")
+    if len(free) != 1:
+        raise RangeError(f"the Lyapunov law steers one free link; --free gives {free}")
+    ctrl = LyapunovController(
         model,
-        driver,
-        t_final,
-        theta0=theta0 or None,
-        effects=effects,
-        dt=args.dt,
-        lam=args.lam,
-        servo=args.servo,
-        lock_at_rest=args.lock_at_rest,
-        lock_after=lock_after,
-        brake_events=brake_events,
-        target=target,
+        math.radians(args.thetaf),
+        k=args.k,
+        k1=args.k1,
+        k2=args.k2,
+        tf1=args.tf1,
+        max_tilt=math.radians(args.max_tilt) if args.max_tilt is not None else None,
+        gamma=gamma,
+        filter_omega=("auto" if args.filter_omega is None else (args.filter_omega or None)),
     )
+    t_final = args.t_final if args.t_final is not None else (args.tf1 or 10.0) + 10.0
+    if args.target:
+        raise RangeError("with --controller the target is --thetaf; drop --target")
+    return ctrl, t_final, [math.radians(args.thetaf)]
+
+
+def _open_loop(args, model, n_tilt: int, gamma):
+    """The ramp-hold-return profile of ``--tilt``: (driver, t_final [s], target [rad] or None)."""
+    from ..approximate import ModulatedPendulum
+
+    for n in ("k", "k1", "k2", "thetaf", "tf1", "max_tilt", "filter_omega"):
+        if getattr(args, n) is not None:
+            raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
+    if args.tilt is None:
+        raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
+    limit = 90.0 if isinstance(model, ModulatedPendulum) else math.degrees(model.tilt_limit)
+    if not math.isfinite(args.tilt):
+        raise RangeError(f"--tilt {args.tilt} deg must be finite")
+    if not abs(args.tilt) <= limit:
+        raise RangeError(
+            f"--tilt {args.tilt:g} deg is beyond the tilt joint's limit +-{limit:.4g} deg"
+        )
+    driver = RampHoldTilt(
+        math.radians(args.tilt), args.ramp, args.hold, gamma=gamma or 0.0, n_tilt=n_tilt
+    )
+    t_final = args.t_final if args.t_final is not None else driver.duration + 1.0
+    target = [math.radians(x) for x in args.target] if args.target else None
+    return driver, t_final, target
+
+
+def _brake_events(args, model, free: list[str]) -> list[BrakeEvent]:
+    """``--release-after``: the free links braked from 0 and released then."""
+    from ..approximate import ModulatedPendulum
+
+    if args.release_after is None:
+        return []
+    if isinstance(model, ModulatedPendulum):
+        raise RangeError("--release-after needs an arm: the pendulum has no brake")
+    if not (args.release_after >= 0 and math.isfinite(args.release_after)):
+        raise RangeError(f"--release-after {args.release_after!r} s must be >= 0")
+    return [
+        ev
+        for j in free
+        for ev in (
+            BrakeEvent(j, "engage", at=0.0),
+            BrakeEvent(j, "release", at=args.release_after),
+        )
+    ]
+
+
+def _summary(res, free: list[str], target, t_final: float) -> dict:
+    """The result's summary for the free links (settling within 0.1 deg)."""
     summ = res.summary()
     tol = math.radians(0.1)
     settle = {}
     for k, j in enumerate(free):
         x = res.joint(j)
         settle[j] = res.settle_time(j, target[k] if target else float(x[-1]), tol)
-    out = {
+    return {
         "model": res.meta["model"],
         "free": free,
         "final_theta_deg": {j: summ["final_theta_deg"][j] for j in free}
@@ -223,10 +206,13 @@ def cmd_simulate(args) -> int:
         "t_final_s": t_final,
         "wall_time_s": res.meta["wall_time_s"],
     }
-    if ctrl is not None:
-        j = free[0]
-        x = res.joint(j)
-        out["controller"] = {
+
+
+def _controller_report(args, ctrl, res, joint: str, target: float) -> dict:
+    """The law, its gains, the first tilt and the tilt bound's report; theta at tf1 and the
+    time to settle within 1 deg."""
+    out = {
+        "controller": {
             "law": "(5.16) sigmoid reference" if args.tf1 else "(5.1) fixed reference",
             "k": args.k,
             "k1": args.k1,
@@ -237,10 +223,67 @@ def cmd_simulate(args) -> int:
             "initial_tilt_deg": math.degrees(ctrl.history()["phi_d"][0]),
             "tilt_bound": ctrl.bound_report(),
         }
-        if args.tf1:
-            k = int(np.searchsorted(res.t, args.tf1 - 1e-9))
-            out["theta_at_tf1_deg"] = math.degrees(float(x[min(k, len(x) - 1)]))
-        out["settle_time_1deg_s"] = res.settle_time(j, target[0], math.radians(1.0))
+    }
+    x = res.joint(joint)
+    if args.tf1:
+        k = int(np.searchsorted(res.t, args.tf1 - 1e-9))
+        out["theta_at_tf1_deg"] = math.degrees(float(x[min(k, len(x) - 1)]))
+    out["settle_time_1deg_s"] = res.settle_time(joint, target, math.radians(1.0))
+    return out
+
+
+def run(args) -> dict:
+    """One move on the actual system (open loop or the Lyapunov law), summarised.
+
+    Returns:
+        The summary (degrees in ``_deg``, seconds in ``_s``), with ``controller`` and its
+        numbers under ``--controller``, ``out``/``csv`` for the files written and ``fault``
+        (the first fault event) if the arm went to its safe state; ``_has_target`` and
+        ``_max_tilt`` (the flag's value [deg] or None) are for the text.
+    """
+    from ..approximate import ModulatedPendulum
+
+    effects = _effects(args)
+    theta0 = [math.radians(x) for x in (args.theta0 or [])]
+    # --gamma: the controller's axis relative to the arm (default the model's own), or the
+    # open-loop profile's axis on the table (default 0: tilt_x, or the fixed axis)
+    gamma = None if args.gamma is None else math.radians(args.gamma)
+    model = model_from_args(args)
+    if isinstance(model, ModulatedPendulum):
+        n_tilt = 1
+        if not args.ideal and args.viscous is None:
+            effects = Effects.ideal()
+        free = ["theta"]
+    else:
+        free = list(model.free_joints)
+        n_tilt = model.n_tilt
+    ctrl = None
+    if args.controller == "lyapunov":
+        ctrl, t_final, target = _controller(args, model, free, gamma)
+        driver = ctrl
+    else:
+        driver, t_final, target = _open_loop(args, model, n_tilt, gamma)
+    brake_events = _brake_events(args, model, free)
+    lock_after = args.lock_after if args.lock_after is not None else args.ramp
+    if args.release_after is not None:
+        lock_after = max(lock_after, args.release_after)
+    res = simulate(
+        model,
+        driver,
+        t_final,
+        theta0=theta0 or None,
+        effects=effects,
+        dt=args.dt,
+        lam=args.lam,
+        servo=args.servo,
+        lock_at_rest=args.lock_at_rest,
+        lock_after=lock_after,
+        brake_events=brake_events,
+        target=target,
+    )
+    out = _summary(res, free, target, t_final)
+    if ctrl is not None:
+        out.update(_controller_report(args, ctrl, res, free[0], target[0]))
     try:
         if args.out:
             out["out"] = str(res.save(args.out))
@@ -248,51 +291,11 @@ def cmd_simulate(args) -> int:
             out["csv"] = str(res.to_csv(args.csv))
     except OSError as exc:
         raise DataError(f"cannot write {exc.filename}: {exc.strerror or exc}") from exc
-    counts: dict[str, int] = {}
-    for e in res.events:
-        counts[e["kind"]] = counts.get(e["kind"], 0) + 1
-    lines = [
-        f"{out['model']}: {t_final:g} s simulated in {out['wall_time_s']:.2f} s, "
-        f"free {', '.join(free)}\n"
-    ]
-    for k, j in enumerate(free):
-        err = f", error {out['final_error_deg'][k]:+.3f} deg" if out["final_error_deg"] else ""
-        ref = "the target" if target else "its final angle"
-        when = (
-            f"settled within 0.1 deg of {ref} after {settle[j]:.3f} s"
-            if math.isfinite(settle[j])
-            else f"not within 0.1 deg of {ref} at the end"
-        )
-        lines.append(f"  {j}: final {out['final_theta_deg'][j]:.3f} deg{err}, {when}\n")
-    lines.append(
-        f"  max tilt {out['max_tilt_deg']:.3f} deg, max tilt torque "
-        f"{out['max_tilt_torque_Nm']:.3f} N m, saturated: {out['saturated']}\n"
-    )
-    lines.append(
-        "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
-    )
-    lines += [_stop_line(b) for b in out["brake_stops"]]
-    if ctrl is not None:
-        c = out["controller"]
-        lines.append(
-            f"  controller {c['law']}: initial tilt {c['initial_tilt_deg']:.3f} deg, "
-            f"within 1 deg after {out['settle_time_1deg_s']:.3f} s"
-            + (f", {out['theta_at_tf1_deg']:.3f} deg at tf1" if args.tf1 else "")
-            + (f", tilt bound active {c['tilt_bound']['active_s']:.3f} s" if args.max_tilt else "")
-            + "\n"
-        )
-    for key in ("out", "csv"):
-        if key in out:
-            lines.append(f"  wrote {out[key]}\n")
     faults = [e for e in res.events if e["kind"] == "fault"]
     if faults:
         out["fault"] = faults[0]
-        lines.append(
-            f"  FAULT at {faults[0]['t']:.3f} s: {faults[0]['reason']}; the arm went to its safe "
-            "state (brakes engaged, tilt levelled)\n"
-        )
-    _emit(out, args.json, "".join(lines))
-    return 1 if faults else 0
+    out.update(_has_target=target is not None, _max_tilt=args.max_tilt)
+    return out
 
 
 def _stop_line(b: dict) -> str:
@@ -304,3 +307,60 @@ def _stop_line(b: dict) -> str:
         f"  brake {b['joint']} at {b['t']:.3f} s, {b['velocity_deg_s']:+.3f} deg/s{travel}"
         f"{took}, {how}\n"
     )
+
+
+def render(out: dict) -> str:
+    """The run in a few lines: final angles and settling, tilt, events, controller, files."""
+    free, settle = out["free"], out["settle_time_s"]
+    lines = [
+        f"{out['model']}: {out['t_final_s']:g} s simulated in {out['wall_time_s']:.2f} s, "
+        f"free {', '.join(free)}\n"
+    ]
+    for k, j in enumerate(free):
+        err = f", error {out['final_error_deg'][k]:+.3f} deg" if out["final_error_deg"] else ""
+        ref = "the target" if out["_has_target"] else "its final angle"
+        when = (
+            f"settled within 0.1 deg of {ref} after {settle[j]:.3f} s"
+            if math.isfinite(settle[j])
+            else f"not within 0.1 deg of {ref} at the end"
+        )
+        lines.append(f"  {j}: final {out['final_theta_deg'][j]:.3f} deg{err}, {when}\n")
+    lines.append(
+        f"  max tilt {out['max_tilt_deg']:.3f} deg, max tilt torque "
+        f"{out['max_tilt_torque_Nm']:.3f} N m, saturated: {out['saturated']}\n"
+    )
+    counts = out["event_counts"]
+    lines.append(
+        "  events: " + (", ".join(f"{k} x{v}" for k, v in counts.items()) or "none") + "\n"
+    )
+    lines += [_stop_line(b) for b in out["brake_stops"]]
+    if "controller" in out:
+        c = out["controller"]
+        lines.append(
+            f"  controller {c['law']}: initial tilt {c['initial_tilt_deg']:.3f} deg, "
+            f"within 1 deg after {out['settle_time_1deg_s']:.3f} s"
+            + (f", {out['theta_at_tf1_deg']:.3f} deg at tf1" if c["tf1_s"] else "")
+            + (
+                f", tilt bound active {c['tilt_bound']['active_s']:.3f} s"
+                if out["_max_tilt"]
+                else ""
+            )
+            + "\n"
+        )
+    for key in ("out", "csv"):
+        if key in out:
+            lines.append(f"  wrote {out[key]}\n")
+    if "fault" in out:
+        f = out["fault"]
+        lines.append(
+            f"  FAULT at {f['t']:.3f} s: {f['reason']}; the arm went to its safe "
+            "state (brakes engaged, tilt levelled)\n"
+        )
+    return "".join(lines)
+
+
+def cmd_simulate(args) -> int:
+    """``pin-snake simulate``: :func:`run`, printed as JSON or :func:`render`; exit 1 after a
+    fault."""
+    out = run(args)
+    return finish(out, args, render, 1 if "fault" in out else 0)

@@ -92,6 +92,11 @@ class Arm:
         return len(self.passive_joints) + 1
 
     @property
+    def mass(self) -> float:
+        """Total mass [kg] of the bodies the joints move (the table and every link)."""
+        return sum(self.model.inertias[j].mass for j in range(1, self.model.njoints))
+
+    @property
     def joint_names(self) -> tuple[str, ...]:
         """Names of all joints of the full model, in Pinocchio order (the universe excluded)."""
         return tuple(self.model.names[1:])
