@@ -12,12 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._record import Record
+from .approximate import ModulatedDoublePendulum
 from .errors import RangeError
 from .model import Subsystem
 
 __all__ = [
     "PseudoInputBounds",
     "sigmoid_bounds",
+    "ModulatingReport",
+    "PendulumError",
+    "DoublePendulumError",
     "modulating_report",
     "pendulum_error",
     "double_pendulum_error",
@@ -46,7 +51,84 @@ def sigmoid_bounds(amplitude: float, segment: float) -> PseudoInputBounds:
     return PseudoInputBounds(a, 1.875 * a / segment, 10 / math.sqrt(3) * a / segment**2)
 
 
-def modulating_report(sub: Subsystem, n: int = 181, gamma: float | None = None) -> dict:
+@dataclass(frozen=True)
+class ModulatingReport(Record):
+    """The modulating coefficients of (3.6) over the free angle (Fig. 3-2).
+
+    Attributes:
+        theta: free-joint angles [rad], shape (n,).
+        inertial: H12/H22 (dimensionless, times phiddot), shape (n,).
+        centrifugal: f2/H22 (dimensionless, times phidot^2), shape (n,).
+        gravity: g2/H22 [1/m] (times g sin phi it is an acceleration), shape (n,).
+        gravity_accel: g times ``gravity`` [s^-2], shape (n,).
+        max: the largest magnitude of each of the four arrays, keyed by their names.
+        ratio_gravity_to_inertial: max |g2/H22| / max |H12/H22| [1/m].
+        ratio_inertial_to_centrifugal: max |H12/H22| / max |f2/H22|.
+        ordering_holds: max |g2/H22| > max |H12/H22| > max |f2/H22| (Fig. 3-2's claim).
+    """
+
+    theta: np.ndarray
+    inertial: np.ndarray
+    centrifugal: np.ndarray
+    gravity: np.ndarray
+    gravity_accel: np.ndarray
+    max: dict
+    ratio_gravity_to_inertial: float
+    ratio_inertial_to_centrifugal: float
+    ordering_holds: bool
+
+
+@dataclass(frozen=True)
+class PendulumError(Record):
+    """How well the modulated pendulum (3.9) matches the exact free link (3.6).
+
+    Attributes:
+        A: the pendulum's A [s^-2].
+        alpha: its alpha [rad].
+        gravity_rel: max |exact gravity term - pendulum| / (A sin phi_max).
+        accel_rel: max |pendulum - exact| / max |exact| acceleration.
+        accel_rms_rel: the same in RMS.
+        bounds: the pseudo-input bounds sampled.
+        samples: the number of sampled states.
+    """
+
+    A: float
+    alpha: float
+    gravity_rel: float
+    accel_rel: float
+    accel_rms_rel: float
+    bounds: PseudoInputBounds
+    samples: int
+
+
+@dataclass(frozen=True)
+class DoublePendulumError(Record):
+    """How well the modulated double pendulum (3.22) matches the exact two-link subsystem.
+
+    Attributes:
+        double_pendulum: the model compared.
+        mass_matrix_rel: max error of the free-free block of H, relative to its largest entry.
+        coriolis_rel: the same for the in-plane Coriolis terms at zero tilt rate.
+        gravity_rel: exact gravity against (3.21) with the exact (phi, gamma).
+        gravity_small_angle_rel: the same with (4.17)-(4.18).
+        accel_rel: max free-link acceleration error relative to the largest exact one.
+        accel_rms_rel: the same in RMS.
+        bounds: the pseudo-input bounds sampled.
+        samples: the number of sampled states.
+    """
+
+    double_pendulum: ModulatedDoublePendulum
+    mass_matrix_rel: float
+    coriolis_rel: float
+    gravity_rel: float
+    gravity_small_angle_rel: float
+    accel_rel: float
+    accel_rms_rel: float
+    bounds: PseudoInputBounds
+    samples: int
+
+
+def modulating_report(sub: Subsystem, n: int = 181, gamma: float | None = None) -> ModulatingReport:
     """The modulating coefficients of (3.6) over [0, pi] and the ordering claimed for Fig. 3-2.
 
     Returns ``theta`` [rad], the coefficient arrays (see
@@ -54,19 +136,27 @@ def modulating_report(sub: Subsystem, n: int = 181, gamma: float | None = None) 
     max |g2/H22| > max |H12/H22| > max |f2/H22|.  g2/H22 is in 1/m (times g sin(phi) it is
     an acceleration), the other two are dimensionless (times phiddot and phidot^2), so the
     ordering compares magnitudes of coefficients as Fig. 3-2 does, not of accelerations.
+
+    Args:
+        sub: a subsystem with one free joint.
+        n: the number of angles in [0, pi].
+        gamma: the tilt axis [rad]; None: the subsystem's own.
+
+    Returns:
+        A :class:`ModulatingReport` (arrays of shape (n,)).
     """
     theta = np.linspace(0.0, math.pi, n)
     c = sub.modulating_coefficients(theta, gamma)
     maxima = {k: float(np.max(np.abs(v))) for k, v in c.items()}
     holds = maxima["gravity"] > maxima["inertial"] > maxima["centrifugal"]
-    return {
-        "theta": theta,
+    return ModulatingReport(
+        theta=theta,
         **c,
-        "max": maxima,
-        "ratio_gravity_to_inertial": maxima["gravity"] / maxima["inertial"],
-        "ratio_inertial_to_centrifugal": maxima["inertial"] / maxima["centrifugal"],
-        "ordering_holds": bool(holds),
-    }
+        max=maxima,
+        ratio_gravity_to_inertial=maxima["gravity"] / maxima["inertial"],
+        ratio_inertial_to_centrifugal=maxima["inertial"] / maxima["centrifugal"],
+        ordering_holds=bool(holds),
+    )
 
 
 def pendulum_error(
@@ -74,7 +164,7 @@ def pendulum_error(
     bounds: PseudoInputBounds,
     n: int = 2000,
     seed: int = 0,
-) -> dict:
+) -> PendulumError:
     """Error of the modulated pendulum (3.9) against the exact free-link acceleration (3.6).
 
     Samples states with theta_i in [0, pi], free-link velocity in +-1 rad/s and the
@@ -85,6 +175,15 @@ def pendulum_error(
     * ``accel_rel``: max |pendulum - exact| / max |exact|: what neglecting the inertial and
       centrifugal terms costs at these pseudo-input bounds.
     * ``accel_rms_rel``: the same in RMS.
+
+    Args:
+        sub: a subsystem with one free joint.
+        bounds: the pseudo-input's bounds.
+        n: the number of sampled states.
+        seed: the sampler's seed.
+
+    Returns:
+        A :class:`PendulumError`.
     """
     k = sub.n_tilt
     pend = sub.pendulum()
@@ -110,15 +209,15 @@ def pendulum_error(
         h, _, g = sub.terms(q, dq)
         grav_err = max(grav_err, abs(-g[k] / h[k, k] - approx[i]))
     peak = np.max(np.abs(exact))
-    return {
-        "A": pend.A,
-        "alpha": pend.alpha,
-        "gravity_rel": grav_err / (pend.A * math.sin(bounds.phi)),
-        "accel_rel": float(np.max(np.abs(approx - exact)) / peak),
-        "accel_rms_rel": float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
-        "bounds": bounds,
-        "samples": n,
-    }
+    return PendulumError(
+        A=pend.A,
+        alpha=pend.alpha,
+        gravity_rel=grav_err / (pend.A * math.sin(bounds.phi)),
+        accel_rel=float(np.max(np.abs(approx - exact)) / peak),
+        accel_rms_rel=float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
+        bounds=bounds,
+        samples=n,
+    )
 
 
 def tilt_small_angle(phi_x: float, phi_y: float) -> tuple[float, float]:
@@ -138,13 +237,14 @@ def double_pendulum_error(
     bounds: PseudoInputBounds,
     n: int = 500,
     seed: int = 0,
-) -> dict:
+) -> DoublePendulumError:
     """Errors of the modulated double pendulum (3.22) against the exact two-free-link hexapod
     subsystem.
 
     Returns:
-        ``mass_matrix_rel``, ``coriolis_rel``: the free-free block of H and the in-plane
-        Coriolis terms at zero tilt rate (exact in the model: should be round-off);
+        A :class:`DoublePendulumError`: ``mass_matrix_rel``, ``coriolis_rel``: the free-free
+        block of H and the in-plane Coriolis terms at zero tilt rate (exact in the model:
+        should be round-off);
         ``gravity_rel``: the exact gravity against (3.21) with the exact (phi, gamma);
         ``gravity_small_angle_rel``: the same with (4.17)-(4.18);
         ``accel_rel``, ``accel_rms_rel``: the free-link accelerations of (3.22) against the
@@ -187,17 +287,17 @@ def double_pendulum_error(
     exact = np.array(exact)
     approx = np.array(approx)
     peak = np.abs(exact).max()
-    return {
-        "double_pendulum": dp,
-        "mass_matrix_rel": e_h / scale_h,
-        "coriolis_rel": e_c / scale_c,
-        "gravity_rel": e_g / scale_g,
-        "gravity_small_angle_rel": e_gs / scale_g,
-        "accel_rel": float(np.abs(approx - exact).max() / peak),
-        "accel_rms_rel": float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
-        "bounds": bounds,
-        "samples": n,
-    }
+    return DoublePendulumError(
+        double_pendulum=dp,
+        mass_matrix_rel=e_h / scale_h,
+        coriolis_rel=e_c / scale_c,
+        gravity_rel=e_g / scale_g,
+        gravity_small_angle_rel=e_gs / scale_g,
+        accel_rel=float(np.abs(approx - exact).max() / peak),
+        accel_rms_rel=float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
+        bounds=bounds,
+        samples=n,
+    )
 
 
 def link_summary(sub: Subsystem) -> dict:
@@ -223,16 +323,16 @@ def link_summary(sub: Subsystem) -> dict:
         "moving_mass_kg": pend.mass,
         "com_radius_m": pend.radius,
         "modulating_max": {
-            "inertial_H12_over_H22": rep["max"]["inertial"],
-            "centrifugal_f2_over_H22": rep["max"]["centrifugal"],
-            "gravity_g2_over_H22_per_m": rep["max"]["gravity"],
-            "gravity_accel_s-2": rep["max"]["gravity_accel"],
+            "inertial_H12_over_H22": rep.max["inertial"],
+            "centrifugal_f2_over_H22": rep.max["centrifugal"],
+            "gravity_g2_over_H22_per_m": rep.max["gravity"],
+            "gravity_accel_s-2": rep.max["gravity_accel"],
         },
-        "gravity_dominant": rep["ordering_holds"],
+        "gravity_dominant": rep.ordering_holds,
     }
 
 
-def double_pendulum_summary(dp) -> dict:
+def double_pendulum_summary(dp: ModulatedDoublePendulum) -> dict:
     """The parameters of a :class:`~pin_snake.approximate.ModulatedDoublePendulum` (3.22)
     with units in the names: masses [kg], radii and length [m], angles [deg], inertias
     ``Izz2``, ``Izz3`` [kg m^2] and ``s``."""

@@ -11,6 +11,7 @@ from .conftest import REPO
 LAYERS = {
     "errors": 0,
     "_json": 0,
+    "_record": 0,
     "models": 1,
     "approximate": 1,
     "trajectory": 1,

@@ -24,11 +24,13 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
+from .._record import Record
 from ..approximate import concurrent_controllability_matrix
 from ..errors import RangeError
 from ..model import Subsystem
 
 __all__ = [
+    "LinearControllability",
     "ControlAffine",
     "linearization",
     "linear_controllability",
@@ -142,7 +144,24 @@ def linearization(sub: Subsystem, theta) -> tuple[np.ndarray, np.ndarray]:
     return sys.df(x), sys.g(x)
 
 
-def linear_controllability(sub: Subsystem, thetas) -> dict[str, np.ndarray]:
+@dataclass(frozen=True)
+class LinearControllability(Record):
+    """The controllability matrix (3.29) of the linearised link over free angles.
+
+    Attributes:
+        theta: the free angles [rad], shape (n,).
+        rank: its numerical rank at each angle, shape (n,).
+        det: its determinant, shape (n,).
+        sigma_min: its smallest normalised singular value, shape (n,).
+    """
+
+    theta: np.ndarray
+    rank: np.ndarray
+    det: np.ndarray
+    sigma_min: np.ndarray
+
+
+def linear_controllability(sub: Subsystem, thetas) -> LinearControllability:
     """Rank, determinant and smallest normalised singular value of (3.29) over ``thetas``.
 
     Returns arrays ``theta``, ``rank``, ``det`` and ``sigma_min``; ``det`` changes sign where
@@ -162,7 +181,7 @@ def linear_controllability(sub: Subsystem, thetas) -> dict[str, np.ndarray]:
         smin[k] = sv.min() / sv.max()
         rank[k] = int(np.sum(sv > 1e-9 * sv.max()))
         det[k] = np.linalg.det(lam)
-    return {"theta": thetas, "rank": rank, "det": det, "sigma_min": smin}
+    return LinearControllability(theta=thetas, rank=rank, det=det, sigma_min=smin)
 
 
 def singular_free_angles(sub: Subsystem, n: int = 721) -> np.ndarray:

@@ -21,16 +21,19 @@ with theta the pendulum angle (joint reading + alpha) and k2 = omega_n k2bar.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
+from .._record import OMIT_NONE, Record
 from ..errors import RangeError
 
 __all__ = [
+    "VdotCheck",
+    "AppendixELevel",
     "ClosedLoop",
     "appendix_c",
     "verify_vdot",
@@ -243,7 +246,55 @@ def _omega_grid(loop: ClosedLoop, n_theta: int, n_psi: int):
     return T, D, P
 
 
-def verify_vdot(loop: ClosedLoop, n_theta: int = 361, n_psi: int = 181) -> dict:
+@dataclass(frozen=True)
+class VdotCheck(Record):
+    """Appendix C checked on a grid covering Omega (:func:`verify_vdot`).
+
+    Attributes:
+        k1, k2, theta_f: the loop's gains and target [rad] (non-dimensional (5.3)).
+        points: grid points.
+        max_vdot: the largest V-dot found (should be <= 0).
+        max_vdot_relative: ``max_vdot`` over the largest |V-dot|.
+        closed_form_vs_numeric: max |(5.8) - grad V . f|.
+        c5_vs_58: max |(C.5) - (5.8)| (NaN for k1 = 2).
+        min_S: the smallest S of Appendix C (should be >= 0).
+        S_identity: max |S - ((P + R) R - Q^2) / sin^2 psi|.
+        sign_P_R_ok: the signs of P and R that Appendix C relies on hold.
+    """
+
+    k1: float
+    k2: float
+    theta_f: float
+    points: int
+    max_vdot: float
+    max_vdot_relative: float
+    closed_form_vs_numeric: float
+    c5_vs_58: float
+    min_S: float
+    S_identity: float
+    sign_P_R_ok: bool
+
+
+@dataclass(frozen=True)
+class AppendixELevel(Record):
+    """The level of Appendix E (:func:`appendix_e_level`).
+
+    Attributes:
+        l: the level; {V < l} lies in Omega (0.0 if none was found).
+        psi_max: the psi bound [rad] it was found for (None if none).
+        delta: the angle bound of (E.9) [rad] (None if none).
+        theta_max: the largest |theta| inside [rad] (absent if none).
+        dtheta_max: the largest |theta'| inside, sqrt(2 l) (absent if none).
+    """
+
+    l: float  # noqa: E741 (the thesis's name)
+    psi_max: float | None
+    delta: float | None
+    theta_max: float | None = field(default=None, metadata=OMIT_NONE)
+    dtheta_max: float | None = field(default=None, metadata=OMIT_NONE)
+
+
+def verify_vdot(loop: ClosedLoop, n_theta: int = 361, n_psi: int = 181) -> VdotCheck:
     """Appendix C numerically: V-dot on a grid covering Omega (theta in (-pi, pi),
     psi in [-pi/2, pi/2]), closed form and grad V . f.
 
@@ -263,24 +314,24 @@ def verify_vdot(loop: ClosedLoop, n_theta: int = 361, n_psi: int = 181) -> dict:
         c5_err = float(np.nanmax(np.abs(c5 - vd)[np.abs(np.cos(T)) > 1e-3]))
     else:
         c5_err = float("nan")
-    return {
-        "k1": loop.k1,
-        "k2": loop.k2,
-        "theta_f": loop.theta_f,
-        "points": int(T.size),
-        "max_vdot": float(vd.max()),
-        "max_vdot_relative": float(vd.max()) / scale,
-        "closed_form_vs_numeric": float(np.abs(vd - vn).max()),
-        "c5_vs_58": c5_err,
-        "min_S": float(c["S"].min()),
-        "S_identity": float(np.nanmax(np.abs(c["S"] - c["S_from_PQR"]))),
+    return VdotCheck(
+        k1=loop.k1,
+        k2=loop.k2,
+        theta_f=loop.theta_f,
+        points=int(T.size),
+        max_vdot=float(vd.max()),
+        max_vdot_relative=float(vd.max()) / scale,
+        closed_form_vs_numeric=float(np.abs(vd - vn).max()),
+        c5_vs_58=c5_err,
+        min_S=float(c["S"].min()),
+        S_identity=float(np.nanmax(np.abs(c["S"] - c["S_from_PQR"]))),
         # the signs Appendix C relies on: P, R >= 0 (k1 > 2), R <= 0 and P + R <= 0 (k1 < 2)
-        "sign_P_R_ok": bool(
+        sign_P_R_ok=bool(
             np.all(c["R"] >= -1e-12) and np.all(c["P"] >= -1e-12)
             if loop.k1 >= 2
             else np.all(c["R"] <= 1e-12) and np.all(c["P"] + c["R"] <= 1e-12)
         ),
-    }
+    )
 
 
 # --------------------------------------------------------------------------------------
@@ -293,7 +344,7 @@ def _E(k1: float, psi):
     return np.arctan2(C, D)
 
 
-def appendix_e_level(loop: ClosedLoop, n_psi: int = 200) -> dict:
+def appendix_e_level(loop: ClosedLoop, n_psi: int = 200) -> AppendixELevel:
     """The level l(k1, k2) of Appendix E, so that {V < l} lies in Omega.
 
     (E.4) bounds V below by Vbar = (1 - cos psi)(1 - |sin(2 theta + E)|) / (2 k1) + theta'^2 / 2.
@@ -342,7 +393,7 @@ def appendix_e_level(loop: ClosedLoop, n_psi: int = 200) -> dict:
                 "theta_max": float(abs(tf) + w),
                 "dtheta_max": float(math.sqrt(2 * l)),
             }
-    return best
+    return AppendixELevel(**best)
 
 
 # --------------------------------------------------------------------------------------
@@ -462,10 +513,9 @@ def region_of_attraction(
     levels = {"numerical": l_num, "numerical_omega": l_omega, "hamiltonian": l_ham}
     try:
         e = appendix_e_level(loop)
-        levels["appendix_e"] = e["l"]
-        masks["appendix_e"] = (
-            _component(V < e["l"], seed) & omega if e["l"] > 0 else np.zeros_like(omega)
-        )
+        levels["appendix_e"] = e.l
+        masks["appendix_e"] = _component(V < e.l, seed) & omega if e.l > 0 else np.zeros_like(omega)
+        e = e.as_dict()  # the region report stays plain data
     except RangeError:
         e = None
     vd = loop.Vdot(T, D)

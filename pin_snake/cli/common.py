@@ -159,7 +159,7 @@ def visual_outputs(args, arm, result, q, default_html: str) -> dict:
         except OSError as exc:
             raise DataError(f"cannot write {html}: {exc.strerror or exc}") from exc
         if scratch is None:
-            out.update(rep)
+            out.update(rep.as_dict())
     if args.png:
         if html and find_browser():
             at = args.at if args.at is not None else (float(result.t[-1]) if result else 0.5)

@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> dict:
     pe = pendulum_error(sub, bounds, n=n)
     hexa = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
     de = double_pendulum_error(hexa, bounds, n=n // 3)
-    dp = de["double_pendulum"]
+    dp = de.double_pendulum
     results = {
         "bounds": {
             "phi_deg": math.degrees(bounds.phi),
@@ -56,11 +56,11 @@ def main(argv: list[str] | None = None) -> dict:
             "ddphi_deg_s2": math.degrees(bounds.ddphi),
         },
         "pendulum": {
-            "A": pe["A"],
-            "alpha_deg": math.degrees(pe["alpha"]),
-            "gravity_term_rel_error": pe["gravity_rel"],
-            "accel_max_rel_error": pe["accel_rel"],
-            "accel_rms_rel_error": pe["accel_rms_rel"],
+            "A": pe.A,
+            "alpha_deg": math.degrees(pe.alpha),
+            "gravity_term_rel_error": pe.gravity_rel,
+            "accel_max_rel_error": pe.accel_rel,
+            "accel_rms_rel_error": pe.accel_rms_rel,
         },
         "double_pendulum": {
             "params": {
@@ -75,12 +75,12 @@ def main(argv: list[str] | None = None) -> dict:
                 "Izz3": dp.I3,
                 "s": dp.s,
             },
-            "mass_matrix_rel_error": de["mass_matrix_rel"],
-            "coriolis_rel_error": de["coriolis_rel"],
-            "gravity_rel_error_exact_tilt": de["gravity_rel"],
-            "gravity_rel_error_small_angle_tilt": de["gravity_small_angle_rel"],
-            "accel_max_rel_error": de["accel_rel"],
-            "accel_rms_rel_error": de["accel_rms_rel"],
+            "mass_matrix_rel_error": de.mass_matrix_rel,
+            "coriolis_rel_error": de.coriolis_rel,
+            "gravity_rel_error_exact_tilt": de.gravity_rel,
+            "gravity_rel_error_small_angle_tilt": de.gravity_small_angle_rel,
+            "accel_max_rel_error": de.accel_rel,
+            "accel_rms_rel_error": de.accel_rms_rel,
         },
     }
     print(json.dumps(results, indent=2))

@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> dict:
     on_set = [abs(np.linalg.det(C.concurrent_input_matrix(hexa, p))) for p in pts]
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    ax[0].semilogy(np.degrees(grid), np.abs(lc["det"]) + 1e-300)
+    ax[0].semilogy(np.degrees(grid), np.abs(lc.det) + 1e-300)
     ax[0].axvline(
         np.degrees(th_star[0]),
         color="r",
@@ -96,8 +96,8 @@ def main(argv: list[str] | None = None) -> dict:
     plt.close(fig)
     results = {
         "fixed3_theta2_star_deg": np.degrees(th_star).tolist(),
-        "fixed3_rank_on_grid": sorted(set(lc["rank"].tolist())),
-        "fixed3_rank_at_theta2_star": int(at["rank"][0]),
+        "fixed3_rank_on_grid": sorted(set(lc.rank.tolist())),
+        "fixed3_rank_at_theta2_star": int(at.rank[0]),
         "larc": rep.larc,
         "larc_min_singular_value": float(rep.larc_singular_values.min()),
         "sussmann_condition": rep.sussmann,

@@ -58,25 +58,25 @@ def main(argv: list[str] | None = None) -> dict:
     for ax, lock in zip(axes, (0.0, 30.0), strict=True):
         sub = arm.subsystem(free=["joint2"], locked={"joint3": math.radians(lock)})
         rep = modulating_report(sub, n=n)
-        th = np.degrees(rep["theta"])
-        ax.plot(th, rep["gravity"], label=r"$g_2/H_{22}$ [1/m]")
-        ax.plot(th, rep["inertial"], label=r"$H_{12}/H_{22}$")
-        ax.plot(th, rep["centrifugal"], label=r"$f_2/H_{22}$")
+        th = np.degrees(rep.theta)
+        ax.plot(th, rep.gravity, label=r"$g_2/H_{22}$ [1/m]")
+        ax.plot(th, rep.inertial, label=r"$H_{12}/H_{22}$")
+        ax.plot(th, rep.centrifugal, label=r"$f_2/H_{22}$")
         ax.axhline(0, color="k", lw=0.5)
         ax.set_xlabel(r"$\theta_2$ [deg]")
         ax.set_title(f"fixed3, joint3 locked at {lock:g} deg")
         ax.grid(alpha=0.3)
         results[f"joint3_{lock:g}deg"] = {
-            "max_gravity_per_m": rep["max"]["gravity"],
-            "max_inertial": rep["max"]["inertial"],
-            "max_centrifugal": rep["max"]["centrifugal"],
-            "ratio_gravity_to_inertial": rep["ratio_gravity_to_inertial"],
-            "ratio_inertial_to_centrifugal": rep["ratio_inertial_to_centrifugal"],
-            "ordering_holds": rep["ordering_holds"],
+            "max_gravity_per_m": rep.max["gravity"],
+            "max_inertial": rep.max["inertial"],
+            "max_centrifugal": rep.max["centrifugal"],
+            "ratio_gravity_to_inertial": rep.ratio_gravity_to_inertial,
+            "ratio_inertial_to_centrifugal": rep.ratio_inertial_to_centrifugal,
+            "ordering_holds": rep.ordering_holds,
             "g2_sign_change_deg": np.degrees(sub.singular_angles()).tolist(),
-            "accel_gravity_max": rep["max"]["gravity_accel"] * math.sin(b.phi),
-            "accel_inertial_max": rep["max"]["inertial"] * b.ddphi,
-            "accel_centrifugal_max": rep["max"]["centrifugal"] * b.dphi**2,
+            "accel_gravity_max": rep.max["gravity_accel"] * math.sin(b.phi),
+            "accel_inertial_max": rep.max["inertial"] * b.ddphi,
+            "accel_centrifugal_max": rep.max["centrifugal"] * b.dphi**2,
         }
     axes[0].set_ylabel("modulating coefficient")
     axes[0].legend()

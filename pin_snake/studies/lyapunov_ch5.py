@@ -88,12 +88,12 @@ def main(argv: list[str] | None = None) -> dict:
     out["V_closed_form_vs_quadrature_max"] = max(agree)
     out["appendix_c"] = {
         "gain_sets": len(vdot),
-        "points_each": vdot[0]["points"],
-        "largest_vdot": max(r["max_vdot"] for r in vdot),
-        "largest_vdot_5_8_vs_grad": max(r["closed_form_vs_numeric"] for r in vdot),
-        "min_S": min(r["min_S"] for r in vdot),
-        "sign_claims_hold": all(r["sign_P_R_ok"] for r in vdot),
-        "C7_vs_C6_over_sin2psi": max(r["S_identity"] for r in vdot),
+        "points_each": vdot[0].points,
+        "largest_vdot": max(r.max_vdot for r in vdot),
+        "largest_vdot_5_8_vs_grad": max(r.closed_form_vs_numeric for r in vdot),
+        "min_S": min(r.min_S for r in vdot),
+        "sign_claims_hold": all(r.sign_P_R_ok for r in vdot),
+        "C7_vs_C6_over_sin2psi": max(r.S_identity for r in vdot),
     }
     loop = ClosedLoop(1.2, 0.2, thf)
     out["equilibria"] = {
@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> dict:
             "level_appendix_e": r.levels.get("appendix_e"),
             "inside_direct": v0 < r.levels["numerical"],
             "inside_appendix_e": v0 < (r.levels.get("appendix_e") or 0.0),
-            "largest_vdot_on_omega": verify_vdot(lp, 121 if args.quick else 361, 61)["max_vdot"],
+            "largest_vdot_on_omega": verify_vdot(lp, 121 if args.quick else 361, 61).max_vdot,
             "start_converges": bool(abs(xf[0] - th1) < 1e-2 and abs(vf[0]) < 1e-2),
         }
     print(json.dumps(out, indent=1, default=float))

@@ -8,8 +8,8 @@ matplotlib fallback.  The arm's kinematics (end-effector, the hexapod's legs) ar
 
 from ..kinematics import Hexapod, configuration_at, tip_in_link, tip_position
 from .browser import find_browser, screenshot
-from .export import export_html, live
-from .scene import RecordingWindow, animate, build_scene, scene_commands
+from .export import HtmlExport, export_html, live
+from .scene import AnimationReport, RecordingWindow, animate, build_scene, scene_commands
 from .sketch import snapshot_matplotlib
 from .wingbox import WingBox
 
@@ -19,6 +19,8 @@ __all__ = [
     "RecordingWindow",
     "build_scene",
     "animate",
+    "AnimationReport",
+    "HtmlExport",
     "scene_commands",
     "export_html",
     "live",

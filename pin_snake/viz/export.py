@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import base64
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import meshcat
 import umsgpack
 
+from .._record import OMIT_NONE, Record
 from ..model import Arm
 from ..sim import SimulationResult
 from .scene import scene_commands
@@ -21,6 +23,32 @@ def _viewer_js() -> str:
     return path.read_text(encoding="utf-8")
 
 
+@dataclass(frozen=True, kw_only=True)
+class HtmlExport(Record):
+    """What :func:`export_html` wrote; the animation's fields only with a result.
+
+    Attributes:
+        frames: animation frames (absent for a static scene).
+        duration_s: simulated time shown [s] (absent for a static scene).
+        fps: frames per second of simulated time (absent for a static scene).
+        legs_out_of_stroke_s: hexapod playback only: frame times [s] with a leg beyond its
+            stroke.
+        stroke_m: hexapod playback only: the legs' stroke [m].
+        html: the file written.
+        bytes: its size [bytes].
+        commands: the number of meshcat commands in it.
+    """
+
+    frames: int | None = field(default=None, metadata=OMIT_NONE)
+    duration_s: float | None = field(default=None, metadata=OMIT_NONE)
+    fps: float | None = field(default=None, metadata=OMIT_NONE)
+    legs_out_of_stroke_s: list[float] | None = field(default=None, metadata=OMIT_NONE)
+    stroke_m: float | None = field(default=None, metadata=OMIT_NONE)
+    html: str
+    bytes: int
+    commands: int
+
+
 def export_html(
     path,
     arm: Arm,
@@ -30,8 +58,21 @@ def export_html(
     wingbox: WingBox | None = None,
     fps: float = 25.0,
     title: str = "",
-) -> dict:
-    """Write one self-contained HTML file that shows (and plays) the scene offline."""
+) -> HtmlExport:
+    """Write one self-contained HTML file that shows (and plays) the scene offline.
+
+    Args:
+        path: the file to write (its folder is made if missing).
+        arm: the arm drawn.
+        result: a simulation to play, or None for a static scene.
+        q: the configuration of a static scene (default: the result's first).
+        wingbox: the task environment (default :class:`WingBox`).
+        fps: playback frames per second of simulated time.
+        title: the page's title (default ``pin_snake: <arm>``).
+
+    Returns:
+        An :class:`HtmlExport`.
+    """
     cmds, report = scene_commands(arm, result, q, wingbox=wingbox, fps=fps)
     blobs = [base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in cmds]
     title = title or f"pin_snake: {arm.name}"
@@ -52,8 +93,7 @@ def export_html(
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html, encoding="utf-8")
-    report.update({"html": str(out), "bytes": out.stat().st_size, "commands": len(cmds)})
-    return report
+    return HtmlExport(**report, html=str(out), bytes=out.stat().st_size, commands=len(cmds))
 
 
 def live(

@@ -4,6 +4,7 @@ the hexapod's legs; its animation from a simulation result."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import meshcat
 import meshcat.geometry as mg
@@ -12,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 
+from .._record import OMIT_NONE, Record
 from ..errors import RangeError
 from ..kinematics import Hexapod, configuration_at, tip_in_link
 from ..model import Arm
@@ -172,11 +174,41 @@ def build_scene(
     return scene
 
 
+@dataclass(frozen=True)
+class AnimationReport(Record):
+    """What :func:`animate` drew.
+
+    Attributes:
+        frames: animation frames.
+        duration_s: simulated time shown [s].
+        fps: frames per second of simulated time.
+        legs_out_of_stroke_s: hexapod only: the frame times [s] at which a leg was beyond its
+            stroke (absent for a fixed base).
+        stroke_m: hexapod only: the legs' stroke [m] (absent for a fixed base).
+    """
+
+    frames: int
+    duration_s: float
+    fps: float
+    legs_out_of_stroke_s: list[float] | None = field(default=None, metadata=OMIT_NONE)
+    stroke_m: float | None = field(default=None, metadata=OMIT_NONE)
+
+
 def animate(
     vis, scene: _Scene, result: SimulationResult, fps: float = 25.0, repetitions: int = 1
-) -> dict:
-    """Animate ``result`` at ``fps`` frames per second of simulated time; returns a report
-    (frames, duration, hexapod legs out of stroke)."""
+) -> AnimationReport:
+    """Animate ``result`` at ``fps`` frames per second of simulated time.
+
+    Args:
+        vis: the meshcat visualizer the scene is drawn in.
+        scene: the scene of :func:`build_scene`.
+        result: the simulation to play (every joint of the scene's arm).
+        fps: frames per second of simulated time (> 0).
+        repetitions: how often the animation plays.
+
+    Returns:
+        An :class:`AnimationReport` (frames, duration, hexapod legs out of stroke).
+    """
     if not (fps > 0 and math.isfinite(fps)):
         raise RangeError(f"fps = {fps!r} must be > 0")
     arm = scene.arm
@@ -205,11 +237,15 @@ def animate(
         mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=0x9467BD))
     )
     vis.set_animation(anim, play=True, repetitions=repetitions)
-    report = {"frames": n_frames, "duration_s": t_end, "fps": fps}
-    if scene.hexapod is not None:
-        report["legs_out_of_stroke_s"] = legs_out
-        report["stroke_m"] = scene.hexapod.stroke
-    return report
+    if scene.hexapod is None:
+        return AnimationReport(frames=n_frames, duration_s=t_end, fps=fps)
+    return AnimationReport(
+        frames=n_frames,
+        duration_s=t_end,
+        fps=fps,
+        legs_out_of_stroke_s=legs_out,
+        stroke_m=scene.hexapod.stroke,
+    )
 
 
 def scene_commands(
@@ -220,7 +256,8 @@ def scene_commands(
     wingbox: WingBox | None = None,
     fps: float = 25.0,
 ) -> tuple[list, dict]:
-    """The meshcat commands of the scene (and animation), recorded without a server."""
+    """The meshcat commands of the scene (and animation), recorded without a server, and the
+    animation's report as a dict (empty for a static scene)."""
     rec = RecordingWindow()
     vis = meshcat.Visualizer(window=rec)
     if result is not None and q is None:
@@ -228,7 +265,7 @@ def scene_commands(
     scene = build_scene(vis, arm, q, wingbox=wingbox)
     report = {}
     if result is not None:
-        report = animate(vis, scene, result, fps)
+        report = animate(vis, scene, result, fps).as_dict()
     cmds = [c for c in rec.commands if "/collisions/" not in c.get("path", "")]
     # objects and transforms first, the animation last: meshcat binds an animation's tracks
     # to the objects that exist when it arrives
