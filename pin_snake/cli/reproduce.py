@@ -72,10 +72,10 @@ def run(args) -> dict:
     return {
         "report_md": str(Path(args.out) / "report.md"),
         "report_json": str(Path(args.out) / "report.json"),
-        "figures": sorted(rep["figures"]),
-        "comparisons": len(rep["comparisons"]),
-        "total_seconds": rep["total_seconds"],
-        "finite": rep["finite"],
+        "figures": sorted(rep.figures),
+        "comparisons": len(rep.comparisons),
+        "total_seconds": rep.total_seconds,
+        "finite": rep.finite,
     }
 
 
