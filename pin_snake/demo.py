@@ -156,55 +156,49 @@ def demo_arm(model: str = "hexapod4") -> Arm:
     return arm
 
 
-def run_demo(
-    model: str = "hexapod4",
-    *,
-    quick: bool = False,
-    effects: Effects | None = None,
-    progress: Callable[[str], None] | None = None,
-) -> DemoResult:
-    """Run the deployment of the module docstring; ``quick`` does the first link, the
-    concurrent move and one contraction with shorter moves (for the tests)."""
-    t_wall = time.perf_counter()
-    arm = demo_arm(model)
-    say = progress or (lambda s: None)
-    fx = effects if effects is not None else Effects()
-    sim = Simulator(arm, fx, dt=1e-3)
-    q = {n: 0.0 for n in arm.joint_names if n not in arm.tilt_joints}
-    parts: list[tuple[float, SimulationResult]] = []
-    phases: list[DemoPhase] = []
-    clock = 0.0
-    tf1 = 5.0 if quick else 7.0
-    settle = 2.5 if quick else 4.0
-    fine_time = 3.0 if quick else 5.0
-    tol = 0.1  # deg: a link outside it after its move gets a correction
-    ramp = 0.5
+class _DemoRun:
+    """The demo's state between phases: the arm, the simulator, the current joint angles
+    ``q`` [rad], the phases so far and the clock [s]; one method per kind of move."""
 
-    def record(name, joints, targets, res, wall):
-        nonlocal clock, q
-        q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
-        phases.append(
+    def __init__(self, arm: Arm, fx: Effects, quick: bool, say: Callable[[str], None]):
+        self.arm, self.fx, self.say = arm, fx, say
+        self.sim = Simulator(arm, fx, dt=1e-3)
+        self.q = {n: 0.0 for n in arm.joint_names if n not in arm.tilt_joints}
+        self.parts: list[tuple[float, SimulationResult]] = []
+        self.phases: list[DemoPhase] = []
+        self.clock = 0.0
+        self.tf1 = 5.0 if quick else 7.0
+        self.settle = 2.5 if quick else 4.0
+        self.fine_time = 3.0 if quick else 5.0
+        self.tol = 0.1  # deg: a link outside it after its move gets a correction
+        self.ramp = 0.5
+
+    def record(self, name, joints, targets, res, wall) -> None:
+        """Append the phase, move the clock on and print one line."""
+        arm = self.arm
+        self.q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
+        self.phases.append(
             DemoPhase(
                 name=name,
                 joints=list(joints),
                 target_deg=[float(x) for x in targets],
-                reached_deg=[math.degrees(q[j]) for j in joints],
+                reached_deg=[math.degrees(self.q[j]) for j in joints],
                 max_tilt_deg=math.degrees(res.max_tilt),
                 duration_s=float(res.t[-1]),
                 brake_events=sum(1 for e in res.events if e["kind"].startswith("brake")),
                 wall_s=wall,
             )
         )
-        parts.append((clock, res))
-        clock += float(res.t[-1])
-        p = phases[-1]
-        say(
+        self.parts.append((self.clock, res))
+        self.clock += float(res.t[-1])
+        p = self.phases[-1]
+        self.say(
             f"  {name:<24} {', '.join(joints):<14} error "
             + ", ".join(f"{e:+.2f}" for e in p.error_deg)
             + f" deg, max tilt {p.max_tilt_deg:.2f} deg, {p.duration_s:.1f} s ({wall:.1f} s)"
         )
 
-    def single(name, joint, target_deg, fine=False):
+    def single(self, name, joint, target_deg, fine=False) -> None:
         """One link by the law: the move puts the pendulum angle at 90 deg at the move's
         midpoint (start and target then stay inside (0, 180) deg, so the law never has to
         cross its singular angle); the correction puts it at 90 deg at the target, where the
@@ -212,23 +206,25 @@ def run_demo(
         w0 = time.perf_counter()
         thf = D(target_deg)
         res = law_move(
-            sim,
-            q,
+            self.sim,
+            self.q,
             joint,
             thf,
             gains=FINE_GAINS if fine else (6.0, 2.0, 0.2),
-            axis_at=thf if fine else 0.5 * (thf + q[joint]),
-            t_lock=fine_time if fine else tf1 + settle,
+            axis_at=thf if fine else 0.5 * (thf + self.q[joint]),
+            t_lock=self.fine_time if fine else self.tf1 + self.settle,
             max_tilt=D(3.0),
-            tf1=None if fine else tf1,
-            ramp=ramp,
+            tf1=None if fine else self.tf1,
+            ramp=self.ramp,
             log_release=False,
             record_every=10,
         )
-        record(name, [joint], [target_deg], res, time.perf_counter() - w0)
+        self.record(name, [joint], [target_deg], res, time.perf_counter() - w0)
 
-    def concurrent(name, targets):
+    def concurrent(self, name, targets) -> None:
+        """Links 2 and 3 together: the plan on (3.22), replanned intermittently (5.2)."""
         w0 = time.perf_counter()
+        arm, q = self.arm, self.q
         joints = list(targets)
         locked = {n: v for n, v in q.items() if n not in joints}
         sub = arm.subsystem(free=joints, locked=locked)
@@ -239,6 +235,7 @@ def run_demo(
         # the planner takes one b_v for both links: the smaller of the simulator's two (a
         # plan that underestimates a link's friction undershoots, which the corrections
         # recover; one that overestimates it swings the lighter link far past its target)
+        sim = self.sim
         b_v = float(min(sim.viscous[sim.passive.index(j)] for j in joints))
         pre = plan_concurrent(dp, q0, qf, tf, friction=b_v)
         if pre.status == 1:
@@ -253,7 +250,7 @@ def run_demo(
             joints=joints,
         )
         t_lock = 4.77 + 6.0 + 0.05
-        res = sim.run(
+        res = self.sim.run(
             arm.configuration(q),
             [(0.0, t_lock + 0.3, ctrl)],
             t_lock + 0.3,
@@ -261,20 +258,21 @@ def run_demo(
             brake_events=[BrakeEvent(j, "engage", at=t_lock) for j in joints],
             record_every=10,
         )
-        record(name, joints, [targets[j] for j in joints], res, time.perf_counter() - w0)
-        phases[-1].replans = ctrl.report()["replans"]
+        self.record(name, joints, [targets[j] for j in joints], res, time.perf_counter() - w0)
+        self.phases[-1].replans = ctrl.report()["replans"]
 
-    def seat(joint):
+    def seat(self, joint) -> None:
         """Fold a link onto its stop: a small constant tilt about the axis whose gravity pulls
         it towards 0 (theta_p = theta_i - 90 deg), brake at the end.  The stop, not the law,
         is then the reference: near the fold the law's gain is small and the hose pulls."""
         w0 = time.perf_counter()
+        arm, q, ramp = self.arm, self.q, self.ramp
         locked = {n: v for n, v in q.items() if n != joint}
         sub = arm.subsystem(free=[joint], locked=locked)
         pend = sub.pendulum()
         gamma = pend.axis_sign * (pend.alpha + math.pi / 2)
         drv = RampHoldTilt(D(0.5), ramp, 2.5, gamma=gamma, n_tilt=2)
-        res = sim.run(
+        res = self.sim.run(
             arm.configuration(q),
             [(0.0, drv.duration + 0.2, drv)],
             drv.duration + 0.2,
@@ -282,39 +280,70 @@ def run_demo(
             brake_events=[BrakeEvent(joint, "engage", at=ramp + 2.5)],
             record_every=10,
         )
-        record(f"seat {joint} on its stop", [joint], [0.0], res, time.perf_counter() - w0)
+        self.record(f"seat {joint} on its stop", [joint], [0.0], res, time.perf_counter() - w0)
 
-    def move(name, joint, target_deg):
-        single(f"{name} {joint}", joint, target_deg)
-        if abs(phases[-1].error_deg[0]) > tol:
+    def move(self, name, joint, target_deg) -> None:
+        """A link's move, then a correction (or seating on the fold) if it ends off target."""
+        self.single(f"{name} {joint}", joint, target_deg)
+        if abs(self.phases[-1].error_deg[0]) > self.tol:
             if target_deg == 0.0:
-                seat(joint)
+                self.seat(joint)
             else:
-                single(f"correct {joint}", joint, target_deg, fine=True)
+                self.single(f"correct {joint}", joint, target_deg, fine=True)
 
+    def tip(self) -> np.ndarray:
+        """The end-effector's position [m] in the world frame now."""
+        return tip_position(self.arm, self.arm.configuration(self.q))
+
+
+def run_demo(
+    model: str = "hexapod4",
+    *,
+    quick: bool = False,
+    effects: Effects | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> DemoResult:
+    """Run the deployment of the module docstring.
+
+    Args:
+        model: a hexapod arm with three passive joints (see :func:`demo_arm`).
+        quick: do the first link, the concurrent move and one contraction with shorter
+            moves (for the tests).
+        effects: the unmodelled effects (default :class:`~pin_snake.sim.Effects`()).
+        progress: a callable taking one line per phase, or None.
+
+    Returns:
+        A :class:`DemoResult`: the phases, the whole run as one result, the end-effector at
+        the two fasteners [m] and the wall-clock time [s].
+    """
+    t_wall = time.perf_counter()
+    arm = demo_arm(model)
+    say = progress or (lambda s: None)
+    fx = effects if effects is not None else Effects()
+    run = _DemoRun(arm, fx, quick, say)
     say("deploying (closed loop on the simulated hexapod4, unmodelled effects on):")
     seq = ["joint2"] if quick else list(arm.passive_joints[:3])
     for j in seq:
-        move("deploy", j, WORKING[j])
-    tip_work = tip_position(arm, arm.configuration(q))
+        run.move("deploy", j, WORKING[j])
+    tip_work = run.tip()
     second = SECOND
-    concurrent("concurrent joint2+joint3", second)
+    run.concurrent("concurrent joint2+joint3", second)
     for j, tgt in second.items():  # the sequential closed loop compensates (6.2.2)
-        if abs(math.degrees(q[j]) - tgt) > tol:
-            single(f"correct {j}", j, tgt, fine=True)
-    tip_second = tip_position(arm, arm.configuration(q))
+        if abs(math.degrees(run.q[j]) - tgt) > run.tol:
+            run.single(f"correct {j}", j, tgt, fine=True)
+    tip_second = run.tip()
     back = ["joint3", "joint2"] if quick else list(reversed(arm.passive_joints[:3]))
     for j in back:
-        move("contract", j, 0.0)
-    result = _concat(parts)
-    result.meta["demo"] = [p.__dict__ for p in phases]
+        run.move("contract", j, 0.0)
+    result = _concat(run.parts)
+    result.meta["demo"] = [p.__dict__ for p in run.phases]
     fasteners = {
         "working_tip_m": tip_work.tolist(),
         "second_tip_m": tip_second.tolist(),
         "note": "end-effector positions in the world frame; the wing-box's inboard rib is at "
         "y = +0.6 m, the arm plane at z = 0.35 m",
     }
-    return DemoResult(phases, result, fasteners, time.perf_counter() - t_wall)
+    return DemoResult(run.phases, result, fasteners, time.perf_counter() - t_wall)
 
 
 def plot_joints(result: SimulationResult):
@@ -380,7 +409,7 @@ def save_demo(demo: DemoResult, out_dir, model: str = "hexapod4", fps: float = 1
     plot_tilt(demo.result).savefig(out_dir / "tilt.png", dpi=110)
     return {
         "result": str(npz),
-        "playback": html["html"],
+        "playback": html.html,
         "joints_png": str(out_dir / "joints.png"),
         "tilt_png": str(out_dir / "tilt.png"),
     }
