@@ -177,50 +177,10 @@ def deploy_axis(
         raise RangeError(
             f"thetaf = {thetaf!r} rad ({math.degrees(thetaf):.4g} deg) is outside [0, pi]"
         )
-    q = dict(q0 or {})
-    plans, results, reached, errors = [], [], [], []
     sim = Simulator(arm, effects, dt=dt)
-    res_enc = (2 * math.pi / sim.effects.encoder_counts) if sim.effects.encoder_counts else 0.0
-    phi_k = float(phi0)
-
-    def measured(x):
-        return round(x / res_enc) * res_enc if res_enc else x
-
-    fraction = 1.0  # share of the planned swing the last move achieved
-    for _k in range(max_moves):
-        th_meas = min(max(measured(q.get(joint, 0.0)), 0.0), math.pi)
-        # friction makes a move achieve a roughly constant share of its swing: aim beyond the
-        # target by the share the last move achieved, so the link stops near the target
-        aim = min(max(th_meas + (thetaf - th_meas) / fraction, 0.0), math.pi)
-        locked = {n: v for n, v in q.items() if n != joint}
-        sub = arm.subsystem(free=[joint], locked=locked)
-        plan = plan_axis(sub, th_meas, aim, phi_k, exact=exact)
-        drv = _AxisDriver(joint, plan.phi_xy, ramp)
-        t_release = ramp
-        horizon = t_release + 1.5 * plan.swing_time + ramp + 0.5
-        if not math.isfinite(horizon):
-            horizon = t_release + 30.0
-        events = [
-            BrakeEvent(joint, "release", at=t_release),
-            BrakeEvent(joint, "engage", when="zero_velocity", after=t_release + 0.05),
-            BrakeEvent(joint, "engage", at=horizon - ramp - 0.05),
-        ]
-        res = sim.run(
-            arm.configuration(q), [(0.0, horizon, drv)], horizon, released=(), brake_events=events
-        )
-        q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
-        plans.append(plan)
-        results.append(res)
-        reached.append(q[joint])
-        errors.append(q[joint] - thetaf)
-        now = measured(q[joint])
-        if abs(now - thetaf) < tol:
-            break
-        achieved = (now - th_meas) / (aim - th_meas) if abs(aim - th_meas) > 1e-9 else 1.0
-        if achieved < 0.1:
-            phi_k = min(2.0 * phi_k, phi_max)
-        else:
-            fraction = min(max(achieved, 0.2), 1.0)
+    q, plans, results, reached, errors = _axis_moves(
+        sim, arm, joint, thetaf, dict(q0 or {}), phi0, phi_max, tol, max_moves, ramp, exact
+    )
     stages = ["axis"] * len(plans)
     if fine == "feedback" and abs(errors[-1]) >= tol:
         res = law_move(
@@ -234,18 +194,90 @@ def deploy_axis(
             max_tilt=phi_max,
             ramp=ramp,
         )
-        q = {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
+        q = _passive_angles(arm, res)
         plans.append(None)
         results.append(res)
         reached.append(q[joint])
         errors.append(q[joint] - thetaf)
         stages.append("feedback")
     ok = abs(errors[-1]) < tol
-    msg = (
-        f"reached {math.degrees(reached[-1]):.4f} deg in {stages.count('axis')} move(s)"
+    msg = _message(reached[-1], errors[-1], stages, ok, tol)
+    return AxisDeployment(plans, results, reached, errors, ok, msg, stages)
+
+
+def _axis_moves(sim, arm, joint, thetaf, q, phi0, phi_max, tol, max_moves, ramp, exact):
+    """The moves of :func:`deploy_axis` (see there): each from the measured angle, aiming
+    beyond the target by the share of its swing the last move achieved, the tilt doubled
+    (up to ``phi_max``) after a move that barely moved the link.
+
+    Returns:
+        (q, plans, results, reached, errors): the joint angles [rad] after the last move and
+        one entry per move (the plan, its simulation, the angle reached and its error [rad]).
+    """
+    plans, results, reached, errors = [], [], [], []
+    res_enc = (2 * math.pi / sim.effects.encoder_counts) if sim.effects.encoder_counts else 0.0
+    phi_k = float(phi0)
+
+    def measured(x):
+        return round(x / res_enc) * res_enc if res_enc else x
+
+    fraction = 1.0  # share of the planned swing the last move achieved
+    for _k in range(max_moves):
+        th_meas = min(max(measured(q.get(joint, 0.0)), 0.0), math.pi)
+        # friction makes a move achieve a roughly constant share of its swing: aim beyond the
+        # target by the share the last move achieved, so the link stops near the target
+        aim = min(max(th_meas + (thetaf - th_meas) / fraction, 0.0), math.pi)
+        plan, res = _axis_move(sim, arm, q, joint, th_meas, aim, phi_k, ramp, exact)
+        q = _passive_angles(arm, res)
+        plans.append(plan)
+        results.append(res)
+        reached.append(q[joint])
+        errors.append(q[joint] - thetaf)
+        now = measured(q[joint])
+        if abs(now - thetaf) < tol:
+            break
+        achieved = (now - th_meas) / (aim - th_meas) if abs(aim - th_meas) > 1e-9 else 1.0
+        if achieved < 0.1:
+            phi_k = min(2.0 * phi_k, phi_max)
+        else:
+            fraction = min(max(achieved, 0.2), 1.0)
+    return q, plans, results, reached, errors
+
+
+def _passive_angles(arm: Arm, res: SimulationResult) -> dict[str, float]:
+    """Every non-tilt joint's final angle [rad] in ``res``."""
+    return {n: float(res.joint(n)[-1]) for n in arm.joint_names if n not in arm.tilt_joints}
+
+
+def _axis_move(sim, arm, q, joint, th_meas, aim, phi_k, ramp, exact):
+    """One move of 4.1.4 from the measured ``th_meas`` towards ``aim`` [rad]: the plan of
+    :func:`plan_axis` at tilt ``phi_k`` [rad], tilted with the brake on, released after
+    ``ramp`` [s], locked at zero velocity, tilted back.  Returns (plan, result)."""
+    locked = {n: v for n, v in q.items() if n != joint}
+    sub = arm.subsystem(free=[joint], locked=locked)
+    plan = plan_axis(sub, th_meas, aim, phi_k, exact=exact)
+    drv = _AxisDriver(joint, plan.phi_xy, ramp)
+    t_release = ramp
+    horizon = t_release + 1.5 * plan.swing_time + ramp + 0.5
+    if not math.isfinite(horizon):
+        horizon = t_release + 30.0
+    events = [
+        BrakeEvent(joint, "release", at=t_release),
+        BrakeEvent(joint, "engage", when="zero_velocity", after=t_release + 0.05),
+        BrakeEvent(joint, "engage", at=horizon - ramp - 0.05),
+    ]
+    res = sim.run(
+        arm.configuration(q), [(0.0, horizon, drv)], horizon, released=(), brake_events=events
+    )
+    return plan, res
+
+
+def _message(reached: float, error: float, stages: list[str], ok: bool, tol: float) -> str:
+    """The deployment's one-line summary (angles in degrees)."""
+    return (
+        f"reached {math.degrees(reached):.4f} deg in {stages.count('axis')} move(s)"
         + (" and a feedback stage" if "feedback" in stages else "")
         + ", error "
-        f"{math.degrees(errors[-1]):+.4f} deg ({'within' if ok else 'outside'} "
+        f"{math.degrees(error):+.4f} deg ({'within' if ok else 'outside'} "
         f"{math.degrees(tol):g} deg)"
     )
-    return AxisDeployment(plans, results, reached, errors, ok, msg, stages)

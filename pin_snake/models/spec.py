@@ -165,6 +165,24 @@ class ArmSpec:
                 f"name = {self.name!r} must be a plain identifier (letters, digits, '_' or '-'; "
                 "it names the output files)"
             )
+        self._check_scalars()
+        self._check_base_and_payload()
+        self._check_channels()
+        self._check_nesting()
+        for j, hw in enumerate(self.joints, start=2):
+            for key in ("brake_mass", "encoder_mass", "bearing_mass", "radius", "brake_rating"):
+                v = getattr(hw, key)
+                if not (v >= 0 and math.isfinite(v)):
+                    raise GeometryError(f"joint{j}.{key} = {v!r} must be >= 0 and finite")
+            if hw.radius <= 0:
+                raise GeometryError(f"joint{j}.radius = {hw.radius!r} must be positive")
+        if self.payload is not None and self.payload.mass < 0:
+            raise GeometryError(f"payload mass {self.payload.mass} kg must be >= 0")
+        if not 0 < self.tilt_limit < math.pi / 2:
+            raise RangeError(f"tilt_limit {self.tilt_limit} rad must be in (0, pi/2)")
+
+    def _check_scalars(self) -> None:
+        """The spec's scalar sizes and ratings: finite, positive (or >= 0)."""
         for key, low, strict in (
             ("density", 0.0, True),
             ("pin_inset", 0.0, False),
@@ -189,6 +207,9 @@ class ArmSpec:
                 raise GeometryError(
                     f"{key} = {v!r} must be {'>' if strict else '>='} {low:g} and finite"
                 )
+
+    def _check_base_and_payload(self) -> None:
+        """The base body's and the payload's sizes [m], position [m] and masses [kg]."""
         b = self.base
         if not (len(b.size) == 3 and all(math.isfinite(x) and x > 0 for x in b.size)):
             raise GeometryError(f"base.size = {b.size!r} m must be three positive sizes")
@@ -204,6 +225,9 @@ class ArmSpec:
                 raise GeometryError(f"payload.position = {p.position!r} m must be >= 0")
             if not math.isfinite(p.mass):
                 raise GeometryError(f"payload.mass = {p.mass!r} kg must be finite")
+
+    def _check_channels(self) -> None:
+        """Each channel's sizes [m]: positive, finite, walls thinner than web and leg."""
         for i, c in enumerate(self.channels, start=1):
             for key in ("length", "web", "leg", "wall"):
                 v = getattr(c, key)
@@ -213,6 +237,9 @@ class ArmSpec:
                 raise GeometryError(
                     f"link{i}: wall {c.wall} m too thick for web {c.web} m and leg {c.leg} m"
                 )
+
+    def _check_nesting(self) -> None:
+        """Each channel fits inside the previous one, in section and along the links."""
         for i in range(1, self.n_links):
             p, ch = self.channels[i - 1], self.channels[i]
             max_web = p.web - 2 * p.wall - 2 * self.clearance
@@ -239,17 +266,6 @@ class ArmSpec:
                 raise GeometryError(
                     f"link{k + 1} length {lk1} m hits the joint{k} pin: at most {limit:.4g} m"
                 )
-        for j, hw in enumerate(self.joints, start=2):
-            for key in ("brake_mass", "encoder_mass", "bearing_mass", "radius", "brake_rating"):
-                v = getattr(hw, key)
-                if not (v >= 0 and math.isfinite(v)):
-                    raise GeometryError(f"joint{j}.{key} = {v!r} must be >= 0 and finite")
-            if hw.radius <= 0:
-                raise GeometryError(f"joint{j}.radius = {hw.radius!r} must be positive")
-        if self.payload is not None and self.payload.mass < 0:
-            raise GeometryError(f"payload mass {self.payload.mass} kg must be >= 0")
-        if not 0 < self.tilt_limit < math.pi / 2:
-            raise RangeError(f"tilt_limit {self.tilt_limit} rad must be in (0, pi/2)")
 
     # --- serialisation -------------------------------------------------------------
     def to_dict(self) -> dict:
