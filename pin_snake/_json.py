@@ -53,14 +53,15 @@ def dumps_line(obj: Any) -> str:
         obj: anything :func:`to_plain` takes.
 
     Returns:
-        ``json.dumps(to_plain(obj)) + "\\n"``, keys in insertion order.
+        ``json.dumps(to_plain(obj))`` and a newline, keys in insertion order.
     """
     return json.dumps(to_plain(obj), sort_keys=False) + "\n"
 
 
 def float_default(x: Any) -> Any:
-    """``x`` as ``json.loads(json.dumps(x, default=float))``: NaN kept, other values that JSON
-    cannot write made floats (reproduce's report).
+    """``x`` as ``json.loads(json.dumps(x, default=float))`` (reproduce's report).
+
+    NaN is kept; other values that JSON cannot write are made floats.
 
     Args:
         x: a JSON-like structure, possibly holding NumPy scalars.

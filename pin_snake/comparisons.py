@@ -34,8 +34,10 @@ WHY_PROTO = "our prototype's dimensions and friction are our choices; the thesis
 
 @dataclass(frozen=True)
 class Comparison:
-    """One row: ``thesis`` and ``why`` are values or functions of the results; ``ours`` is
-    always a function of them.
+    """One row of the table.
+
+    ``thesis`` and ``why`` are values or functions of the results; ``ours`` is always a
+    function of them.
 
     Attributes:
         figure: the thesis's figure or section (``"fig4-3"``, ``"4.1"``).

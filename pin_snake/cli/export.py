@@ -7,7 +7,7 @@ from pathlib import Path
 from ..errors import DataError
 from ..mjcf import to_mjcf
 from ..model import EMBEDDED_MODELS, load
-from .common import _check_writable, _emit, _parse_locks
+from .common import check_writable, finish, parse_locks
 
 
 def add_parser(sp) -> None:
@@ -29,8 +29,13 @@ def add_parser(sp) -> None:
     p.set_defaults(func=cmd_export)
 
 
-def cmd_export(args) -> int:
-    """Check the output path, build the MJCF, write it, report what was written."""
+def run(args) -> dict:
+    """Check the output path, build the MJCF, write it.
+
+    Returns:
+        ``model``, ``mjcf`` (the file), ``bytes``, the MJCF's ``joints`` and the ``welded``
+        (locked) ones.
+    """
     out: Path = args.mjcf
     if out.is_dir():
         raise DataError(f"--mjcf {out} is a folder; give a file name")
@@ -43,29 +48,36 @@ def cmd_export(args) -> int:
     if args.free is None and args.lock:
         raise DataError("--lock needs --free: the whole arm has no welded joints")
     model = (
-        arm.subsystem(free=list(args.free), locked=_parse_locks(args.lock))
+        arm.subsystem(free=list(args.free), locked=parse_locks(args.lock))
         if args.free is not None
         else arm
     )
     text = to_mjcf(model, timestep=args.timestep)
     # the folder is made (as every output option makes it) only once the MJCF is built
-    _check_writable(out, "--mjcf")
+    check_writable(out, "--mjcf")
     try:
         out.write_text(text)
     except OSError as exc:
         raise DataError(f"--mjcf {out}: cannot write ({exc.strerror or exc})") from exc
     joints = list(model.model.names[1:])
-    rep = {
+    return {
         "model": arm.name,
         "mjcf": str(out),
         "bytes": len(text.encode()),
         "joints": joints,
         "welded": sorted(getattr(model, "locked", {})),
     }
+
+
+def render(rep: dict) -> str:
+    """One line: the file written, its size, the joints and the welded ones."""
     welded = f"; welded {', '.join(rep['welded'])}" if rep["welded"] else ""
-    _emit(
-        rep,
-        args.json,
-        f"{arm.name}: wrote {out} ({rep['bytes']} bytes; joints {', '.join(joints)}{welded})\n",
+    return (
+        f"{rep['model']}: wrote {rep['mjcf']} ({rep['bytes']} bytes; joints "
+        f"{', '.join(rep['joints'])}{welded})\n"
     )
-    return 0
+
+
+def cmd_export(args) -> int:
+    """``pin-snake export``: :func:`run`, printed as JSON or :func:`render`."""
+    return finish(run(args), args, render)
