@@ -32,6 +32,7 @@ LAYERS = {
     "deploy": 6,
     "viz": 6,
     "visualize": 7,  # the old address of viz, re-exported
+    "comparisons": 6,  # the thesis's numbers as a table (imports nothing of pin_snake)
     "demo": 7,
     "reproduce": 7,
     "cli": 8,
