@@ -402,3 +402,12 @@ def test_generate_writes_a_valid_arm_and_refuses_bad_specs(tmp_path, capsys):
         err = capsys.readouterr().err
         assert expected in err and err.count("\n") == 1, err
     assert not (tmp_path / "o2").exists() and not list(tmp_path.parent.glob("evil*"))
+
+
+def test_simulate_the_pendulum_with_viscous_friction(capsys):
+    """``--viscous`` on the pendulum gives it viscous friction only (it has no brake, stiction
+    or plant error): it was refused for the default brake engagement time (review)."""
+    argv = "simulate --A 32.8 --alpha 86.78 --inertia 0.13 --tilt 1 --theta0 30 --viscous 0.2"
+    assert main([*argv.split(), "--t-final", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["final_theta_deg"]["theta"] > 30.0

@@ -251,8 +251,13 @@ def run(args) -> dict:
     model = model_from_args(args)
     if isinstance(model, ModulatedPendulum):
         n_tilt = 1
-        if not args.ideal and args.viscous is None:
+        if not args.ideal:  # the pendulum takes viscous friction only: no brake, stiction,
+            # hose or plant error (with --viscous it failed on the brakes' engagement time)
             effects = Effects.ideal()
+            if args.viscous is not None:
+                from dataclasses import replace
+
+                effects = replace(effects, viscous=args.viscous)
         free = ["theta"]
     else:
         free = list(model.free_joints)
