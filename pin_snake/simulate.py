@@ -8,30 +8,5 @@
 
 from __future__ import annotations
 
-from .sim import (
-    DT_RANGE,
-    MAX_TICKS,
-    BrakeEvent,
-    Effects,
-    Measurement,
-    Move,
-    SimulationResult,
-    Simulator,
-    contraction,
-    simulate,
-    simulate_sequence,
-)
-
-__all__ = [
-    "Effects",
-    "BrakeEvent",
-    "Measurement",
-    "Move",
-    "SimulationResult",
-    "Simulator",
-    "simulate",
-    "simulate_sequence",
-    "contraction",
-    "DT_RANGE",
-    "MAX_TICKS",
-]
+from .sim import *  # noqa: F403  (the same names, one list: sim.__all__)
+from .sim import __all__  # noqa: F401

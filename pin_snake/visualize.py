@@ -6,33 +6,5 @@ in :mod:`pin_snake.kinematics`.  ``from pin_snake.visualize import export_html``
 
 from __future__ import annotations
 
-from .kinematics import Hexapod, configuration_at, tip_in_link, tip_position
-from .viz import (
-    RecordingWindow,
-    WingBox,
-    animate,
-    build_scene,
-    export_html,
-    find_browser,
-    live,
-    scene_commands,
-    screenshot,
-    snapshot_matplotlib,
-)
-
-__all__ = [
-    "WingBox",
-    "Hexapod",
-    "RecordingWindow",
-    "build_scene",
-    "animate",
-    "scene_commands",
-    "export_html",
-    "live",
-    "find_browser",
-    "screenshot",
-    "snapshot_matplotlib",
-    "configuration_at",
-    "tip_in_link",
-    "tip_position",
-]
+from .viz import *  # noqa: F403  (the same names, one list: viz.__all__, with kinematics')
+from .viz import __all__  # noqa: F401
