@@ -269,6 +269,29 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
             without the roles pin_snake needs (``tilt`` or ``tilt_x``/``tilt_y``, ``azimuth``,
             ``joint2`` ... ``jointn``).
     """
+    path, text = _read_urdf(name_or_path)
+    model, visual, collision = _parse(text, str(path))
+    _check_inertias(model, visual, str(path))
+    tilt, passive = _joint_roles(model, path)
+    _check_axes(model, tilt, passive, str(path))
+    uphill = _uphill(model, tilt[0], str(path))
+    return Arm(
+        uphill=uphill,
+        name=model.name,
+        source=str(path),
+        urdf=text,
+        model=model,
+        data=model.createData(),
+        visual_model=visual,
+        collision_model=collision,
+        tilt_joints=tilt,
+        azimuth="azimuth",
+        passive_joints=tuple(passive),
+    )
+
+
+def _read_urdf(name_or_path) -> tuple[Path, str]:
+    """The path and text of an embedded model's URDF or of a URDF file (``load``'s checks)."""
     key = str(name_or_path)
     if not key.strip():
         raise ModelError(
@@ -292,8 +315,11 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
         raise ModelError(
             f"URDF {path} is not a text file ({exc.reason} at byte {exc.start})"
         ) from exc
-    model, visual, collision = _parse(text, str(path))
-    _check_inertias(model, visual, str(path))
+    return path, text
+
+
+def _joint_roles(model: pin.Model, path: Path) -> tuple[tuple[str, ...], list[str]]:
+    """The tilt joints and the passive joints of ``model`` (``load``'s checks of the roles)."""
     names = tuple(model.names[1:])
     if not names:
         raise ModelError(
@@ -323,21 +349,7 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
             raise ModelError(
                 f"URDF {path}: joint {model.names[j]!r} is not a revolute joint with limits"
             )
-    _check_axes(model, tilt, passive, str(path))
-    uphill = _uphill(model, tilt[0], str(path))
-    return Arm(
-        uphill=uphill,
-        name=model.name,
-        source=str(path),
-        urdf=text,
-        model=model,
-        data=model.createData(),
-        visual_model=visual,
-        collision_model=collision,
-        tilt_joints=tilt,
-        azimuth="azimuth",
-        passive_joints=tuple(passive),
-    )
+    return tilt, passive
 
 
 def _uphill(model: pin.Model, tilt: str, path: str) -> np.ndarray:
