@@ -172,21 +172,8 @@ def _composite(robot, links, placements):
     return m, com, inertia
 
 
-def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> DHArm:
-    """DH parameters of the (tilt, joint2) system of a fixed-axis arm, other joints locked.
-
-    Args:
-        urdf: path of a URDF with joints ``tilt`` (a horizontal axis through the origin; -x on
-            pin_snake's arms), ``joint2`` (vertical at rest) and others.
-        locked: {joint name: lock angle [rad]} of the other joints; those not named are at 0.
-
-    Returns:
-        The :class:`DHArm`: lengths [m], masses [kg], inertias [kg m^2], theta_offset [rad].
-
-    Raises:
-        ModelError: no ``tilt`` or ``joint2`` joint, a tilt axis that is not horizontal through
-            the origin, joint2's axis not along +z at rest, or not one root link.
-    """
+def _tilt_urdf(urdf) -> tuple:
+    """The URDF of ``dh_parameters`` (yourdfpy, no meshes) and its tilt axis, checked."""
     robot = yourdfpy.URDF.load(
         str(urdf),
         build_scene_graph=False,
@@ -202,6 +189,25 @@ def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> D
     z0 = z0 / np.linalg.norm(z0)
     if abs(z0[2]) > 1e-12 or not np.allclose(tilt.origin, np.eye(4)):
         raise ModelError("Appendix A needs a horizontal tilt axis through the origin")
+    return robot, z0
+
+
+def dh_parameters(urdf: str | Path, locked: dict[str, float] | None = None) -> DHArm:
+    """DH parameters of the (tilt, joint2) system of a fixed-axis arm, other joints locked.
+
+    Args:
+        urdf: path of a URDF with joints ``tilt`` (a horizontal axis through the origin; -x on
+            pin_snake's arms), ``joint2`` (vertical at rest) and others.
+        locked: {joint name: lock angle [rad]} of the other joints; those not named are at 0.
+
+    Returns:
+        The :class:`DHArm`: lengths [m], masses [kg], inertias [kg m^2], theta_offset [rad].
+
+    Raises:
+        ModelError: no ``tilt`` or ``joint2`` joint, a tilt axis that is not horizontal through
+            the origin, joint2's axis not along +z at rest, or not one root link.
+    """
+    robot, z0 = _tilt_urdf(urdf)
     q = {k: float(v) for k, v in (locked or {}).items()}
     q["tilt"] = 0.0
     q["joint2"] = 0.0
