@@ -34,74 +34,83 @@ def _validate_xml(urdf_text: str, source: str) -> None:
     except ET.ParseError as exc:
         raise ModelError(f"cannot parse URDF {source}: {exc}") from exc
     for link in root.iter("link"):
-        name = link.get("name", "?")
-        inertial = link.find("inertial")
-        if inertial is None:
-            continue
-        mass_el = inertial.find("mass")
-        (mass,) = _floats(
-            None if mass_el is None else mass_el.get("value"), 1, f"link {name!r} mass", source
-        )
-        if mass < 0:
-            raise ModelError(f"URDF {source}: link {name!r} mass = {mass} kg must be >= 0")
-        origin = inertial.find("origin")
-        if origin is not None:
-            _floats(origin.get("xyz", "0 0 0"), 3, f"link {name!r} centre of mass xyz", source)
-            _floats(origin.get("rpy", "0 0 0"), 3, f"link {name!r} inertial rpy", source)
-        iel = inertial.find("inertia")
-        if iel is None:
-            raise ModelError(f"URDF {source}: link {name!r} has an <inertial> without <inertia>")
-        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-        v = {k: _floats(iel.get(k), 1, f"link {name!r} {k}", source)[0] for k in keys}
-        tensor = np.array(
-            [
-                [v["ixx"], v["ixy"], v["ixz"]],
-                [v["ixy"], v["iyy"], v["iyz"]],
-                [v["ixz"], v["iyz"], v["izz"]],
-            ]
-        )
-        eig = np.linalg.eigvalsh(tensor)
-        scale = max(1e-12, float(np.abs(eig).max()))
-        if mass > 0 and eig.min() < -1e-9 * scale:
-            raise ModelError(
-                f"URDF {source}: link {name!r} inertia is not positive semi-definite "
-                f"(principal moments {eig.tolist()} kg m^2)"
-            )
-        a, b, c = sorted(eig)
-        if mass > 0 and c > a + b + 1e-9 * scale:
-            raise ModelError(
-                f"URDF {source}: link {name!r} inertia breaks the triangle inequality: its "
-                f"largest principal moment {c:.6g} exceeds the sum of the others "
-                f"{a + b:.6g} kg m^2 (no rigid body has it)"
-            )
+        _check_link(link, source)
     for joint in root.iter("joint"):
-        name, kind = joint.get("name", "?"), joint.get("type", "?")
-        origin = joint.find("origin")
-        if origin is not None:
-            _floats(origin.get("xyz", "0 0 0"), 3, f"joint {name!r} origin xyz", source)
-            _floats(origin.get("rpy", "0 0 0"), 3, f"joint {name!r} origin rpy", source)
-        role = name in ("tilt", "tilt_x", "tilt_y", "azimuth") or (
-            name.startswith("joint") and name[5:].isdigit()
+        _check_joint(joint, source)
+
+
+def _check_link(link, source: str) -> None:
+    """The mass, centre of mass and inertia of one ``<link>`` element (``_validate_xml``)."""
+    name = link.get("name", "?")
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    mass_el = inertial.find("mass")
+    (mass,) = _floats(
+        None if mass_el is None else mass_el.get("value"), 1, f"link {name!r} mass", source
+    )
+    if mass < 0:
+        raise ModelError(f"URDF {source}: link {name!r} mass = {mass} kg must be >= 0")
+    origin = inertial.find("origin")
+    if origin is not None:
+        _floats(origin.get("xyz", "0 0 0"), 3, f"link {name!r} centre of mass xyz", source)
+        _floats(origin.get("rpy", "0 0 0"), 3, f"link {name!r} inertial rpy", source)
+    iel = inertial.find("inertia")
+    if iel is None:
+        raise ModelError(f"URDF {source}: link {name!r} has an <inertial> without <inertia>")
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    v = {k: _floats(iel.get(k), 1, f"link {name!r} {k}", source)[0] for k in keys}
+    tensor = np.array(
+        [
+            [v["ixx"], v["ixy"], v["ixz"]],
+            [v["ixy"], v["iyy"], v["iyz"]],
+            [v["ixz"], v["iyz"], v["izz"]],
+        ]
+    )
+    eig = np.linalg.eigvalsh(tensor)
+    scale = max(1e-12, float(np.abs(eig).max()))
+    if mass > 0 and eig.min() < -1e-9 * scale:
+        raise ModelError(
+            f"URDF {source}: link {name!r} inertia is not positive semi-definite "
+            f"(principal moments {eig.tolist()} kg m^2)"
         )
-        if role and kind != "revolute":
+    a, b, c = sorted(eig)
+    if mass > 0 and c > a + b + 1e-9 * scale:
+        raise ModelError(
+            f"URDF {source}: link {name!r} inertia breaks the triangle inequality: its "
+            f"largest principal moment {c:.6g} exceeds the sum of the others "
+            f"{a + b:.6g} kg m^2 (no rigid body has it)"
+        )
+
+
+def _check_joint(joint, source: str) -> None:
+    """The origin, type and limits of one ``<joint>`` element (``_validate_xml``)."""
+    name, kind = joint.get("name", "?"), joint.get("type", "?")
+    origin = joint.find("origin")
+    if origin is not None:
+        _floats(origin.get("xyz", "0 0 0"), 3, f"joint {name!r} origin xyz", source)
+        _floats(origin.get("rpy", "0 0 0"), 3, f"joint {name!r} origin rpy", source)
+    role = name in ("tilt", "tilt_x", "tilt_y", "azimuth") or (
+        name.startswith("joint") and name[5:].isdigit()
+    )
+    if role and kind != "revolute":
+        raise ModelError(
+            f"URDF {source}: joint {name!r} is {kind!r}; pin_snake's tilt, azimuth and "
+            "passive joints are revolute joints with limits"
+        )
+    lim = joint.find("limit")
+    if kind == "revolute" and lim is not None:
+        (lo,) = _floats(lim.get("lower", "0"), 1, f"joint {name!r} lower limit", source)
+        (hi,) = _floats(lim.get("upper", "0"), 1, f"joint {name!r} upper limit", source)
+        if lo > hi:
             raise ModelError(
-                f"URDF {source}: joint {name!r} is {kind!r}; pin_snake's tilt, azimuth and "
-                "passive joints are revolute joints with limits"
+                f"URDF {source}: joint {name!r} has reversed limits: lower {lo} > upper {hi} rad"
             )
-        lim = joint.find("limit")
-        if kind == "revolute" and lim is not None:
-            (lo,) = _floats(lim.get("lower", "0"), 1, f"joint {name!r} lower limit", source)
-            (hi,) = _floats(lim.get("upper", "0"), 1, f"joint {name!r} upper limit", source)
-            if lo > hi:
-                raise ModelError(
-                    f"URDF {source}: joint {name!r} has reversed limits: lower {lo} > upper "
-                    f"{hi} rad"
-                )
-            if role and lo == hi:
-                raise ModelError(
-                    f"URDF {source}: joint {name!r} has an empty range: lower = upper = {lo} rad "
-                    "(a joint that cannot move)"
-                )
+        if role and lo == hi:
+            raise ModelError(
+                f"URDF {source}: joint {name!r} has an empty range: lower = upper = {lo} rad "
+                "(a joint that cannot move)"
+            )
 
 
 def _check_axes(model: pin.Model, tilt, passive, source: str) -> None:
