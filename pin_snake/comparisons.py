@@ -173,7 +173,8 @@ def _fig6_9(key: str) -> Comparison:
         f"final [theta2, theta3] [deg], {key.split()[-1]}",
         lambda r: (e := c622(r)) and e["thesis_final_deg"],
         lambda r: (e := c622(r)) and e["final_deg"],
-        "open loop on our simulated friction and plant error; " + WHY_PROTO,
+        "open loop on our simulated friction and plant error, planned with one b_v = 0.2 "
+        "N m s while the simulated hexapod4 has its per-joint 0.66, 0.27 N m s; " + WHY_PROTO,
     )
 
 
