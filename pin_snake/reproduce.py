@@ -156,7 +156,9 @@ def _run_script(analysis_dir: Path, name: str, out: Path, quick: bool):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     src = (analysis_dir / f"{name}.py").read_text()
-    argv = (["--out", str(out)] if '"--out"' in src else []) + (["--quick"] if quick else [])
+    # a script takes --out if it adds the flag itself or parses with _common (which adds it)
+    takes_out = '"--out"' in src or "_common.pars" in src
+    argv = (["--out", str(out)] if takes_out else []) + (["--quick"] if quick else [])
     with contextlib.redirect_stdout(io.StringIO()):
         return mod.main(argv)
 

@@ -11,14 +11,13 @@ Writes fig6-9.png and prints one JSON object.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
+from pin_snake.studies import _common
 
 THESIS = {"fig6-9 in-phase": [56.25, 29.97], "fig6-9 out-of-phase": [77.58, 90.45]}
 CASES = {"fig6-9 in-phase": ((0, 80), (60, 25)), "fig6-9 out-of-phase": ((0, 0), (80, 90))}
@@ -37,18 +36,10 @@ def main(argv: list[str] | None = None) -> dict:
         error_deg, thesis_final_deg, thesis_error_deg [deg] as (joint2, joint3) pairs, and
         max_tilt_deg [deg]; "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="(same run; it is short)")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
+    args = _common.parse(argv, __doc__, "(same run; it is short)")
+    plt = _common.pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     sub = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
     dp = sub.double_pendulum()
     out: dict = {"thesis": THESIS}

@@ -13,15 +13,14 @@ Writes controllability-3-3.png.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.analysis import controllability as C
+from pin_snake.studies import _common
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -40,16 +39,8 @@ def main(argv: list[str] | None = None) -> dict:
         singular set (3.41); "hexapod4_max_abs_det_on_set", "hexapod4_median_abs_det": |det B|
         of (3.40) on the set and over the grid; "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="coarser grids (for the tests)")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    args = _common.parse(argv, __doc__, "coarser grids (for the tests)")
+    plt = _common.pyplot()
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     grid = np.linspace(0, math.pi, 61 if args.quick else 361)
@@ -90,7 +81,7 @@ def main(argv: list[str] | None = None) -> dict:
     ax[1].legend(loc="upper right")
     fig.colorbar(im, ax=ax[1])
     fig.tight_layout()
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     png = args.out / "controllability-3-3.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)

@@ -15,15 +15,14 @@ convergence-map.png and prints the solved fractions.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
+from pin_snake.studies import _common
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -40,17 +39,10 @@ def main(argv: list[str] | None = None) -> dict:
         optimal_exact; "grid_deg": {planner: the grid of theta0 = thetaf values [deg]};
         "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="coarse grid (for the tests)")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
+    parser = _common.parser(__doc__, "coarse grid (for the tests)")
     parser.add_argument("--max-tilt", type=float, default=5.0, help="tilt bound [deg]")
     args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _common.pyplot()
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     pend = sub.pendulum()
@@ -106,7 +98,7 @@ def main(argv: list[str] | None = None) -> dict:
         ax.axhline(np.degrees(sub.singular_angles()[0]), color="r", lw=0.8)
     axes[0].set_ylabel(r"$\theta_{2f}$ [deg]")
     fig.colorbar(im, ax=axes)
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     png = args.out / "convergence-map.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)

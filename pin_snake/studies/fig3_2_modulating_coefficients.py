@@ -15,15 +15,14 @@ f2/H22 phidot^2, at the pseudo-input bounds of a sigmoid plan (1.5 deg over 1.32
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.reports import modulating_report, sigmoid_bounds
+from pin_snake.studies import _common
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -39,16 +38,8 @@ def main(argv: list[str] | None = None) -> dict:
         accel_gravity_max, accel_inertial_max, accel_centrifugal_max [rad/s^2]: the three
         contributions at the sigmoid's pseudo-input bounds}; "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="coarser grid (for the tests)")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    args = _common.parse(argv, __doc__, "coarser grid (for the tests)")
+    plt = _common.pyplot()
 
     arm = ps.load("fixed3")
     n = 37 if args.quick else 181
@@ -81,7 +72,7 @@ def main(argv: list[str] | None = None) -> dict:
     axes[0].set_ylabel("modulating coefficient")
     axes[0].legend()
     fig.tight_layout()
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     png = args.out / "fig3-2.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)

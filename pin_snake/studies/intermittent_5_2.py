@@ -21,11 +21,9 @@ Writes fig5-8.png, fig5-9.png and prints one JSON object.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -34,6 +32,7 @@ import pin_snake as ps
 from pin_snake.control import IntermittentController
 from pin_snake.plants import DoublePendulumPlant
 from pin_snake.sim import Effects
+from pin_snake.studies import _common
 
 CASES = {"fig5-8": ((0.0, 0.0), (100.0, 120.0)), "fig5-9": ((90.0, 60.0), (10.0, 120.0))}
 TC, DTF, TF = 4.77, 6.0, 8.0
@@ -78,18 +77,10 @@ def main(argv: list[str] | None = None) -> dict:
         the first update's reason, delta_tf [s], discrepancies and parameters, mean_solve_ms
         [ms]}}}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="model part and one update only")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
+    args = _common.parse(argv, __doc__, "model part and one update only")
+    plt = _common.pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     hexa = ps.load("hexapod4")
     sub = hexa.subsystem(free=["joint2", "joint3"])
     dp = sub.double_pendulum()

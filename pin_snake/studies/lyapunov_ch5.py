@@ -19,10 +19,8 @@ object.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +30,7 @@ from pin_snake.analysis import (
     simulate_closed_loop,
     verify_vdot,
 )
+from pin_snake.studies import _common
 
 A, ALPHA = 32.8, math.radians(86.78)  # the identified fixed3 pendulum (6.1.2), our frame
 GAINS_612 = [(12, 1.2, 0.2), (12, 1.0, 0.4), (12, 0.8, 0.4)]  # k, k1, k2bar [s]
@@ -55,18 +54,10 @@ def main(argv: list[str] | None = None) -> dict:
         the levels, whether the start is inside and whether it converges}}.  Angles of the
         non-dimensional closed loop (5.3) are in rad, its rates non-dimensional.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="coarser grids")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
+    args = _common.parse(argv, __doc__, "coarser grids")
+    plt = _common.pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     n = 81 if args.quick else 241
     tau = 100.0 if args.quick else 200.0
     thf = math.radians(50)
