@@ -22,17 +22,16 @@ fig6-3.png, fig6-4.png and prints one JSON object.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.control import LyapunovController
 from pin_snake.sim import Effects
+from pin_snake.studies import _common
 
 THESIS = {
     "fig5-4 / 6.1.2": {"max_tilt_deg (k=12, k1=1.2)": 1.3, "convergence_s": [6.5, 4.0, 2.5]},
@@ -132,18 +131,11 @@ def main(argv: list[str] | None = None) -> dict:
         the open-loop sigmoid and the feedback}; "open_loop_plans": phi_a_deg, phi_b_deg
         [deg] and success of the two open-loop plans}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="one plant seed, shorter runs")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
+    args = _common.parse(argv, __doc__, "one plant seed, shorter runs")
+    args = _common.parse(argv, __doc__, "one plant seed, shorter runs")
+    plt = _common.pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    args.out.mkdir(parents=True, exist_ok=True)
+    _common.out_dir(args)
     fixed3 = ps.load("fixed3")
     sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": D(30)})
     sub0 = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.0})
@@ -152,16 +144,27 @@ def main(argv: list[str] | None = None) -> dict:
     fx_pend = replace(Effects.ideal(), viscous=0.05)
     out: dict = {"thesis": THESIS}
     t_fb = 15.0 if args.quick else 20.0
+    out["fig5-4"] = _fig5_4(plt, pend, fx_pend, t_fb, args.out)
+    out["fig5-5"] = _fig5_5(plt, pend, fx_pend, args.out)
+    real = Effects()
+    out["6.1.2"] = {"effects": _effects_612(fixed3, real)}
+    runs = _prototype_612(plt, out["6.1.2"], sub0, sub30, real, t_fb, args.out)
+    out["fig6-4"] = _fig6_4(plt, runs, args.out)
+    out["open_vs_closed"], out["open_loop_plans"] = _open_vs_closed(sub30, real, t_fb, args.quick)
+    print(json.dumps(out, indent=1, default=float))
+    return out
 
-    # Fig. 5-4 on the pendulum
+
+def _fig5_4(plt, pend, fx_pend, t_fb, out_dir) -> dict:
+    """Fig. 5-4: the tilt law on the pendulum for the gain sets of 6.1.2; writes fig5-4.png."""
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    out["fig5-4"] = {"friction_Nms": fx_pend.viscous, "inertia": pend.inertia}
+    res = {"friction_Nms": fx_pend.viscous, "inertia": pend.inertia}
     for k, k1, k2 in GAINS_612:
         c = LyapunovController(pend, D(50), k=k, k1=k1, k2=k2)
         r = ps.simulate(pend, c, t_fb, theta0=D(35), effects=fx_pend, target=D(50))
         lab = f"k={k}, k1={k1}, k2={k2} s"
-        out["fig5-4"][lab] = _summary(r, "theta", D(50))
-        out["fig5-4"][lab]["initial_tilt_deg"] = math.degrees(c.initial_tilt(D(35)))
+        res[lab] = _summary(r, "theta", D(50))
+        res[lab]["initial_tilt_deg"] = math.degrees(c.initial_tilt(D(35)))
         axs[0].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
         axs[1].plot(r.t, np.degrees(r.theta[:, 0]))
     axs[0].set_ylabel("phi [deg]")
@@ -169,55 +172,63 @@ def main(argv: list[str] | None = None) -> dict:
     axs[1].set_xlabel("t [s]")
     axs[0].legend()
     axs[0].set_title("Fig. 5-4: the tilt law on the modulated pendulum, 35 -> 50 deg")
-    fig.savefig(args.out / "fig5-4.png", dpi=110)
+    fig.savefig(out_dir / "fig5-4.png", dpi=110)
     plt.close(fig)
+    return res
 
-    # Fig. 5-5: sigmoid reference against the fixed one, 10 -> 70 deg
-    out["fig5-5"] = {}
+
+def _fig5_5(plt, pend, fx_pend, out_dir) -> dict:
+    """Fig. 5-5: sigmoid reference against the fixed one, 10 -> 70 deg; writes fig5-5.png."""
+    res: dict = {}
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for k in (1, 2, 5):
         for tf1 in (None, 10.0):
             c = LyapunovController(pend, D(70), k=k, k1=1.0, k2=0.2, tf1=tf1)
             r = ps.simulate(pend, c, 25.0, theta0=D(10), effects=fx_pend, target=D(70))
             lab = f"k={k}, " + ("fixed reference" if tf1 is None else f"sigmoid tf1={tf1:g} s")
-            out["fig5-5"][lab] = _summary(r, "theta", D(70), tf1)
+            res[lab] = _summary(r, "theta", D(70), tf1)
             axs[0 if tf1 else 1].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
     # the thesis does not give Fig. 5-5's friction: the sigmoid reference's tilt against it
-    out["fig5-5"]["sigmoid k=5 max tilt vs b_v"] = {}
+    res["sigmoid k=5 max tilt vs b_v"] = {}
     for b_v in (0.0, 0.05, 0.2):
         c = LyapunovController(pend, D(70), k=5, k1=1.0, k2=0.2, tf1=10.0)
         fx = replace(Effects.ideal(), viscous=b_v)
         r = ps.simulate(pend, c, 25.0, theta0=D(10), effects=fx, target=D(70))
-        out["fig5-5"]["sigmoid k=5 max tilt vs b_v"][f"{b_v:g}"] = math.degrees(r.max_tilt)
+        res["sigmoid k=5 max tilt vs b_v"][f"{b_v:g}"] = math.degrees(r.max_tilt)
     axs[0].set_ylabel("phi [deg], sigmoid ref")
     axs[1].set_ylabel("phi [deg], fixed ref")
     axs[1].set_xlabel("t [s]")
     for a in axs:
         a.legend(fontsize=8)
     axs[0].set_title("Fig. 5-5: tilt with the sigmoid reference (5.16) and the fixed one (5.1)")
-    fig.savefig(args.out / "fig5-5.png", dpi=110)
+    fig.savefig(out_dir / "fig5-5.png", dpi=110)
     plt.close(fig)
+    return res
 
-    # 6.1.2 on the simulated prototype
-    real = Effects()
-    out["6.1.2"] = {
-        "effects": {
-            k: getattr(real, k)
-            for k in (
-                "viscous",
-                "coulomb",
-                "stiction",
-                "hose_stiffness",
-                "mass_error",
-                "com_error",
-                "encoder_counts",
-            )
-        }
+
+def _effects_612(fixed3, real) -> dict:
+    """The simulated prototype's effects of 6.1.2 (the per-joint viscous friction if default)."""
+    effects = {
+        k: getattr(real, k)
+        for k in (
+            "viscous",
+            "coulomb",
+            "stiction",
+            "hose_stiffness",
+            "mass_error",
+            "com_error",
+            "encoder_counts",
+        )
     }
     if real.viscous is None:  # the default: per joint, each link damped as b_v = 0.2 does link 2
         from pin_snake.sim.friction import damping_matched_viscous
 
-        out["6.1.2"]["effects"]["viscous"] = damping_matched_viscous(fixed3)
+        effects["viscous"] = damping_matched_viscous(fixed3)
+    return effects
+
+
+def _prototype_612(plt, res, sub0, sub30, real, t_fb, out_dir) -> dict:
+    """6.1.2 on the simulated prototype into ``res``; writes fig6-3.png, returns the runs."""
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     runs = {}
     for k, k1, k2 in GAINS_612:
@@ -227,7 +238,7 @@ def main(argv: list[str] | None = None) -> dict:
         s = _summary(r, "joint2", D(50))
         s["dead_band_deg"] = math.degrees(c.dead_band(real.stiction + real.hose_stiffness * D(50)))
         s["saturated"] = r.saturated
-        out["6.1.2"][lab] = s
+        res[lab] = s
         runs[lab] = (sub30, r)
         axs[0].plot(r.t, np.degrees(r.phi[:, 0]), label=lab)
         axs[1].plot(r.t, np.degrees(r.joint("joint2")))
@@ -237,8 +248,8 @@ def main(argv: list[str] | None = None) -> dict:
         c = LyapunovController(sub, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
         r = ps.simulate(sub, c, t_fb + 5, theta0=D(10), effects=real, target=D(70))
         lab = f"(5.16) 10 -> 70, joint3 = {j3}, k=5, k1=1, k2=0.2 s, tf1=12 s"
-        out["6.1.2"][lab] = _summary(r, "joint2", D(70), 12.0)
-        out["6.1.2"][lab]["alpha_deg"] = math.degrees(sub.pendulum().alpha)
+        res[lab] = _summary(r, "joint2", D(70), 12.0)
+        res[lab]["alpha_deg"] = math.degrees(sub.pendulum().alpha)
         runs[lab] = (sub, r)
         axs[0].plot(r.t, np.degrees(r.phi[:, 0]), style, label=lab)
         axs[1].plot(r.t, np.degrees(r.joint("joint2")), style)
@@ -247,17 +258,18 @@ def main(argv: list[str] | None = None) -> dict:
     axs[1].set_xlabel("t [s]")
     axs[0].legend(fontsize=7)
     axs[0].set_title("Fig. 6-3 / 6-5: feedback on the simulated fixed3")
-    fig.savefig(args.out / "fig6-3.png", dpi=110)
+    fig.savefig(out_dir / "fig6-3.png", dpi=110)
     plt.close(fig)
+    return runs
 
-    # Fig. 6-4: contributions to link 2's acceleration
+
+def _fig6_4(plt, runs, out_dir) -> dict:
+    """Fig. 6-4: contributions to link 2's acceleration along the runs; writes fig6-4.png."""
     fig, axs = plt.subplots(len(runs), 1, figsize=(7, 2.2 * len(runs)), sharex=True)
-    out["fig6-4"] = {}
+    res = {}
     for ax, (lab, (sub, r)) in zip(axs, runs.items(), strict=True):
         cb = contributions(sub, r)
-        out["fig6-4"][lab] = {
-            k: cb[k] for k in ("max_abs", "max_abs_after_0.5s", "rms", "rms_after_0.5s")
-        }
+        res[lab] = {k: cb[k] for k in ("max_abs", "max_abs_after_0.5s", "rms", "rms_after_0.5s")}
         for key in ("gravity", "inertial", "centrifugal"):
             ax.plot(cb["t"], cb[key], label=key)
         ax.set_ylabel("rad/s^2")
@@ -265,41 +277,49 @@ def main(argv: list[str] | None = None) -> dict:
     axs[0].legend(fontsize=7)
     axs[-1].set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(args.out / "fig6-4.png", dpi=110)
+    fig.savefig(out_dir / "fig6-4.png", dpi=110)
     plt.close(fig)
+    return res
 
-    # closed loop against open loop, same disturbances
-    seeds = [0] if args.quick else [0, 1, 2]
-    out["open_vs_closed"] = {}
+
+def _open_loop(sub, plan, t_end, theta0, target, fx, lock_after):
+    """Run an open-loop plan on the simulated prototype, the brake locking the link at rest."""
+    return ps.simulate(
+        sub,
+        plan,
+        t_end,
+        theta0=theta0,
+        effects=fx,
+        target=target,
+        lock_at_rest=True,
+        lock_after=lock_after,
+    )
+
+
+def _plan_params(plan) -> dict:
+    """An open-loop sigmoid plan's phi_a_deg, phi_b_deg [deg] and success."""
+    return {
+        "phi_a_deg": math.degrees(plan.params["phi_a"]),
+        "phi_b_deg": math.degrees(plan.params["phi_b"]),
+        "success": plan.success,
+    }
+
+
+def _open_vs_closed(sub30, real, t_fb, quick) -> tuple[dict, dict]:
+    """Closed loop against open loop, same disturbances: per seed, and the two plans."""
+    seeds = [0] if quick else [0, 1, 2]
+    res = {}
     plan = ps.plan_sigmoid(sub30, D(35), D(50), 4.0, eta=(0.33, 0.67), friction=0.2)
     plan_tv = ps.plan_sigmoid(sub30, D(10), D(70), 12.0, eta=(0.33, 0.67), friction=0.2)
     for seed in seeds:
         fx = replace(real, seed=seed)
-        o = ps.simulate(
-            sub30,
-            plan,
-            8.0,
-            theta0=D(35),
-            effects=fx,
-            target=D(50),
-            lock_at_rest=True,
-            lock_after=3.5,
-        )
+        o = _open_loop(sub30, plan, 8.0, D(35), D(50), fx, 3.5)
         c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2)
         f = ps.simulate(sub30, c, t_fb, theta0=D(35), effects=fx, target=D(50))
-        o2 = ps.simulate(
-            sub30,
-            plan_tv,
-            16.0,
-            theta0=D(10),
-            effects=fx,
-            target=D(70),
-            lock_at_rest=True,
-            lock_after=11.5,
-        )
+        o2 = _open_loop(sub30, plan_tv, 16.0, D(10), D(70), fx, 11.5)
         c2 = LyapunovController(sub30, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
         f2 = ps.simulate(sub30, c2, t_fb + 5, theta0=D(10), effects=fx, target=D(70))
-        out["open_vs_closed"][f"seed {seed}"] = {
+        res[f"seed {seed}"] = {
             "35->50 open-loop sigmoid error_deg": math.degrees(o.phases[0]["error"][0]),
             "35->50 feedback (5.1) error_deg": math.degrees(f.phases[0]["error"][0]),
             "10->70 (joint3 = 30) open-loop sigmoid error_deg": math.degrees(
@@ -311,20 +331,7 @@ def main(argv: list[str] | None = None) -> dict:
             "open-loop max tilt_deg": [math.degrees(o.max_tilt), math.degrees(o2.max_tilt)],
             "feedback max tilt_deg": [math.degrees(f.max_tilt), math.degrees(f2.max_tilt)],
         }
-    out["open_loop_plans"] = {
-        "35->50": {
-            "phi_a_deg": math.degrees(plan.params["phi_a"]),
-            "phi_b_deg": math.degrees(plan.params["phi_b"]),
-            "success": plan.success,
-        },
-        "10->70": {
-            "phi_a_deg": math.degrees(plan_tv.params["phi_a"]),
-            "phi_b_deg": math.degrees(plan_tv.params["phi_b"]),
-            "success": plan_tv.success,
-        },
-    }
-    print(json.dumps(out, indent=1, default=float))
-    return out
+    return res, {"35->50": _plan_params(plan), "10->70": _plan_params(plan_tv)}
 
 
 if __name__ == "__main__":
