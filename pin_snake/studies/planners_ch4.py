@@ -25,16 +25,15 @@ Writes planners-ch4.png (Fig. 4-1's comparison) and prints one JSON object.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.deploy import deploy_axis
 from pin_snake.planning import plan_concurrent, plan_optimal, plan_sigmoid
+from pin_snake.studies import _common
 
 #: Values printed in the thesis (degrees), for the comparison columns.
 THESIS = {
@@ -68,29 +67,33 @@ def main(argv: list[str] | None = None) -> dict:
         concurrent plans' parameters [deg] on the double pendulum and the exact model;
         "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="skip the slow J0' solve")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    args = _common.parse(argv, __doc__, "skip the slow J0' solve")
+    plt = _common.pyplot()
 
     fixed3 = ps.load("fixed3")
     sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     sub0 = fixed3.subsystem(free=["joint2"], locked={"joint3": 0.0})
     pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78))
     out: dict = {"thesis": THESIS}
-    r = math.radians
+    oc, sig, out["fig4-1"], out["fig4-4"] = _fig4_1(sub30, args.quick)
+    out["fig4-5"] = _fig4_5(sub30)
+    out.update(_from_the_fold(pend, sub30, sub0))
+    hexa = ps.load("hexapod4")
+    out.update(_axis_621(hexa))
+    out.update(_concurrent(hexa))
+    png = _plot(plt, sig, oc, _common.out_dir(args))
+    out["png"] = str(png)
+    print(json.dumps(out, indent=2, default=str))
+    return out
 
-    # Fig. 4-1 / 4-4: optimal control and the sigmoid, 20 -> 50 deg
-    costs = ("ddphi",) if args.quick else ("ddphi", "torque")
+
+def _fig4_1(sub30, quick):
+    """Fig. 4-1 / 4-4: optimal control and the sigmoid, 20 -> 50 deg: plans and their rows."""
+    r = math.radians
+    costs = ("ddphi",) if quick else ("ddphi", "torque")
     oc = {c: plan_optimal(sub30, r(20), r(50), 4.0, cost=c) for c in costs}
     sig = plan_sigmoid(sub30, r(20), r(50), 4.0)
-    out["fig4-1"] = {
+    fig4_1 = {
         c: {
             "success": p.success,
             "max_tilt_deg": math.degrees(p.max_tilt),
@@ -101,17 +104,21 @@ def main(argv: list[str] | None = None) -> dict:
         }
         for c, p in oc.items()
     }
-    out["fig4-4"] = {
+    fig4_4 = {
         "sigmoid_max_tilt_deg": math.degrees(sig.max_tilt),
         "sigmoid": _deg(sig.params, ("phi_a", "phi_b")),
         "optimal_max_tilt_deg": math.degrees(oc["ddphi"].max_tilt),
     }
+    return oc, sig, fig4_1, fig4_4
 
-    # Fig. 4-5: a move across the sign change of g2 (fixed3, joint 2's singular angle at
-    # 93.22 deg with joint 3 at 30): the tilt keeps one sign
+
+def _fig4_5(sub30) -> dict:
+    """Fig. 4-5: a move across the sign change of g2 and one within, sigmoid and optimal."""
+    r = math.radians
+    # fixed3, joint 2's singular angle at 93.22 deg with joint 3 at 30: the tilt keeps one sign
     across = plan_sigmoid(sub30, r(60), r(130), 4.0)
     within = plan_sigmoid(sub30, r(40), r(80), 4.0)
-    out["fig4-5"] = {
+    res = {
         "singular_deg": math.degrees(sub30.singular_angles()[0]),
         "across_60_130": {"success": across.success, **_deg(across.params, ("phi_a", "phi_b"))},
         "within_40_80": {"success": within.success, **_deg(within.params, ("phi_a", "phi_b"))},
@@ -124,15 +131,20 @@ def main(argv: list[str] | None = None) -> dict:
         o = plan_optimal(sub30, r(a), r(b), 4.0)
         py = np.array([o.phi(x)[0] for x in tt])
         nz = py[np.abs(py) > 1e-6]
-        out["fig4-5"][f"optimal_{key}"] = {
+        res[f"optimal_{key}"] = {
             "success": o.success,
             "min_tilt_deg": math.degrees(py.min()),
             "max_tilt_deg": math.degrees(py.max()),
             "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
             "solve_ms": 1e3 * o.solve_time,
         }
+    return res
 
-    # Fig. 4-3 and 6.1.1: sigmoid plans from the folded position
+
+def _from_the_fold(pend, sub30, sub0) -> dict:
+    """Fig. 4-3 and 6.1.1: sigmoid plans from the folded position, and the optimal control."""
+    r = math.radians
+    res = {}
     for eta in ((0.33, 0.67), (0.20, 0.50)):
         key = f"fig4-3 eta {eta[0]:.2f}/{eta[1]:.2f}"
         row = {}
@@ -148,9 +160,9 @@ def main(argv: list[str] | None = None) -> dict:
                     sub30, p, 4.0, theta0=0.0, effects=ps.Effects.ideal(), servo="ideal"
                 )
                 row[name]["landing_error_deg"] = math.degrees(land.joint("joint2")[-1] - r(60))
-        out[key] = row
+        res[key] = row
     p = plan_sigmoid(sub0, 0.0, r(50), 4.0, (0.33, 0.67), friction=0.2)
-    out["6.1.1"] = {
+    res["6.1.1"] = {
         "success": p.success,
         "message": p.message,
         **_deg(p.params, ("phi_a", "phi_b")),
@@ -159,42 +171,51 @@ def main(argv: list[str] | None = None) -> dict:
         # the experiment of Fig. 6-2: the plan open loop on the simulated prototype (our
         # friction, stiction, hose, 5 % plant error, encoders), the brake locking at rest
         act = ps.simulate(sub0, p, 8.0, theta0=0.0, target=r(50), lock_at_rest=True, lock_after=3.0)
-        out["6.1.1"]["actual_final_deg"] = math.degrees(act.joint("joint2")[-1])
-        out["6.1.1"]["actual_max_tilt_deg"] = math.degrees(act.max_tilt)
+        res["6.1.1"]["actual_final_deg"] = math.degrees(act.joint("joint2")[-1])
+        res["6.1.1"]["actual_max_tilt_deg"] = math.degrees(act.max_tilt)
     # from the fold, the optimal control (J0) beside the sigmoid
     tt = np.linspace(0.0, 4.0, 401)
     for key, model, thf, fr in (("fig4-3", sub30, 60, 0.0), ("6.1.1", sub0, 50, 0.2)):
         o = plan_optimal(model, 0.0, r(thf), 4.0, friction=fr)
         ph = np.array([o.phi(x)[0] for x in tt])
         nz = ph[np.abs(ph) > 1e-6]
-        out[f"{key} optimal from the fold"] = {
+        res[f"{key} optimal from the fold"] = {
             "success": o.success,
             "min_tilt_deg": math.degrees(ph.min()),
             "max_tilt_deg": math.degrees(ph.max()),
             "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
         }
+    return res
 
-    # 6.2.1: the arbitrary axis on the nominal hexapod4
-    hexa = ps.load("hexapod4")
+
+def _axis_621(hexa) -> dict:
+    """6.2.1: the arbitrary axis on the nominal hexapod4 and on the actual system."""
+    r = math.radians
     dep = deploy_axis(hexa, "joint2", r(90), effects=ps.Effects.ideal(), max_moves=1)
-    out["6.2.1"] = {
-        "reached_deg": math.degrees(dep.reached[-1]),
-        "error_deg": math.degrees(dep.final_error),
-        "gamma_deg": math.degrees(dep.plans[0].gamma),
+    res = {
+        "6.2.1": {
+            "reached_deg": math.degrees(dep.reached[-1]),
+            "error_deg": math.degrees(dep.final_error),
+            "gamma_deg": math.degrees(dep.plans[0].gamma),
+        }
     }
     # and on the actual system (friction, hose, plant error, encoders), with the corrections
     act = deploy_axis(hexa, "joint2", r(90), effects=ps.Effects(), max_moves=3)
-    out["6.2.1 actual system"] = {
+    res["6.2.1 actual system"] = {
         "stages": act.stages,
         "reached_deg": [math.degrees(x) for x in act.reached],
         "error_deg": math.degrees(act.final_error),
         "success": act.success,
         "fine_stage_max_tilt_deg": math.degrees(act.results[-1].max_tilt),
     }
+    return res
 
-    # Fig. 4-8 / 4-9: concurrent plans
+
+def _concurrent(hexa) -> dict:
+    """Fig. 4-8 / 4-9: the concurrent plans on the double pendulum and the exact model."""
     h23 = hexa.subsystem(free=["joint2", "joint3"])
     keys = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
+    res = {}
     for fig, q0, qf in (("fig4-8", (0, 80), (60, 25)), ("fig4-9", (0, 0), (80, 90))):
         row = {}
         for name, model in (("double_pendulum", h23.double_pendulum()), ("exact", h23)):
@@ -219,8 +240,12 @@ def main(argv: list[str] | None = None) -> dict:
                 < math.radians(1e-3)
             ),
         }
-        out[fig] = row
+        res[fig] = row
+    return res
 
+
+def _plot(plt, sig, oc, out_dir):
+    """Fig. 4-1's comparison (the sigmoid and the optimal controls); writes planners-ch4.png."""
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     t = np.linspace(0, 4.0, 401)
     for name, p in [("sigmoid", sig)] + [(f"optimal {c}", q) for c, q in oc.items()]:
@@ -234,13 +259,10 @@ def main(argv: list[str] | None = None) -> dict:
         a.legend()
     fig.suptitle("fixed3, 20 -> 50 deg in 4 s (Fig. 4-1, 4-4)")
     fig.tight_layout()
-    args.out.mkdir(parents=True, exist_ok=True)
-    png = args.out / "planners-ch4.png"
+    png = out_dir / "planners-ch4.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)
-    out["png"] = str(png)
-    print(json.dumps(out, indent=2, default=str))
-    return out
+    return png
 
 
 if __name__ == "__main__":
