@@ -62,8 +62,25 @@ def main(argv: list[str] | None = None) -> dict:
     tau = 100.0 if args.quick else 200.0
     thf = math.radians(50)
     out: dict = {}
+    out.update(_proof(thf, args.quick))
+    loop = ClosedLoop(1.2, 0.2, thf)
+    out["equilibria"] = {
+        "hessian_printed": loop.hessian_at_target().tolist(),
+        "hessian_numeric": loop.hessian_numeric(thf, 0.0).tolist(),
+        "hessian_eigenvalues": np.linalg.eigvalsh(loop.hessian_at_target()).tolist(),
+        "d3V_origin_printed": loop.d3V_at_origin(),
+        "d3V_origin_numeric": loop.d3V_numeric(),
+    }
+    out["fig5-1"] = _fig5_1(plt, thf, n, args.out)
+    out["fig5-2"] = _fig5_2(plt, loop, n, tau, args.out)
+    out["fig5-3"] = _fig5_3(plt, loop, args.out)
+    out["6.1.2_start_inside"] = _start_inside(n, tau, args.quick)
+    print(json.dumps(out, indent=1, default=float))
+    return out
 
-    # (5.5) = (5.7), (5.8) = grad V . f, Appendix C on Omega
+
+def _proof(thf, quick) -> dict:
+    """(5.5) = (5.7), (5.8) = grad V . f, and Appendix C on Omega, over the gain sets."""
     rng = np.random.default_rng(0)
     agree, vdot = [], []
     for k1 in (0.5, 0.8, 1.0, 1.2, 2.0, 3.0, 5.0):
@@ -74,30 +91,26 @@ def main(argv: list[str] | None = None) -> dict:
             dth = (k1 * (thf - th) - psi) / k2
             q = np.array([loop.V_quad(a, b) for a, b in zip(th, dth, strict=True)])
             agree.append(float(np.max(np.abs(q - loop.V(th, dth)))))
-            r = verify_vdot(loop, 121 if args.quick else 361, 61 if args.quick else 181)
+            r = verify_vdot(loop, 121 if quick else 361, 61 if quick else 181)
             vdot.append(r)
-    out["V_closed_form_vs_quadrature_max"] = max(agree)
-    out["appendix_c"] = {
-        "gain_sets": len(vdot),
-        "points_each": vdot[0].points,
-        "largest_vdot": max(r.max_vdot for r in vdot),
-        "largest_vdot_5_8_vs_grad": max(r.closed_form_vs_numeric for r in vdot),
-        "min_S": min(r.min_S for r in vdot),
-        "sign_claims_hold": all(r.sign_P_R_ok for r in vdot),
-        "C7_vs_C6_over_sin2psi": max(r.S_identity for r in vdot),
-    }
-    loop = ClosedLoop(1.2, 0.2, thf)
-    out["equilibria"] = {
-        "hessian_printed": loop.hessian_at_target().tolist(),
-        "hessian_numeric": loop.hessian_numeric(thf, 0.0).tolist(),
-        "hessian_eigenvalues": np.linalg.eigvalsh(loop.hessian_at_target()).tolist(),
-        "d3V_origin_printed": loop.d3V_at_origin(),
-        "d3V_origin_numeric": loop.d3V_numeric(),
+    return {
+        "V_closed_form_vs_quadrature_max": max(agree),
+        "appendix_c": {
+            "gain_sets": len(vdot),
+            "points_each": vdot[0].points,
+            "largest_vdot": max(r.max_vdot for r in vdot),
+            "largest_vdot_5_8_vs_grad": max(r.closed_form_vs_numeric for r in vdot),
+            "min_S": min(r.min_S for r in vdot),
+            "sign_claims_hold": all(r.sign_P_R_ok for r in vdot),
+            "C7_vs_C6_over_sin2psi": max(r.S_identity for r in vdot),
+        },
     }
 
-    # Fig. 5-1: direct estimates for several gains
+
+def _fig5_1(plt, thf, n, out_dir) -> dict:
+    """Fig. 5-1: direct estimates for several gains; writes fig5-1.png."""
     fig, ax = plt.subplots(figsize=(7, 5))
-    out["fig5-1"] = {}
+    res = {}
     for (k1, k2), col in zip(
         [(1.2, 0.2), (1.0, 0.4), (0.8, 0.4), (1.2, 1.0)], ["C0", "C1", "C2", "C3"], strict=True
     ):
@@ -105,7 +118,7 @@ def main(argv: list[str] | None = None) -> dict:
         m = reg.masks["numerical"]
         ax.contour(np.degrees(reg.theta), reg.dtheta, m.T.astype(float), [0.5], colors=col)
         ax.plot([], [], col, label=f"k1 = {k1}, k2 = {k2}")
-        out["fig5-1"][f"k1={k1},k2={k2}"] = {
+        res[f"k1={k1},k2={k2}"] = {
             "level": reg.levels["numerical"],
             "area": reg.report["area"]["numerical"],
             "appendix_e_level": reg.levels.get("appendix_e"),
@@ -116,13 +129,16 @@ def main(argv: list[str] | None = None) -> dict:
     ax.set_ylabel("theta' (non-dimensional)")
     ax.set_title("Fig. 5-1: largest level set of V inside Omega (theta_f = 50 deg)")
     ax.legend()
-    fig.savefig(args.out / "fig5-1.png", dpi=110)
+    fig.savefig(out_dir / "fig5-1.png", dpi=110)
     plt.close(fig)
+    return res
 
-    # Fig. 5-2: Lyapunov against Hamiltonian, Appendix E and the true basin
+
+def _fig5_2(plt, loop, n, tau, out_dir) -> dict:
+    """Fig. 5-2: Lyapunov against Hamiltonian, Appendix E and the true basin; fig5-2.png."""
     reg = region_of_attraction(loop, n=n, tau_final=tau)
     rep = reg.report
-    out["fig5-2"] = {
+    res = {
         "levels": rep["levels"],
         "areas": rep["area"],
         "basin_area_in_window": rep["basin_area"],
@@ -144,10 +160,13 @@ def main(argv: list[str] | None = None) -> dict:
     ax.set_ylabel("theta' (non-dimensional)")
     ax.set_title("Fig. 5-2: estimates of the domain of attraction (k1 = 1.2, k2 = 0.2)")
     ax.legend(loc="lower left")
-    fig.savefig(args.out / "fig5-2.png", dpi=110)
+    fig.savefig(out_dir / "fig5-2.png", dpi=110)
     plt.close(fig)
+    return res
 
-    # Fig. 5-3: V on theta' = 0
+
+def _fig5_3(plt, loop, out_dir) -> dict:
+    """Fig. 5-3: V on theta' = 0; writes fig5-3.png."""
     th = np.linspace(-math.pi * 0.6, math.pi * 0.9, 721)
     v = loop.V(th, 0.0)
     inside = loop.in_omega(th, 0.0)
@@ -157,25 +176,28 @@ def main(argv: list[str] | None = None) -> dict:
     ax.set_xlabel("theta [deg]")
     ax.set_ylabel("V(theta, 0)")
     ax.set_title("Fig. 5-3: (0, 0) is not a minimum of V, (theta_f, 0) is")
-    fig.savefig(args.out / "fig5-3.png", dpi=110)
+    fig.savefig(out_dir / "fig5-3.png", dpi=110)
     plt.close(fig)
-    out["fig5-3"] = {
+    return {
         "V_origin": float(loop.V(0.0, 0.0)),
         "V_left_of_origin": float(loop.V(-0.05, 0.0)),
         "V_right_of_origin": float(loop.V(0.05, 0.0)),
     }
 
-    # 6.1.2: do the three gain sets start inside the estimated domain?  The move 35 -> 50 deg
-    # in joint readings is 121.78 -> 136.78 deg in pendulum angles (alpha = 86.78 deg); V-dot
-    # <= 0 is checked on Omega at that target too, and the start is simulated on (5.3)
+
+def _start_inside(n, tau, quick) -> dict:
+    """6.1.2: do the three gain sets start inside the estimated domain (35 -> 50 deg)?"""
+    # The move 35 -> 50 deg in joint readings is 121.78 -> 136.78 deg in pendulum angles
+    # (alpha = 86.78 deg); V-dot <= 0 is checked on Omega at that target too, and the start
+    # is simulated on (5.3)
     th0, th1 = math.radians(35) + ALPHA, math.radians(50) + ALPHA
-    out["6.1.2_start_inside"] = {}
+    res = {}
     for k, k1, k2bar in GAINS_612:
         lp = ClosedLoop.from_gains(A, k, k1, k2bar, th1)
         r = region_of_attraction(lp, n=n, basin=False)
         v0 = float(lp.V(th0, 0.0))
         xf, vf = simulate_closed_loop(lp, [th0], [0.0], tau)
-        out["6.1.2_start_inside"][f"k={k},k1={k1},k2bar={k2bar}"] = {
+        res[f"k={k},k1={k1},k2bar={k2bar}"] = {
             "k2_nondim": lp.k2,
             "theta_f_pendulum_deg": math.degrees(th1),
             "V_start": v0,
@@ -183,11 +205,10 @@ def main(argv: list[str] | None = None) -> dict:
             "level_appendix_e": r.levels.get("appendix_e"),
             "inside_direct": v0 < r.levels["numerical"],
             "inside_appendix_e": v0 < (r.levels.get("appendix_e") or 0.0),
-            "largest_vdot_on_omega": verify_vdot(lp, 121 if args.quick else 361, 61).max_vdot,
+            "largest_vdot_on_omega": verify_vdot(lp, 121 if quick else 361, 61).max_vdot,
             "start_converges": bool(abs(xf[0] - th1) < 1e-2 and abs(vf[0]) < 1e-2),
         }
-    print(json.dumps(out, indent=1, default=float))
-    return out
+    return res
 
 
 if __name__ == "__main__":
