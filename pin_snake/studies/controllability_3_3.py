@@ -59,30 +59,8 @@ def main(argv: list[str] | None = None) -> dict:
     )
     on_set = [abs(np.linalg.det(C.concurrent_input_matrix(hexa, p))) for p in pts]
 
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    ax[0].semilogy(np.degrees(grid), np.abs(lc.det) + 1e-300)
-    ax[0].axvline(
-        np.degrees(th_star[0]),
-        color="r",
-        ls="--",
-        label=rf"$\theta_2^*$ = {np.degrees(th_star[0]):.2f} deg",
-    )
-    ax[0].set_xlabel(r"$\theta_2$ [deg]")
-    ax[0].set_ylabel(r"|det $\Lambda$| (3.29)")
-    ax[0].set_title("fixed3: linearised controllability")
-    ax[0].legend()
-    im = ax[1].pcolormesh(
-        np.degrees(t2), np.degrees(t3), np.log10(np.abs(det) + 1e-12), shading="auto"
-    )
-    ax[1].plot(np.degrees(pts[:, 0]), np.degrees(pts[:, 1]), "r.", label="(3.41) singular set")
-    ax[1].set_xlabel(r"$\theta_2$ [deg]")
-    ax[1].set_ylabel(r"$\theta_3$ [deg]")
-    ax[1].set_title("hexapod4: log10 |det B| (3.40)")
-    ax[1].legend(loc="upper right")
-    fig.colorbar(im, ax=ax[1])
-    fig.tight_layout()
-    _common.out_dir(args)
-    png = args.out / "controllability-3-3.png"
+    fig = _plot(plt, grid, lc, th_star, t2, t3, det, pts)
+    png = _common.out_dir(args) / "controllability-3-3.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)
     results = {
@@ -105,6 +83,33 @@ def main(argv: list[str] | None = None) -> dict:
     }
     print(json.dumps(results, indent=2))
     return results
+
+
+def _plot(plt, grid, lc, th_star, t2, t3, det, pts):
+    """|det| of (3.29) over theta2 on fixed3 and log10 |det B| (3.40) on hexapod4: the figure."""
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    ax[0].semilogy(np.degrees(grid), np.abs(lc.det) + 1e-300)
+    ax[0].axvline(
+        np.degrees(th_star[0]),
+        color="r",
+        ls="--",
+        label=rf"$\theta_2^*$ = {np.degrees(th_star[0]):.2f} deg",
+    )
+    ax[0].set_xlabel(r"$\theta_2$ [deg]")
+    ax[0].set_ylabel(r"|det $\Lambda$| (3.29)")
+    ax[0].set_title("fixed3: linearised controllability")
+    ax[0].legend()
+    im = ax[1].pcolormesh(
+        np.degrees(t2), np.degrees(t3), np.log10(np.abs(det) + 1e-12), shading="auto"
+    )
+    ax[1].plot(np.degrees(pts[:, 0]), np.degrees(pts[:, 1]), "r.", label="(3.41) singular set")
+    ax[1].set_xlabel(r"$\theta_2$ [deg]")
+    ax[1].set_ylabel(r"$\theta_3$ [deg]")
+    ax[1].set_title("hexapod4: log10 |det B| (3.40)")
+    ax[1].legend(loc="upper right")
+    fig.colorbar(im, ax=ax[1])
+    fig.tight_layout()
+    return fig
 
 
 if __name__ == "__main__":
