@@ -69,6 +69,24 @@ def main(argv: list[str] | None = None) -> dict:
             n_oc,
         ),
     }
+    maps, tilts, grids = _map(planners)
+    fig = _plot(plt, maps, tilts, grids, sub, args.max_tilt)
+    _common.out_dir(args)
+    png = args.out / "convergence-map.png"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    result = {}
+    for k, v in maps.items():
+        off = ~np.eye(v.shape[0], dtype=bool)
+        result[f"{k}_solved_fraction"] = float(v[off].mean())
+    result["grid_deg"] = {k: g.tolist() for k, g in grids.items()}
+    result["png"] = str(png)
+    print(json.dumps({k: v for k, v in result.items() if k != "grid_deg"}, indent=2))
+    return result
+
+
+def _map(planners):
+    """Plan every off-diagonal move of each planner's grid: solved, max tilt [deg], grid."""
     maps, tilts, grids = {}, {}, {}
     for name, (model, plan, k) in planners.items():
         grid = np.linspace(0.0, 180.0, k)
@@ -85,12 +103,17 @@ def main(argv: list[str] | None = None) -> dict:
         off = ~np.eye(k, dtype=bool)
         maps[name], tilts[name], grids[name] = ok, tilt, grid
         print(f"{name}: solved {ok[off].mean():.1%} of {off.sum()} moves")
+    return maps, tilts, grids
+
+
+def _plot(plt, maps, tilts, grids, sub, max_tilt):
+    """The max tilt [deg] of the solved plans over (theta0, thetaf), one panel per planner."""
     fig, axes = plt.subplots(1, len(maps), figsize=(4.2 * len(maps), 4.2), sharey=True)
     for ax, (name, ok) in zip(axes, maps.items(), strict=True):
         grid = grids[name]
         img = np.where(ok, tilts[name], np.nan)
         im = ax.pcolormesh(
-            grid, grid, img.T, shading="nearest", cmap="viridis", vmin=0, vmax=args.max_tilt
+            grid, grid, img.T, shading="nearest", cmap="viridis", vmin=0, vmax=max_tilt
         )
         ax.set_xlabel(r"$\theta_{20}$ [deg]")
         ax.set_title(f"{name}\nmax |phi| of solved plans [deg]", fontsize=9)
@@ -98,18 +121,7 @@ def main(argv: list[str] | None = None) -> dict:
         ax.axhline(np.degrees(sub.singular_angles()[0]), color="r", lw=0.8)
     axes[0].set_ylabel(r"$\theta_{2f}$ [deg]")
     fig.colorbar(im, ax=axes)
-    _common.out_dir(args)
-    png = args.out / "convergence-map.png"
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    result = {}
-    for k, v in maps.items():
-        off = ~np.eye(v.shape[0], dtype=bool)
-        result[f"{k}_solved_fraction"] = float(v[off].mean())
-    result["grid_deg"] = {k: g.tolist() for k, g in grids.items()}
-    result["png"] = str(png)
-    print(json.dumps({k: v for k, v in result.items() if k != "grid_deg"}, indent=2))
-    return result
+    return fig
 
 
 if __name__ == "__main__":
