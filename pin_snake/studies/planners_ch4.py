@@ -50,6 +50,18 @@ def _deg(d: dict, keys) -> dict:
     return {k: round(math.degrees(d[k]), 4) for k in keys}
 
 
+def _tilt_row(o, tt) -> dict:
+    """An optimal plan's success, min and max tilt [deg] over ``tt`` and its sign changes."""
+    ph = np.array([o.phi(x)[0] for x in tt])
+    nz = ph[np.abs(ph) > 1e-6]
+    return {
+        "success": o.success,
+        "min_tilt_deg": math.degrees(ph.min()),
+        "max_tilt_deg": math.degrees(ph.max()),
+        "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
+    }
+
+
 def main(argv: list[str] | None = None) -> dict:
     """Run the planners of Ch. 4 on the thesis's setups, write planners-ch4.png, print the JSON.
 
@@ -129,15 +141,7 @@ def _fig4_5(sub30) -> dict:
     tt = np.linspace(0.0, 4.0, 401)
     for key, a, b in (("across_60_130", 60, 130), ("within_40_80", 40, 80)):
         o = plan_optimal(sub30, r(a), r(b), 4.0)
-        py = np.array([o.phi(x)[0] for x in tt])
-        nz = py[np.abs(py) > 1e-6]
-        res[f"optimal_{key}"] = {
-            "success": o.success,
-            "min_tilt_deg": math.degrees(py.min()),
-            "max_tilt_deg": math.degrees(py.max()),
-            "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
-            "solve_ms": 1e3 * o.solve_time,
-        }
+        res[f"optimal_{key}"] = {**_tilt_row(o, tt), "solve_ms": 1e3 * o.solve_time}
     return res
 
 
@@ -177,14 +181,7 @@ def _from_the_fold(pend, sub30, sub0) -> dict:
     tt = np.linspace(0.0, 4.0, 401)
     for key, model, thf, fr in (("fig4-3", sub30, 60, 0.0), ("6.1.1", sub0, 50, 0.2)):
         o = plan_optimal(model, 0.0, r(thf), 4.0, friction=fr)
-        ph = np.array([o.phi(x)[0] for x in tt])
-        nz = ph[np.abs(ph) > 1e-6]
-        res[f"{key} optimal from the fold"] = {
-            "success": o.success,
-            "min_tilt_deg": math.degrees(ph.min()),
-            "max_tilt_deg": math.degrees(ph.max()),
-            "sign_changes": int(np.sum(np.diff(np.sign(nz)) != 0)),
-        }
+        res[f"{key} optimal from the fold"] = _tilt_row(o, tt)
     return res
 
 
