@@ -13,15 +13,14 @@ Writes controllability-3-3.png.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.analysis import controllability as C
+from pin_snake.studies import _common
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -40,16 +39,8 @@ def main(argv: list[str] | None = None) -> dict:
         singular set (3.41); "hexapod4_max_abs_det_on_set", "hexapod4_median_abs_det": |det B|
         of (3.40) on the set and over the grid; "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="coarser grids (for the tests)")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
-    args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    args = _common.parse(argv, __doc__, "coarser grids (for the tests)")
+    plt = _common.pyplot()
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     grid = np.linspace(0, math.pi, 61 if args.quick else 361)
@@ -68,30 +59,8 @@ def main(argv: list[str] | None = None) -> dict:
     )
     on_set = [abs(np.linalg.det(C.concurrent_input_matrix(hexa, p))) for p in pts]
 
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    ax[0].semilogy(np.degrees(grid), np.abs(lc.det) + 1e-300)
-    ax[0].axvline(
-        np.degrees(th_star[0]),
-        color="r",
-        ls="--",
-        label=rf"$\theta_2^*$ = {np.degrees(th_star[0]):.2f} deg",
-    )
-    ax[0].set_xlabel(r"$\theta_2$ [deg]")
-    ax[0].set_ylabel(r"|det $\Lambda$| (3.29)")
-    ax[0].set_title("fixed3: linearised controllability")
-    ax[0].legend()
-    im = ax[1].pcolormesh(
-        np.degrees(t2), np.degrees(t3), np.log10(np.abs(det) + 1e-12), shading="auto"
-    )
-    ax[1].plot(np.degrees(pts[:, 0]), np.degrees(pts[:, 1]), "r.", label="(3.41) singular set")
-    ax[1].set_xlabel(r"$\theta_2$ [deg]")
-    ax[1].set_ylabel(r"$\theta_3$ [deg]")
-    ax[1].set_title("hexapod4: log10 |det B| (3.40)")
-    ax[1].legend(loc="upper right")
-    fig.colorbar(im, ax=ax[1])
-    fig.tight_layout()
-    args.out.mkdir(parents=True, exist_ok=True)
-    png = args.out / "controllability-3-3.png"
+    fig = _plot(plt, grid, lc, th_star, t2, t3, det, pts)
+    png = _common.out_dir(args) / "controllability-3-3.png"
     fig.savefig(png, dpi=110)
     plt.close(fig)
     results = {
@@ -114,6 +83,33 @@ def main(argv: list[str] | None = None) -> dict:
     }
     print(json.dumps(results, indent=2))
     return results
+
+
+def _plot(plt, grid, lc, th_star, t2, t3, det, pts):
+    """|det| of (3.29) over theta2 on fixed3 and log10 |det B| (3.40) on hexapod4: the figure."""
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    ax[0].semilogy(np.degrees(grid), np.abs(lc.det) + 1e-300)
+    ax[0].axvline(
+        np.degrees(th_star[0]),
+        color="r",
+        ls="--",
+        label=rf"$\theta_2^*$ = {np.degrees(th_star[0]):.2f} deg",
+    )
+    ax[0].set_xlabel(r"$\theta_2$ [deg]")
+    ax[0].set_ylabel(r"|det $\Lambda$| (3.29)")
+    ax[0].set_title("fixed3: linearised controllability")
+    ax[0].legend()
+    im = ax[1].pcolormesh(
+        np.degrees(t2), np.degrees(t3), np.log10(np.abs(det) + 1e-12), shading="auto"
+    )
+    ax[1].plot(np.degrees(pts[:, 0]), np.degrees(pts[:, 1]), "r.", label="(3.41) singular set")
+    ax[1].set_xlabel(r"$\theta_2$ [deg]")
+    ax[1].set_ylabel(r"$\theta_3$ [deg]")
+    ax[1].set_title("hexapod4: log10 |det B| (3.40)")
+    ax[1].legend(loc="upper right")
+    fig.colorbar(im, ax=ax[1])
+    fig.tight_layout()
+    return fig
 
 
 if __name__ == "__main__":

@@ -15,15 +15,14 @@ convergence-map.png and prints the solved fractions.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 import pin_snake as ps
 from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
+from pin_snake.studies import _common
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -40,17 +39,10 @@ def main(argv: list[str] | None = None) -> dict:
         optimal_exact; "grid_deg": {planner: the grid of theta0 = thetaf values [deg]};
         "png": the figure's path}.
     """
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--quick", action="store_true", help="coarse grid (for the tests)")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"), help="output folder")
+    parser = _common.parser(__doc__, "coarse grid (for the tests)")
     parser.add_argument("--max-tilt", type=float, default=5.0, help="tilt bound [deg]")
     args = parser.parse_args(argv)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _common.pyplot()
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     pend = sub.pendulum()
@@ -77,6 +69,24 @@ def main(argv: list[str] | None = None) -> dict:
             n_oc,
         ),
     }
+    maps, tilts, grids = _map(planners)
+    fig = _plot(plt, maps, tilts, grids, sub, args.max_tilt)
+    _common.out_dir(args)
+    png = args.out / "convergence-map.png"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    result = {}
+    for k, v in maps.items():
+        off = ~np.eye(v.shape[0], dtype=bool)
+        result[f"{k}_solved_fraction"] = float(v[off].mean())
+    result["grid_deg"] = {k: g.tolist() for k, g in grids.items()}
+    result["png"] = str(png)
+    print(json.dumps({k: v for k, v in result.items() if k != "grid_deg"}, indent=2))
+    return result
+
+
+def _map(planners):
+    """Plan every off-diagonal move of each planner's grid: solved, max tilt [deg], grid."""
     maps, tilts, grids = {}, {}, {}
     for name, (model, plan, k) in planners.items():
         grid = np.linspace(0.0, 180.0, k)
@@ -93,12 +103,17 @@ def main(argv: list[str] | None = None) -> dict:
         off = ~np.eye(k, dtype=bool)
         maps[name], tilts[name], grids[name] = ok, tilt, grid
         print(f"{name}: solved {ok[off].mean():.1%} of {off.sum()} moves")
+    return maps, tilts, grids
+
+
+def _plot(plt, maps, tilts, grids, sub, max_tilt):
+    """The max tilt [deg] of the solved plans over (theta0, thetaf), one panel per planner."""
     fig, axes = plt.subplots(1, len(maps), figsize=(4.2 * len(maps), 4.2), sharey=True)
     for ax, (name, ok) in zip(axes, maps.items(), strict=True):
         grid = grids[name]
         img = np.where(ok, tilts[name], np.nan)
         im = ax.pcolormesh(
-            grid, grid, img.T, shading="nearest", cmap="viridis", vmin=0, vmax=args.max_tilt
+            grid, grid, img.T, shading="nearest", cmap="viridis", vmin=0, vmax=max_tilt
         )
         ax.set_xlabel(r"$\theta_{20}$ [deg]")
         ax.set_title(f"{name}\nmax |phi| of solved plans [deg]", fontsize=9)
@@ -106,18 +121,7 @@ def main(argv: list[str] | None = None) -> dict:
         ax.axhline(np.degrees(sub.singular_angles()[0]), color="r", lw=0.8)
     axes[0].set_ylabel(r"$\theta_{2f}$ [deg]")
     fig.colorbar(im, ax=axes)
-    args.out.mkdir(parents=True, exist_ok=True)
-    png = args.out / "convergence-map.png"
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    result = {}
-    for k, v in maps.items():
-        off = ~np.eye(v.shape[0], dtype=bool)
-        result[f"{k}_solved_fraction"] = float(v[off].mean())
-    result["grid_deg"] = {k: g.tolist() for k, g in grids.items()}
-    result["png"] = str(png)
-    print(json.dumps({k: v for k, v in result.items() if k != "grid_deg"}, indent=2))
-    return result
+    return fig
 
 
 if __name__ == "__main__":
