@@ -8,8 +8,7 @@ the digit:
 - :func:`float_default` is ``reproduce``'s: ``json.dumps(..., default=float)``, which keeps
   NaN (the report's "never") and turns anything else it cannot write into a float.
 
-``pin_snake.sim.result._plain`` is the same function as :func:`to_plain` (left in place while
-sim/ is reworked; it can import this one).
+``pin_snake.sim.result`` saves its results through :func:`to_plain` too.
 """
 
 from __future__ import annotations

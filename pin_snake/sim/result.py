@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._json import to_plain as _plain
 from ..errors import DataError, JointNameError, RangeError
 from .config import _angles
 
@@ -257,20 +258,6 @@ class SimulationResult:
                     settle[j] = self.settle_time(j, tgt)
         out["settle_time_s"] = settle
         return out
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def _event_deg(e: dict) -> dict:
