@@ -10,8 +10,22 @@ import numpy as np
 import pytest
 
 import pin_snake as ps
+from pin_snake.trajectory import TiltTrajectory
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+class Hold(TiltTrajectory):
+    """A constant tilt ``phi`` [rad] (a scalar, or one value per tilt joint), for ever."""
+
+    duration = math.inf
+
+    def __init__(self, phi):
+        self.value = np.atleast_1d(np.asarray(phi, float))
+
+    def evaluate(self, t):
+        z = np.zeros_like(self.value)
+        return self.value, z, z
 
 
 @pytest.fixture(scope="session")

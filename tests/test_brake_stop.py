@@ -27,13 +27,15 @@ from scipy.integrate import solve_ivp
 from pin_snake.approximate import ModulatedPendulum
 from pin_snake.errors import RangeError
 from pin_snake.sim import BrakeEvent, Effects, simulate
-from pin_snake.trajectory import RampHoldTilt, smoothstep
+from pin_snake.trajectory import RampHoldTilt, TiltTrajectory, smoothstep
+
+from .conftest import Hold
 
 IDEAL = Effects.ideal()
 D = math.radians
 
 
-class Bump:
+class Bump(TiltTrajectory):
     """phi(t): a quintic from 0 up to ``a`` over [0, T], back to 0 over [T, 2T], then level."""
 
     duration = math.inf
@@ -52,36 +54,6 @@ class Bump:
             p, dp, ddp = (float(x) for x in smoothstep((t - T) / T))
             p, dp, ddp = 1.0 - p, -dp / T, -ddp / T**2
         return np.array([self.a * p]), np.array([self.a * dp]), np.array([self.a * ddp])
-
-    def phi(self, t):
-        return self.evaluate(t)[0]
-
-    def dphi(self, t):
-        return self.evaluate(t)[1]
-
-    def ddphi(self, t):
-        return self.evaluate(t)[2]
-
-
-class Hold:
-    """A constant tilt."""
-
-    duration = math.inf
-
-    def __init__(self, phi):
-        self.value = np.array([phi])
-
-    def evaluate(self, t):
-        return self.value, 0 * self.value, 0 * self.value
-
-    def phi(self, t):
-        return self.value
-
-    def dphi(self, t):
-        return 0 * self.value
-
-    def ddphi(self, t):
-        return 0 * self.value
 
 
 def _rating(arm, joint):

@@ -24,13 +24,13 @@ import pytest
 
 from pin_snake.sim import BrakeEvent, Effects, Simulator, simulate
 from pin_snake.sim.engine import _Run
-from pin_snake.trajectory import RampHoldTilt, smoothstep
+from pin_snake.trajectory import RampHoldTilt, TiltTrajectory, smoothstep
 
 IDEAL = Effects.ideal()
 D = math.radians
 
 
-class Tilt:
+class Tilt(TiltTrajectory):
     """phi(t): phi_a until t_a, a quintic to phi_b over [t_a, t_b], then phi_b."""
 
     duration = math.inf
@@ -48,15 +48,6 @@ class Tilt:
             dp, ddp = dp / T, ddp / T**2
         d = self.b - self.a
         return np.array([self.a + p * d]), np.array([dp * d]), np.array([ddp * d])
-
-    def phi(self, t):
-        return self.evaluate(t)[0]
-
-    def dphi(self, t):
-        return self.evaluate(t)[1]
-
-    def ddphi(self, t):
-        return self.evaluate(t)[2]
 
 
 # --- the plastic stop ------------------------------------------------------------------

@@ -19,29 +19,10 @@ from scipy.optimize import brentq
 
 from pin_snake.sim import Effects, Simulator
 
+from .conftest import Hold
+
 TH2, TH3 = math.radians(10), math.radians(30)
 STICTION, COULOMB = 0.05, 0.04
-
-
-class _Hold:
-    """The tilt held at ``phi`` from t = 0."""
-
-    def __init__(self, phi):
-        self.value = np.atleast_1d(float(phi))
-        self.duration = math.inf
-
-    def evaluate(self, t):
-        z = np.zeros(1)
-        return self.value, z, z
-
-    def phi(self, t):
-        return self.value
-
-    def dphi(self, t):
-        return np.zeros(1)
-
-    def ddphi(self, t):
-        return np.zeros(1)
 
 
 def _breakaway_tilt(arm) -> float:
@@ -63,7 +44,7 @@ def _breakaway_tilt(arm) -> float:
 def _run(arm, phi, effects, t_final=2.0):
     sim = Simulator(arm, effects)
     q0 = arm.configuration({"tilt": phi, "joint2": TH2, "joint3": TH3})
-    return sim.run(q0, [(0.0, t_final, _Hold(phi))], t_final, released=("joint2",))
+    return sim.run(q0, [(0.0, t_final, Hold(phi))], t_final, released=("joint2",))
 
 
 EFFECTS = {

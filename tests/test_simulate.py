@@ -24,28 +24,9 @@ from pin_snake.sim import (
 )
 from pin_snake.trajectory import RampHoldTilt
 
+from .conftest import Hold
+
 IDEAL = Effects.ideal()
-
-
-class Hold:
-    """A constant tilt (the tilt held constant)."""
-
-    def __init__(self, phi):
-        self.value = np.atleast_1d(np.asarray(phi, float))
-        self.duration = math.inf
-
-    def evaluate(self, t):
-        z = np.zeros_like(self.value)
-        return self.value, z, z
-
-    def phi(self, t):
-        return self.value
-
-    def dphi(self, t):
-        return np.zeros_like(self.value)
-
-    def ddphi(self, t):
-        return np.zeros_like(self.value)
 
 
 def _energy(arm: ps.Arm, res: SimulationResult, plant=None):
