@@ -125,3 +125,16 @@ def test_top_level_names_the_readme_uses():
         assert name in ps.__all__ and getattr(ps, name) is not None, name
     assert ps.simulate_sequence is __import__("pin_snake.sim", fromlist=["x"]).simulate_sequence
     assert sorted(set(ps.__all__)) == sorted(ps.__all__)  # no name twice
+
+
+def test_no_pyplot_or_backend_switch_in_the_package():
+    """Library code draws on Figure objects: ``matplotlib.use()`` or pyplot would change the
+    backend of a user's session (the studies ship in the package since issue 13)."""
+    bad = [
+        f"{p.relative_to(REPO)}:{i}"
+        for p in (REPO / "pin_snake").rglob("*.py")
+        for i, line in enumerate(p.read_text().splitlines(), 1)
+        if line.strip().startswith(("matplotlib.use(", "import matplotlib.pyplot"))
+        or "from matplotlib import pyplot" in line
+    ]
+    assert not bad, bad

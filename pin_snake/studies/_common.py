@@ -1,4 +1,4 @@
-"""What the study scripts share: their command line, their output folder and pyplot.
+"""What the study scripts share: their command line, their output folder and their figures.
 
 Imported as ``pin_snake.studies._common`` (absolutely), so a script loaded by path, as
 :func:`pin_snake.reproduce.run_reproduce` loads them, finds it too.
@@ -67,15 +67,30 @@ def out_dir(args: argparse.Namespace) -> Path:
     return args.out
 
 
-def pyplot():
-    """Return ``matplotlib.pyplot`` on the Agg backend (the studies write PNGs, open no window).
+class _Figures:
+    """``subplots`` and ``close`` as the studies use them, on matplotlib Figure objects.
+
+    No pyplot and no ``matplotlib.use()``, so a study run inside a user's session
+    (``run_reproduce``) leaves their backend alone.
+    """
+
+    @staticmethod
+    def subplots(nrows: int = 1, ncols: int = 1, *, figsize=None, **kw):
+        """A new figure and its axes, as ``pyplot.subplots`` returns them."""
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize)
+        return fig, fig.subplots(nrows, ncols, **kw)
+
+    @staticmethod
+    def close(fig) -> None:
+        """Nothing to release: no pyplot holds the figure."""
+
+
+def figures() -> type[_Figures]:
+    """The studies' figure factory (``subplots``, ``close``), with no backend switch.
 
     Returns:
-        The ``matplotlib.pyplot`` module.
+        An object with ``subplots`` and ``close`` as ``matplotlib.pyplot`` has them.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return _Figures

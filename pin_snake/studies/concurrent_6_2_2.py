@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> dict:
         max_tilt_deg [deg]; "png": the figure's path}.
     """
     args = _common.parse(argv, __doc__, "(same run; it is short)")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     _common.out_dir(args)
     sub = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])

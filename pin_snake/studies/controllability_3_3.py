@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> dict:
         of (3.40) on the set and over the grid; "png": the figure's path}.
     """
     args = _common.parse(argv, __doc__, "coarser grids (for the tests)")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     grid = np.linspace(0, math.pi, 61 if args.quick else 361)

@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser = _common.parser(__doc__, "coarse grid (for the tests)")
     parser.add_argument("--max-tilt", type=float, default=5.0, help="tilt bound [deg]")
     args = parser.parse_args(argv)
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     sub = ps.load("fixed3").subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
     pend = sub.pendulum()

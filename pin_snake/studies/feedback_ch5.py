@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> dict:
     """
     args = _common.parse(argv, __doc__, "one plant seed, shorter runs")
     args = _common.parse(argv, __doc__, "one plant seed, shorter runs")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     _common.out_dir(args)
     fixed3 = ps.load("fixed3")

@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> dict:
         contributions at the sigmoid's pseudo-input bounds}; "png": the figure's path}.
     """
     args = _common.parse(argv, __doc__, "coarser grid (for the tests)")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     arm = ps.load("fixed3")
     n = 37 if args.quick else 181

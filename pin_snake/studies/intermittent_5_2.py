@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> dict:
         [ms]}}}.
     """
     args = _common.parse(argv, __doc__, "model part and one update only")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     _common.out_dir(args)
     hexa = ps.load("hexapod4")

@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> dict:
         non-dimensional closed loop (5.3) are in rad, its rates non-dimensional.
     """
     args = _common.parse(argv, __doc__, "coarser grids")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     _common.out_dir(args)
     n = 81 if args.quick else 241

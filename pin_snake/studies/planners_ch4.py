@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> dict:
         "png": the figure's path}.
     """
     args = _common.parse(argv, __doc__, "skip the slow J0' solve")
-    plt = _common.pyplot()
+    plt = _common.figures()
 
     fixed3 = ps.load("fixed3")
     sub30 = fixed3.subsystem(free=["joint2"], locked={"joint3": math.radians(30)})
