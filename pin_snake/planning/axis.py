@@ -1,5 +1,7 @@
-"""Arbitrary axis of tilt (4.1.4): links i..n swing as a pendulum whose stable equilibrium is
-the midpoint of the move, so they arrive at the target with zero velocity.
+"""Arbitrary axis of tilt (4.1.4): one constant tilt swings a link to its target at rest.
+
+Links i..n swing as a pendulum whose stable equilibrium is the midpoint of the move, so they
+arrive at the target with zero velocity.
 
 In pin_snake's angle convention (DESIGN.md section 2, (3.18)), the free link obeys
 theta_ddot = A sin(theta + alpha - s gamma) sin(phi) under a constant tilt phi about the axis at
@@ -76,6 +78,7 @@ class AxisPlan:
 
     @property
     def realized(self) -> tuple[float, float]:
+        """The tilt as (magnitude |phi0| [rad], axis gamma [rad])."""
         return float(abs(self.phi0)), float(self.gamma)
 
 
@@ -90,9 +93,11 @@ def _half_period(a_eff: float, amplitude: float) -> float:
 
 
 def _table_tilts(sub, phi: float, gamma: float, exact: bool) -> tuple[np.ndarray, bool]:
-    """(phi_x, phi_y) [rad] that tilt link 1 by |phi| about gamma + pi (phi < 0 about gamma),
-    and whether they invert the exact rotation (only on an exact subsystem ``sub``) or are
-    (4.17)-(4.18)."""
+    """The table tilts (phi_x, phi_y) [rad] that tilt link 1 by |phi| about gamma + pi.
+
+    (phi < 0 about gamma is |phi| about gamma + pi.)  Also returns whether they invert the exact
+    rotation (only on an exact subsystem ``sub``) or are (4.17)-(4.18).
+    """
     az = 0.0 if sub is None else sub.locked.get(sub.arm.azimuth, 0.0)
     g_table = gamma + az + math.pi  # phi < 0 about gamma = |phi| about gamma + pi
     small = np.array([abs(phi) * math.cos(g_table), abs(phi) * math.sin(g_table)])
@@ -142,7 +147,8 @@ def plan_axis(
         sub: a hexapod subsystem (two tilt joints) with one free joint, or the approximate
             pendulum (a ``ModulatedPendulum``: gamma from its alpha and axis sign, the table
             tilts by (4.17)-(4.18), azimuth 0), or a one-link plant of either.
-        theta0, thetaf: joint readings [rad] in [0, pi].
+        theta0: joint reading at the start [rad], in [0, pi].
+        thetaf: target joint reading [rad], in [0, pi].
         phi0: tilt magnitude [rad] (> 0; the sign is chosen by the rule above).
         exact: invert the exact two-axis rotation for (phi_x, phi_y); else (4.17)-(4.18)
             (the pendulum always uses (4.17)-(4.18)).
@@ -151,6 +157,11 @@ def plan_axis(
     Returns:
         An :class:`AxisPlan`, certified (status 0) when the replayed swing locks within
         ``landing_tol`` of thetaf.
+
+    Raises:
+        RangeError: the model has no hexapod table or not one free joint, theta0 or thetaf is
+            outside [0, pi], phi0 is outside (0, 15 deg), ``landing_tol`` is not a valid
+            tolerance, or the exact table rotation cannot be inverted.
     """
     landing_tol = check_tolerance(landing_tol)
     t0 = time.perf_counter()
@@ -201,8 +212,11 @@ def plan_axis(
 
 
 def _replay_swing(acc, theta0: float, thetaf: float, swing: float):
-    """([theta(lock) - thetaf, theta_dot(lock)], wall time): DOP853 from theta0 at rest to the
-    first zero of the velocity (the brake's lock), at most three predicted swings."""
+    """Replay the swing: ([theta(lock) - thetaf, theta_dot(lock)], wall time [s]).
+
+    DOP853 from theta0 at rest to the first zero of the velocity (the brake's lock), for at most
+    three predicted swings.
+    """
     t_wall = time.perf_counter()
     if theta0 == thetaf:
         return [0.0, 0.0], 0.0

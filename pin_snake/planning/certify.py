@@ -53,7 +53,17 @@ RTOL, ATOL = 1e-10, 1e-12
 
 
 def check_tolerance(tol) -> tuple[float, float]:
-    """``(angle [rad], velocity [rad/s])``, both finite and > 0, or raise RangeError."""
+    """Check a landing tolerance.
+
+    Args:
+        tol: (angle [rad], velocity [rad/s]).
+
+    Returns:
+        (angle [rad], velocity [rad/s]) as floats.
+
+    Raises:
+        RangeError: ``tol`` is not two numbers, or one of them is not finite and > 0.
+    """
     try:
         a, v = (float(x) for x in tol)
     except (TypeError, ValueError) as exc:
@@ -93,7 +103,7 @@ class Replay:
 
 
 def _scalar_tilt(traj, direction):
-    """t -> (phi, dphi, ddphi) along the plant's tilt direction (floats)."""
+    """The tilt along the plant's tilt direction, as t -> (phi, dphi, ddphi) floats."""
     if direction is None:
 
         def f(t):
@@ -137,11 +147,13 @@ def _dop853(rhs, span, y, events=None):
 
 
 def _released_single(rhs, pressed, t: float, th: float, tf: float, path: _Path):
-    """A link resting on its stop at ``th`` from t, pressed into it (``pressed(t)`` >= 0):
-    (t, theta, theta_dot, nfev, done) once it is pulled off, or at tf (``done``).
+    """Hold a link on its stop at ``th`` from t until it is pulled off, or until tf.
 
-    The held force is scanned every 10 ms (at most tf / 400) and its turn located by brentq;
-    a nudge of 1 us then leaves the stop (the event would fire at once on the stop itself)."""
+    The link is pressed into the stop (``pressed(t)`` >= 0).  Returns (t, theta, theta_dot, nfev,
+    done), ``done`` when it is still held at tf.  The held force is scanned every 10 ms (at most
+    tf / 400) and its turn located by brentq; a nudge of 1 us then leaves the stop (the event
+    would fire at once on the stop itself).
+    """
     step = min(1e-2, tf / 400.0)
     grid = np.linspace(t, tf, max(3, int(math.ceil((tf - t) / step)) + 1))
     vals = np.array([pressed(s) for s in grid])
@@ -164,11 +176,18 @@ def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0:
 
     Args:
         plant: a one-link plant (``accel(th, dth, phi, dphi, ddphi)``, ``direction``).
-        traj: the tilt trajectory (``evaluate(t)``); tf: its duration [s].
-        theta0, dtheta0: the initial state [rad, rad/s]; target: theta_f [rad].
+        traj: the tilt trajectory (``evaluate(t)``).
+        theta0: the initial joint reading [rad].
+        tf: the trajectory's duration [s]; the replay runs over [0, tf].
+        target: the target reading theta_f [rad].
+        dtheta0: the initial joint rate [rad/s].
 
     Returns:
         A :class:`Replay` (its q, dq of shape (N, 1)).
+
+    Raises:
+        RangeError: the integrator failed, or the link chattered on its stop (1000 switches
+            between held and free motion before tf).
     """
     t_wall = time.perf_counter()
     tilt = _scalar_tilt(traj, getattr(plant, "direction", None))
@@ -240,8 +259,11 @@ def _replay(path: _Path, n_free: int, target, strike, nfev, t_wall, contacts=Non
 
 
 def _reach_events(k: int, sides):
-    """solve_ivp events (terminal) for joint k reaching each finite stop of ``sides``, a
-    sequence of (side, stop): -1 the low stop (approached downwards), +1 the high one."""
+    """Terminal solve_ivp events for joint k reaching each finite stop of ``sides``.
+
+    ``sides`` is a sequence of (side, stop): -1 the low stop (approached downwards), +1 the
+    high one.
+    """
     events = []
     for side, stop in sides:
         if math.isfinite(stop):
@@ -255,9 +277,11 @@ def _reach_events(k: int, sides):
 
 
 class _TwoLinkReplay:
-    """The state of a two-link replay: the links' y = [q2, q3, d2, d3], which rest on their
-    stops (``held``: joint index -> side, -1 low, +1 high), the contacts, strikes and
-    right-hand-side evaluations."""
+    """The state of a two-link replay.
+
+    It holds the links' y = [q2, q3, d2, d3], which rest on their stops (``held``: joint index
+    -> side, -1 low, +1 high), the contacts, strikes and right-hand-side evaluations.
+    """
 
     def __init__(self, plant, traj, y):
         self.plant, self.traj = plant, traj
@@ -296,8 +320,11 @@ class _TwoLinkReplay:
         return rhs
 
     def start(self) -> None:
-        """Hold the links that start on their stops, at rest or moving into them (then with
-        the same plastic impulse as later on, and a strike)."""
+        """Hold the links that start on their stops, at rest or moving into them.
+
+        A link moving into its stop is stopped with the same plastic impulse as later on, and
+        counts as a strike.
+        """
         y = self.y
         for k in (0, 1):
             for side, stop in ((-1.0, self.lims[k][0]), (1.0, self.lims[k][1])):
@@ -372,24 +399,32 @@ class _TwoLinkReplay:
 
 
 def replay_double(plant, traj, q0, dq0, tf: float, target):
-    """Replay a two-free-link plan on ``plant`` (``mass_bias(q2, q3, d2, d3, px, py, dpx, dpy,
-    ddpx, ddpy) -> ((m22, m23, m33), (r2, r3))`` with M ddq = r, and ``accel`` from it).
+    """Replay a two-free-link plan on ``plant`` with its end stops (``plant.stops``, if any).
 
-    With ``plant.stops`` (the exact arm's end stops, one ``(low, high)`` per free joint) the
-    links meet their stops as on the arm: a link that reaches a stop is stopped there by a
-    plastic impulse (which also changes the other link's rate through M; its speed is a
+    The plant gives ``mass_bias(q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy) -> ((m22, m23, m33),
+    (r2, r3))`` with M ddq = r, and ``accel`` from it.  With ``plant.stops`` (the exact arm's end
+    stops, one ``(low, high)`` per free joint) the links meet their stops as on the arm: a link that
+    reaches a stop is stopped there by a plastic impulse (which also changes the other link's rate
+    through M; its speed is a
     strike), and a link on its stop stays there while the stop must push to keep it (the
     constraint force lambda_k = M_ko a_o - r_k keeps its sign), the other link moving on the
     constrained dynamics.  Without stops (the double pendulum (3.22)) a path that leaves
     [0, 180] deg fails in :func:`verdict`.
 
     Args:
-        plant: a two-link plant; traj: the tilt trajectory ((phi_x, phi_y) and derivatives).
-        q0, dq0: the initial state [rad, rad/s], shape (2,); tf: duration [s].
+        plant: a two-link plant.
+        traj: the tilt trajectory (``evaluate(t)``: (phi_x, phi_y) [rad] and derivatives).
+        q0: the initial joint readings (theta2, theta3) [rad], shape (2,).
+        dq0: the initial joint rates [rad/s], shape (2,).
+        tf: the duration [s]; the replay runs over [0, tf].
         target: (theta2_f, theta3_f) [rad].
 
     Returns:
-        A :class:`Replay` with the contacts in time order.
+        A :class:`Replay` (q, dq of shape (N, 2)) with the contacts in time order.
+
+    Raises:
+        RangeError: the integrator failed, or the links chattered on their stops (1000 mode
+            switches before tf).
     """
     t_wall = time.perf_counter()
     run = _TwoLinkReplay(plant, traj, [float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1])])
@@ -437,8 +472,19 @@ def _stop_text(rep: Replay, names) -> str:
 
 
 def verdict(rep: Replay, tol, joint_range=(0.0, math.pi), names=None) -> tuple[bool, str]:
-    """Whether the replay lands within ``tol`` inside the joint range, and one line saying so
-    (with the end-stop contacts: a strike names the joint, the stop, the time and the speed)."""
+    """Whether the replay lands within ``tol`` inside the joint range, and one line saying so.
+
+    Args:
+        rep: the replay.
+        tol: the landing tolerance (angle [rad], velocity [rad/s]).
+        joint_range: (low, high) [rad] the path must stay within.
+        names: the free joints' names for the message (default "free joint 1", ...).
+
+    Returns:
+        (landed, message): ``landed`` is False on a strike faster than :data:`STRIKE_SPEED`, a
+        path outside ``joint_range`` or a landing outside ``tol``; the message gives the
+        landing error and the end-stop contacts (a strike names the joint, the stop, the time).
+    """
     a, v = tol
     names = names or [f"free joint {k + 1}" for k in range(rep.q.shape[1])]
     if rep.strike > STRIKE_SPEED:

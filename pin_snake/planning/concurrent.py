@@ -30,9 +30,19 @@ __all__ = ["XYSigmoidTilt", "plan_concurrent"]
 
 
 class XYSigmoidTilt(TiltTrajectory):
-    """phi_x, phi_y as two three-segment sigmoids (4.9) of the same duration and etas; with
-    ``start`` = ((phi, dphi, ddphi) of x, of y) each starts from a moving tilt through the
-    quintic patch of 5.2.1 (:class:`~pin_snake.trajectory.PatchedSigmoidTilt`)."""
+    """The table tilts phi_x, phi_y as two three-segment sigmoids (4.9) of one duration and etas.
+
+    With ``start`` each starts from a moving tilt through the quintic patch of 5.2.1
+    (:class:`~pin_snake.trajectory.PatchedSigmoidTilt`).
+
+    Args:
+        p: the peaks and troughs (phi_xa, phi_xb, phi_ya, phi_yb) [rad].
+        tf: duration [s].
+        eta1: end of the first segment as a fraction of tf.
+        eta2: end of the second segment as a fraction of tf (eta1 < eta2 < 1).
+        start: ((phi, dphi, ddphi) of x, of y) [rad, rad/s, rad/s^2] at t = 0, or None to
+            start from rest at 0.
+    """
 
     def __init__(self, p, tf: float, eta1: float = 1 / 3, eta2: float = 2 / 3, start=None):
         p = [float(x) for x in p]
@@ -48,15 +58,24 @@ class XYSigmoidTilt(TiltTrajectory):
 
     @property
     def duration(self) -> float:
+        """Duration tf [s]."""
         return self.tf
 
     def evaluate(self, t):
+        """Tilt, rate and acceleration at t.
+
+        Args:
+            t: time [s].
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (2,) = (x, y).
+        """
         px, dpx, ddpx = self.x._scalar(t)
         py, dpy, ddpy = self.y._scalar(t)
         return np.array([px, py]), np.array([dpx, dpy]), np.array([ddpx, ddpy])
 
     def max_abs(self) -> float:
-        """max over t of sqrt(phi_x^2 + phi_y^2) [rad], sampled finely."""
+        """Largest tilt magnitude, max over t of sqrt(phi_x^2 + phi_y^2) [rad], at 601 samples."""
         t = np.linspace(0.0, self.tf, 601)
         bx, by = self.x.basis_array(t), self.y.basis_array(t)
         px = self.x.phi_a * bx[0] + self.x.phi_b * bx[3]
@@ -67,7 +86,7 @@ class XYSigmoidTilt(TiltTrajectory):
         return float(np.max(np.hypot(px, py)))
 
     def max_abs_ddphi(self) -> float:
-        """max over t of |(phi_x'', phi_y'')| [rad/s^2], sampled finely."""
+        """Largest tilt acceleration, max over t of |(phi_x'', phi_y'')| [rad/s^2], 1201 samples."""
         t = np.linspace(0.0, self.tf, 1201)
         return float(max(np.hypot(*self.evaluate(x)[2]) for x in t))
 
@@ -92,8 +111,9 @@ def _offsets(traj, grid):
 
 
 def _shoot(plant, p, grid, table, q0, dq0=(0.0, 0.0), off=None):
-    """Shoot the two free links on ``plant`` from (q0, dq0) under the tilts of parameters p
-    (floats), plus the tilts ``off`` that do not depend on p (the patch from a moving tilt).
+    """Shoot the two free links on ``plant`` from (q0, dq0) under the tilts of parameters p.
+
+    The tilts ``off`` that do not depend on p (the patch from a moving tilt) are added.
 
     Returns:
         (q, dq), each of shape (N, 2) over ``grid``.
@@ -122,7 +142,8 @@ def _linear(dp, traj_of, q0, qf, tf, dq0=(0.0, 0.0)):
     """Initial guess and Jacobian from theta_ddot = B(theta_bar) (phi_x, phi_y) (3.34).
 
     With an initial velocity and a patched start, the fixed part of the tilt (the patch to
-    rest) and the drift dq0 t move to the right-hand side."""
+    rest) and the drift dq0 t move to the right-hand side.
+    """
     t = np.linspace(0.0, tf, 121)
     mu = t / tf
     s = 10 * mu**3 - 15 * mu**4 + 6 * mu**5
@@ -159,8 +180,11 @@ def _linear(dp, traj_of, q0, qf, tf, dq0=(0.0, 0.0)):
 
 
 class _Move(NamedTuple):
-    """A checked concurrent move: (theta2, theta3) from q0 at rates dq0 to qf at rest [rad,
-    rad/s], and the tilt's start ((phi, phi', phi'') of x, of y) or None."""
+    """A checked concurrent move of (theta2, theta3).
+
+    From q0 [rad] at rates dq0 [rad/s] to qf [rad] at rest; the tilt's start ((phi, phi',
+    phi'') of x, of y) or None.
+    """
 
     q0: np.ndarray
     qf: np.ndarray
@@ -193,8 +217,10 @@ def _check_move(q0, qf, dq0, start, max_tilt) -> _Move:
 
 
 def _shooting_solve(plant, move: _Move, traj_of, grid, table, off, tol, x0):
-    """Broyden from the linear model (3.34) (or from x0), then MINPACK's hybrid method:
-    (x, q, dq over the grid, solver message, shooting integrations)."""
+    """Broyden from the linear model (3.34) (or from x0), then MINPACK's hybrid method.
+
+    Returns (x, q, dq over the grid, solver message, shooting integrations).
+    """
     q0, qf, dq0 = move.q0, move.qf, move.dq0
     tf = grid[-1]
     scale = np.array([1.0, 1.0, 1.0 / max(1.0, tf), 1.0 / max(1.0, tf)])
@@ -220,8 +246,10 @@ def _shooting_solve(plant, move: _Move, traj_of, grid, table, off, tol, x0):
 
 
 def _grid_status(plant, qs, res, msg, traj, tol, max_tilt):
-    """(status, message) of a solve on its grid: 1 not converged, 2 a bound broken (the joint
-    range of a model without stops, the tilt bounds), else 0."""
+    """The (status, message) of a solve on its grid: 1 not converged, 2 a bound broken, else 0.
+
+    The bounds are the joint range of a model without stops and the tilt bounds.
+    """
     ok = bool(np.all(np.isfinite(res))) and np.max(np.abs(res)) < tol
     if not ok:
         return 1, f"did not converge ({msg}): max residual {np.max(np.abs(res)):.3e}"
@@ -240,8 +268,11 @@ def _grid_status(plant, qs, res, msg, traj, tol, max_tilt):
 
 
 def _family(tf: float, eta, start):
-    """(tf [s], eta1, eta2, traj_of): the checked duration and etas, and p -> the plan's
-    :class:`XYSigmoidTilt` of parameters p (from ``start``)."""
+    """The checked duration and etas, and the plan's tilt as a function of its parameters.
+
+    Returns (tf [s], eta1, eta2, traj_of), traj_of(p) the :class:`XYSigmoidTilt` of
+    parameters p (from ``start``).
+    """
     e1, e2 = check_eta(eta)
     tf = SigmoidTilt(0.0, 0.0, tf, e1, e2).tf  # validates tf
 
@@ -252,8 +283,10 @@ def _family(tf: float, eta, start):
 
 
 def _shooting_grid(tf: float, e1: float, e2: float, n: int, start, traj_of):
-    """The shooting grid [s] of about n RK4 steps aligned with the segments, the sigmoid basis
-    on it, and the patch's tilts (None from rest)."""
+    """The shooting grid [s] of about n RK4 steps aligned with the segments.
+
+    Returns (grid, the sigmoid basis on it, the patch's tilts or None from rest).
+    """
     grid = _grid([0.0, e1 * tf, e2 * tf, tf], n)
     table = _table(tf, grid, e1, e2)
     off = None if start is None else _offsets(traj_of([0.0] * 4), grid)
@@ -261,9 +294,12 @@ def _shooting_grid(tf: float, e1: float, e2: float, n: int, start, traj_of):
 
 
 def _certificate(plant, traj, move: _Move, tf: float, found, landing_tol, certify, may_refine):
-    """The independent replay of a converged plan: (status, message, replay or None, whether
-    to solve again on a finer grid).  ``found`` = (status, message, RK4 steps) on the grid;
-    ``certify`` False for an internal seed; ``may_refine`` False after two refinements."""
+    """The independent replay of a converged plan.
+
+    Returns (status, message, replay or None, whether to solve again on a finer grid).
+    ``found`` = (status, message, RK4 steps) on the grid; ``certify`` False for an internal
+    seed; ``may_refine`` False after two refinements.
+    """
     status, message, n = found
     if status != 0:
         return status, message, None, False
@@ -279,8 +315,10 @@ def _certificate(plant, traj, move: _Move, tf: float, found, landing_tol, certif
 
 
 def _small_angle_error(plant, traj, qf, tf: float) -> float:
-    """Largest difference [rad] between (4.17)-(4.18) and the exact tilt of the table (as
-    (phi cos gamma, phi sin gamma)) along the plan, with the links at qf; 0 on (3.22)."""
+    """Largest difference [rad] between (4.17)-(4.18) and the exact tilt of the table.
+
+    Both as (phi cos gamma, phi sin gamma), along the plan with the links at qf; 0 on (3.22).
+    """
     sub = plant.subsystem
     small_err = 0.0
     if sub is None:
@@ -325,8 +363,11 @@ _KEYS = ("phi_xa", "phi_xb", "phi_ya", "phi_yb")
 
 
 def _continuation(model, q0, qf, tf, strict, kw) -> Plan:
-    """The direct solve, or, if it does not converge, solves from a quarter (then half) of
-    the way carried back to the true start in 8 steps (see :func:`plan_concurrent`)."""
+    """The direct solve, or continuation if it does not converge (see :func:`plan_concurrent`).
+
+    The continuation solves from a quarter (then half) of the way and carries the solution
+    back to the true start in 8 steps.
+    """
     t_all = time.perf_counter()
     direct = plan_concurrent(model, q0, qf, tf, continuation=False, **kw)
     if direct.status != 1:
@@ -382,13 +423,19 @@ def plan_concurrent(
     Args:
         model: a ``ModulatedDoublePendulum``, a hexapod ``Subsystem`` with two free joints,
             or a two-link plant (:func:`pin_snake.plants.plant_of`).
-        q0, qf: joint readings (theta2, theta3) [rad], each in [0, pi].
+        q0: initial joint readings (theta2, theta3) [rad], shape (2,), each in [0, pi].
+        qf: target joint readings (theta2, theta3) [rad], shape (2,), each in [0, pi].
         tf: duration [s]; the segments switch at eta[0] tf and eta[1] tf.
-        max_tilt, n_steps, tol, strict, x0: as :func:`pin_snake.planning.plan_sigmoid`.
+        max_tilt: bound on max |(phi_x, phi_y)| [rad]; a solution beyond it fails (status 2).
+        n_steps: RK4 steps of the shooting integration (default the plant's, 90).
+        tol: tolerance on the largest scaled boundary residual of the shooting grid.
+        strict: raise PlanningError instead of returning a failed plan.
+        x0: initial (phi_xa, phi_xb, phi_ya, phi_yb) [rad] (default: the linear guess (3.34)).
         dq0: initial velocities [rad/s] (default rest): a replan from a measured state (5.2).
         start: the tilt's state at t = 0, ((phi_x, phi_x', phi_x''), (phi_y, ...)) [rad,
             rad/s, rad/s^2]: the first segments then start with the quintic patch of 5.2.1
             from it (default: from rest at 0, (4.9)).
+        eta: (eta1, eta2), 0 < eta1 < eta2 < 1: where the segments switch, as fractions of tf.
         friction: viscous friction b_v at both free joints in the planning model [N m s].
         continuation: if the direct solve does not converge (and no ``x0`` is given), solve
             from a start a quarter (then half) of the way to the target, where the linear
@@ -402,6 +449,11 @@ def plan_concurrent(
     Returns:
         A :class:`Plan`; ``success`` means certified: converged, inside the joint ranges and
         every tilt bound (the tilt joints' limits, ``max_tilt``), and landed in the replay.
+
+    Raises:
+        RangeError: a bad argument (q0, qf outside [0, pi] or not of shape (2,), max_tilt,
+            dq0, start, tf, eta, landing_tol), or a model without two free joints.
+        PlanningError: ``strict`` and the plan did not succeed.
     """
     kw = dict(max_tilt=max_tilt, n_steps=n_steps, tol=tol, landing_tol=landing_tol)
     kw.update(dq0=dq0, start=start, eta=eta, friction=friction)

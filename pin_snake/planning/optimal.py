@@ -1,5 +1,6 @@
-"""Optimal control of one free link (4.1.1): the 8th-order two-point boundary value problem
-(4.4)-(4.7) on the exact subsystem, solved with scipy's ``solve_bvp``.
+"""Optimal control of one free link (4.1.1), solved with scipy's ``solve_bvp``.
+
+The 8th-order two-point boundary value problem (4.4)-(4.7) on the exact subsystem.
 
 State x = (phi, theta, phi_dot, theta_dot) (the thesis orders it (phi_dot, theta_dot, phi,
 theta)), input u = tau_1.  The dynamics are affine in u, x_dot = f(x) + g(x) u, both from
@@ -38,8 +39,18 @@ __all__ = ["plan_optimal", "BVPTilt"]
 
 
 class BVPTilt(TiltTrajectory):
-    """The tilt of an optimal-control solution: phi, phi_dot from the BVP's interpolant,
-    phi_ddot from the optimal input."""
+    """The tilt of an optimal-control solution (4.1.1).
+
+    phi and phi_dot come from the BVP's interpolant, phi_ddot from the optimal input.
+
+    Args:
+        sol: ``solve_bvp``'s solution; ``sol.sol(t)`` is the state and costate, shape (8,),
+            rows (phi [rad], theta [rad], phi_dot [rad/s], theta_dot [rad/s], lambda).
+        ddphi_of: y -> phi_ddot [rad/s^2] under the optimal input, y of shape (8,).
+        tf: duration [s].
+        direction: the hexapod's tilt direction (cos gamma, sin gamma), shape (2,), or None
+            for the fixed axis.
+    """
 
     def __init__(self, sol, ddphi_of, tf: float, direction=None):
         self.sol = sol
@@ -49,9 +60,19 @@ class BVPTilt(TiltTrajectory):
 
     @property
     def duration(self) -> float:
+        """Duration tf [s]."""
         return self.tf
 
     def evaluate(self, t):
+        """Tilt, rate and acceleration at t.
+
+        Args:
+            t: time [s], clamped to [0, tf].
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (1,), or (2,) = the
+            profile times ``direction`` on the hexapod.
+        """
         t = min(max(float(t), 0.0), self.tf)
         y = self.sol.sol(t)
         if self.direction is None:
@@ -60,15 +81,19 @@ class BVPTilt(TiltTrajectory):
         return y[0] * u, y[2] * u, self.ddphi_of(y) * u
 
     def max_abs(self) -> float:
+        """Largest tilt magnitude max |phi| [rad], at 801 samples of the interpolant."""
         t = np.linspace(0.0, self.tf, 801)
         return float(np.max(np.abs(self.sol.sol(t)[0])))
 
 
 class _OCP:
-    """The optimal-control problem on (phi, theta).  On the fixed axis phi is the tilt joint;
-    on the hexapod the table is constrained to tilt along u = tilt_direction(gamma),
-    (phi_x, phi_y) = phi u, and the reduced Lagrangian system has M' = J^T M J and bias
-    J^T n (J maps (phi_dot, theta_dot) to the joint rates), input tau along u."""
+    """The optimal-control problem on (phi, theta), the tilt torque as input (4.4)-(4.7).
+
+    On the fixed axis phi is the tilt joint; on the hexapod the table is constrained to tilt
+    along u = tilt_direction(gamma), (phi_x, phi_y) = phi u, and the reduced Lagrangian system
+    has M' = J^T M J and bias J^T n (J maps (phi_dot, theta_dot) to the joint rates), input tau
+    along u.
+    """
 
     def __init__(self, sub: Subsystem, cost: str, friction: float, gamma: float | None = None):
         if sub.n_tilt not in (1, 2) or len(sub.free_joints) != 1:
@@ -161,9 +186,11 @@ class _OCP:
 
 
 class _PendulumOCP:
-    """J0 = int phi_ddot^2 on the modulated pendulum (3.9), the tilt as pseudo-input:
+    """J0 = int phi_ddot^2 on the modulated pendulum (3.9), the tilt as pseudo-input.
+
     x = (phi, theta, phi_dot, theta_dot), u = phi_ddot, theta_ddot = A sin(theta + alpha)
-    sin(phi) - (b / I) theta_dot.  H = u^2 + lambda^T f gives u = -lambda_3 / 2."""
+    sin(phi) - (b / I) theta_dot.  H = u^2 + lambda^T f gives u = -lambda_3 / 2.
+    """
 
     def __init__(self, pend: ModulatedPendulum, cost: str, friction: float):
         if cost != "ddphi":
@@ -193,8 +220,11 @@ class _PendulumOCP:
 
 
 def _ocp_of(plant, cost: str):
-    """The optimal-control problem of a one-link plant: on the exact model the tilt torque is
-    the input (J0 or J0'); on the pendulum the tilt itself, J0 only, about its own axis."""
+    """The optimal-control problem of a one-link plant.
+
+    On the exact model the tilt torque is the input (J0 or J0'); on the pendulum the tilt
+    itself, J0 only, about its own axis.
+    """
     if plant.exact:
         return _OCP(plant.subsystem, cost, plant.friction, plant.gamma)
     pend = plant.approximation
@@ -207,8 +237,11 @@ def _ocp_of(plant, cost: str):
 
 
 def _initial_guess(plant, theta0, thetaf, tf, nodes):
-    """(mesh, y (8, nodes), whether the sigmoid plan converged): the converged sigmoid plan of
-    4.1.2 (its tilt and the link's motion, costates zero) or the quintic (4.8) without tilt."""
+    """The initial guess: (mesh, y (8, nodes), whether the sigmoid plan converged).
+
+    The converged sigmoid plan of 4.1.2 (its tilt and the link's motion, costates zero) or the
+    quintic (4.8) without tilt.
+    """
     t = np.linspace(0.0, tf, nodes)
     guess = plan_sigmoid(plant, theta0, thetaf, tf, _certify=False)
     y = np.zeros((8, nodes))
@@ -240,8 +273,11 @@ def _leaves_range(sol, tf):
 
 
 class _Collocation(NamedTuple):
-    """solve_bvp's last solution, its tilt, the states on the output grid ``tt`` (8, 201), the
-    residual, status and message, and the certifying replay."""
+    """What the collocation found: solve_bvp's last solution and its certifying replay.
+
+    Also its tilt, the states on the output grid ``tt`` (8, 201), the residual, status and
+    message.
+    """
 
     sol: object
     traj: BVPTilt
@@ -254,8 +290,11 @@ class _Collocation(NamedTuple):
 
 
 def _collocate(plant, ocp, theta0, thetaf, tf, guess, bvp, max_tilt, landing_tol):
-    """solve_bvp, the bounds, the replay; a miss tightens the collocation twice from the
-    solution (tol / 100).  ``guess`` = (mesh, y); ``bvp`` = (tol, max_nodes)."""
+    """Collocate with solve_bvp, check the bounds, replay.
+
+    A miss tightens the collocation twice from the solution (tol / 100).  ``guess`` = (mesh,
+    y); ``bvp`` = (tol, max_nodes).
+    """
 
     def fun(ts, ys):
         out = np.empty_like(ys)
@@ -326,11 +365,18 @@ def plan_optimal(
             the trajectory then returns both); or the modulated pendulum (3.9), the tilt as
             pseudo-input, cost J0 only (``peak_torque_Nm`` then reports phi_ddot [rad/s^2]);
             or a one-link plant (:func:`pin_snake.plants.plant_of`).
+        theta0: initial joint reading [rad], in [0, pi].
+        thetaf: target joint reading [rad], in [0, pi].
+        tf: duration [s], > 0.
         cost: ``"ddphi"`` for J0 = int phi_ddot^2 (4.1), ``"torque"`` for J0' = int tau^2.
         friction: viscous b_v [N m s] at the free joint.
-        nodes: initial mesh of solve_bvp; tol: its tolerance (1e-4 lands Fig. 4-1's move
-            within 0.001 deg on the nominal arm; 1e-6 costs five times as long); max_nodes: its
-            mesh limit.
+        nodes: initial mesh of solve_bvp (number of nodes).
+        tol: solve_bvp's tolerance (1e-4 lands Fig. 4-1's move within 0.001 deg on the
+            nominal arm; 1e-6 costs five times as long).
+        max_nodes: solve_bvp's mesh limit.
+        max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
+        strict: raise PlanningError instead of returning a failed plan.
+        gamma: the hexapod's tilt axis [rad] (default the model's own).
         landing_tol: (angle [rad], velocity [rad/s]) within which the plan must land in the
             independent replay (:mod:`pin_snake.planning.certify`; default 0.01 deg, 0.01
             deg/s); a miss solves again from the solution with ``tol`` / 100, twice, then
@@ -341,7 +387,13 @@ def plan_optimal(
         the joint range and the tilt within every bound (the tilt joint's limit,
         ``max_tilt``), and the plan lands in an independent replay.  The residual is the
         replay's landing error (the collocation solution meets its boundary conditions by
-        construction).
+        construction).  ``extra["torque"]`` holds the input on the 201-point output grid.
+
+    Raises:
+        RangeError: theta0, thetaf outside [0, pi], tf not > 0, an unknown ``cost`` (or
+            "torque" on the pendulum), friction on a pendulum without inertia, a model
+            without one free joint, or an axis the model cannot tilt about.
+        PlanningError: ``strict`` and the plan did not succeed.
     """
     landing_tol = check_tolerance(landing_tol)
     t_start = time.perf_counter()
@@ -372,8 +424,10 @@ def _one_link_plant(model, theta0, thetaf, tf, friction, gamma):
 
 
 def _params(plant, cost, theta0, thetaf, tf, c: _Collocation, torques, sigmoid_ok) -> dict:
-    """The optimal plan's parameters, with its peak and mean |torque| [N m] (on the pendulum
-    |phi''| [rad/s^2]) over the 201-point output grid and its overshoot [rad]."""
+    """The optimal plan's parameters, with its peak and mean |torque| and its overshoot [rad].
+
+    The torques [N m] (on the pendulum |phi''| [rad/s^2]) are over the 201-point output grid.
+    """
     tt, ys = np.linspace(0.0, tf, 201), c.ys
     return {
         "cost": cost,

@@ -29,8 +29,10 @@ class PlanningError(PinSnakeError, RuntimeError):
 
 @dataclass
 class Plan:
-    """A tilt plan: ``trajectory`` (``phi``, ``dphi``, ``ddphi``, ``evaluate``, ``duration``),
-    its parameters, the free link's predicted motion, and the solver's report.
+    """A tilt plan: the tilt trajectory, its parameters, the predicted motion, the solver's report.
+
+    The plan forwards ``phi``, ``dphi``, ``ddphi``, ``evaluate`` and ``duration`` to its
+    ``trajectory``, so it can be played as one.
 
     Attributes:
         trajectory: the tilt trajectory.
@@ -71,27 +73,44 @@ class Plan:
 
     @property
     def duration(self) -> float:
+        """Duration of the tilt trajectory [s]."""
         return self.trajectory.duration
 
     def phi(self, t):
+        """Tilt at time ``t`` [s]: phi [rad], shape (n_tilt,) (the trajectory's)."""
         return self.trajectory.phi(t)
 
     def dphi(self, t):
+        """Tilt rate at time ``t`` [s]: dphi [rad/s], shape (n_tilt,) (the trajectory's)."""
         return self.trajectory.dphi(t)
 
     def ddphi(self, t):
+        """Tilt acceleration at ``t`` [s]: ddphi [rad/s^2], shape (n_tilt,) (the trajectory's)."""
         return self.trajectory.ddphi(t)
 
     def evaluate(self, t):
+        """Tilt, rate and acceleration at time ``t`` [s] (the trajectory's ``evaluate``).
+
+        Args:
+            t: time [s] from the start of the plan.
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (n_tilt,).
+        """
         return self.trajectory.evaluate(t)
 
     @property
     def max_tilt(self) -> float:
-        """max |phi| [rad]."""
+        """Largest tilt magnitude max |phi| over the trajectory [rad]."""
         return self.trajectory.max_abs()
 
     def summary(self) -> dict:
-        """Degrees in ``_deg`` fields, milliseconds in ``_ms``."""
+        """The plan's report as a JSON-ready dict.
+
+        Returns:
+            The report fields and the parameters; angles in degrees in ``_deg`` fields
+            (``max_tilt_deg``, ``phi_a_deg``, ...), times in milliseconds in ``_ms`` fields.
+        """
         out = {
             "success": self.success,
             "status": self.status,
@@ -116,8 +135,17 @@ class Plan:
 
 
 def tilt_bound_message(traj, max_tilt=None, joint_limit=None):
-    """(2, message) if the trajectory's tilt breaks ``max_tilt`` or the tilt joint's limit
-    (both [rad]; None: none), naming the bound, by how much and when; else None."""
+    """The status and message of a tilt that breaks a bound, or None if it keeps them.
+
+    Args:
+        traj: the tilt trajectory (``max_abs``, ``phi``, ``duration``).
+        max_tilt: bound on max |phi| [rad], or None.
+        joint_limit: the tilt joint's limit [rad], or None.
+
+    Returns:
+        (2, message) naming the tighter broken bound, by how much and when (sampled at 2001
+        times), or None when max |phi| is within both bounds.
+    """
     bounds = sorted(
         (b, name)
         for b, name in ((max_tilt, "the bound"), (joint_limit, "the tilt joint's limit"))
@@ -136,9 +164,22 @@ def tilt_bound_message(traj, max_tilt=None, joint_limit=None):
 
 
 def certified(plan: Plan, replay, tolerance, replay_time: float, strict: bool) -> Plan:
-    """Attach the independent replay's certificate to ``plan`` (its landing error, the
-    tolerance, the replay's time, which ``solve_time`` then excludes) and, with ``strict``,
-    raise :class:`PlanningError` if the plan did not succeed."""
+    """Attach the independent replay's certificate to ``plan``.
+
+    Args:
+        plan: the plan; modified in place (``tolerance``, ``replay_time``, ``landing_error``,
+            and ``solve_time``, which then excludes the replay).
+        replay: the replay (``error`` [rad], ``velocity`` [rad/s]), or None if none ran.
+        tolerance: the landing tolerance (angle [rad], velocity [rad/s]).
+        replay_time: wall time of the replays [s].
+        strict: raise if the plan did not succeed.
+
+    Returns:
+        ``plan``.
+
+    Raises:
+        PlanningError: ``strict`` and the plan did not succeed.
+    """
     plan.tolerance = tolerance
     plan.replay_time = replay_time
     plan.solve_time -= replay_time
@@ -150,8 +191,19 @@ def certified(plan: Plan, replay, tolerance, replay_time: float, strict: bool) -
 
 
 def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:
-    """Build a :class:`Plan` (``success`` from ``status == 0``, ``solve_time`` from
-    ``t_start``) and, with ``strict``, raise :class:`PlanningError` if it failed."""
+    """Build a :class:`Plan`, its ``success`` from ``status == 0``.
+
+    Args:
+        strict: raise if the plan did not succeed.
+        t_start: ``time.perf_counter()`` at the solve's start [s]; ``solve_time`` runs from it.
+        **fields: the other fields of :class:`Plan`, ``status`` among them.
+
+    Returns:
+        The plan.
+
+    Raises:
+        PlanningError: ``strict`` and ``status != 0``.
+    """
     plan = Plan(success=fields["status"] == 0, solve_time=time.perf_counter() - t_start, **fields)
     if strict and not plan.success:
         raise PlanningError(plan.message)
@@ -159,9 +211,14 @@ def finish_plan(*, strict: bool, t_start: float, **fields) -> Plan:
 
 
 class Outcome(NamedTuple):
-    """What a solve found, before it becomes a :class:`Plan` (see its fields): the status and
-    message, the boundary residual, the iterations, and the predicted motion t [s], theta
-    [rad], theta_dot [rad/s]."""
+    """What a solve found, before it becomes a :class:`Plan` (the fields are the plan's).
+
+    Attributes:
+        status, message: as :class:`Plan`'s.
+        residual: boundary residuals (theta(tf) - theta_f [rad], theta_dot(tf) [rad/s]).
+        iterations: shooting integrations used.
+        t, theta, dtheta: the predicted motion: t [s], theta [rad], theta_dot [rad/s].
+    """
 
     status: int
     message: str
@@ -179,7 +236,8 @@ def conclude(
 
     Args:
         t_start: ``time.perf_counter()`` at the solve's start [s].
-        trajectory, params: the plan's tilt trajectory and parameters.
+        trajectory: the plan's tilt trajectory.
+        params: the plan's parameters (radians, seconds).
         outcome: what the solve found.
         model: the planning plant's description.
         certificate: (replay or None, landing tolerance (rad, rad/s), replay time [s]).
@@ -187,6 +245,9 @@ def conclude(
 
     Returns:
         The plan.
+
+    Raises:
+        PlanningError: ``strict`` and the plan did not succeed.
     """
     replay, tolerance, replay_time = certificate
     plan = finish_plan(
@@ -201,7 +262,17 @@ def conclude(
 
 
 def check_eta(eta) -> tuple[float, float]:
-    """(eta1, eta2) as floats with 0 < eta1 < eta2 < 1, or raise RangeError naming the value."""
+    """Check the segment fractions (eta1, eta2) of the sigmoid tilt (4.9).
+
+    Args:
+        eta: two numbers (eta1, eta2), fractions of the duration tf.
+
+    Returns:
+        (eta1, eta2) as floats.
+
+    Raises:
+        RangeError: ``eta`` is not two numbers, or 0 < eta1 < eta2 < 1 fails.
+    """
     try:
         e1, e2 = (float(x) for x in eta)
     except (TypeError, ValueError):

@@ -66,7 +66,9 @@ def shoot(plant, params, grid, table, theta0, keep=False):
     Args:
         plant: a one-link plant.
         params: (phi_a, phi_b) [rad].
-        grid: times [s], shape (N,); table: 2 N - 1 basis rows.
+        grid: times [s], shape (N,).
+        table: the basis (a, a', a'', b, b', b'') at the grid points and step midpoints, 2 N - 1
+            rows.
         theta0: initial joint reading [rad] (at rest).
         keep: also return the motion over the grid.
 
@@ -122,13 +124,17 @@ def _linear_guess(plant, traj_of, grid, theta0, thetaf):
 
 
 def solve_shooting(residual, x0, jac, scale, tol: float, max_iter: int = 12):
-    """Solve ``residual(x) = 0`` (scaled by ``scale``): Broyden's method from the linear model's
-    Jacobian ``jac`` (unscaled; None: none), then MINPACK's hybrid method if it fails.
+    """Solve the shooting equations ``residual(x) = 0`` (scaled by ``scale``).
+
+    Broyden's method from the linear model's Jacobian ``jac``, then MINPACK's hybrid method
+    (scipy ``root``, hybr) if it fails.
 
     Args:
         residual: x -> the scaled boundary residual, shape (m,).
-        x0: the initial guess; jac: d(residual * scale)/dx at x0, shape (m, m), or None.
-        scale: the residual's scale, shape (m,); tol: tolerance on the unscaled residual.
+        x0: the initial guess, shape (m,).
+        jac: d(residual * scale)/dx at x0 (unscaled), shape (m, m), or None: no Broyden.
+        scale: the residual's scale, shape (m,).
+        tol: tolerance on the unscaled residual.
         max_iter: Broyden iterations.
 
     Returns:
@@ -185,7 +191,8 @@ class _Problem(NamedTuple):
     """A one-link shooting problem of 4.1.2: the plant, the tilt family, the move.
 
     ``traj_of(x)`` is the tilt of parameters x = (phi_a, phi_b); ``knots`` its segment
-    boundaries [s]; ``family`` the family's own parameters for the plan (etas, durations)."""
+    boundaries [s]; ``family`` the family's own parameters for the plan (etas, durations).
+    """
 
     plant: object
     traj_of: Callable
@@ -220,9 +227,11 @@ class _Options(NamedTuple):
 
 
 class _Attempt(NamedTuple):
-    """One shooting solve: parameters x [rad], the grid [s], the motion on it, the boundary
-    residual (theta(tf) - theta_f [rad], theta_dot(tf) [rad/s]), the solver's message and the
-    shooting integrations used."""
+    """One shooting solve: its parameters x [rad], grid [s], motion, residual and report.
+
+    The residual is (theta(tf) - theta_f [rad], theta_dot(tf) [rad/s]); the report the solver's
+    message and the shooting integrations used.
+    """
 
     x: np.ndarray
     grid: np.ndarray
@@ -284,8 +293,11 @@ SINGULAR_NOTE = math.radians(3.0)
 
 
 def _singular_note(plant, theta0, thetaf, within=SINGULAR_NOTE) -> str:
-    """'; theta0 = .. deg is .. deg from the singular angle .. deg ...' when an end of the move
-    lies within ``within`` of a joint reading where gravity cannot move the link (3.29)."""
+    """A note for a failed move's message when an end of it lies near a singular angle (3.29).
+
+    Returns '; theta0 = .. deg is .. deg from the singular angle .. deg ...' when an end lies
+    within ``within`` [rad] of a joint reading where gravity cannot move the link, else ''.
+    """
     star = plant.pend.singular_theta(plant.gamma)
     notes = []
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
@@ -301,8 +313,10 @@ def _singular_note(plant, theta0, thetaf, within=SINGULAR_NOTE) -> str:
 
 
 def _grid_verdict(prob: _Problem, att: _Attempt, traj, tol, max_tilt, n: int, missed: str):
-    """(status, message) of a solve on its grid: 1 not converged, 2 a bound broken, 0 converged
-    (``missed``: what the replay of a coarser grid said)."""
+    """The (status, message) of a solve on its grid: 1 not converged, 2 a bound broken, 0 ok.
+
+    ``missed`` is what the replay of a coarser grid said.
+    """
     res = att.res
     converged = bool(np.all(np.isfinite(res))) and abs(res[0]) < tol and abs(res[1]) < tol
     if not converged:
@@ -331,8 +345,11 @@ def _check_steps(n_steps, default: int) -> int:
 
 
 def _solve(prob: _Problem, opts: _Options) -> Plan:
-    """Shoot, check the bounds, replay to certify; a replay that misses solves again on a 4x,
-    then a 16x finer grid from the last solution (status 3 if all miss)."""
+    """Shoot, check the bounds, replay to certify.
+
+    A replay that misses solves again on a 4x, then a 16x finer grid from the last solution
+    (status 3 if all miss).
+    """
     t_start = time.perf_counter()
     n = _check_steps(opts.n_steps, prob.plant.default_steps)
     tol = opts.tol
@@ -394,7 +411,8 @@ def _reverse_seed(plant, th0, thf, tf, e1, e2, n_steps, tol):
 
     Into a stop the residuals vanish once the link is stopped there, so the linear guess finds
     plans that strike it; the way in is the time reverse of the way out (4.1.2: phi'(t) =
-    phi(tf - t); exact without friction, a seed with it)."""
+    phi(tf - t); exact without friction, a seed with it).
+    """
     stops = plant.stops
     if stops is None:
         return None
@@ -431,8 +449,10 @@ def plan_sigmoid(
     Args:
         model: a ModulatedPendulum, a Subsystem with one free joint, or a one-link plant
             (:func:`pin_snake.plants.plant_of`).
-        theta0, thetaf: joint readings [rad] in [0, pi].
-        tf: duration [s]; eta: (eta1, eta2), 0 < eta1 < eta2 < 1.
+        theta0: initial joint reading [rad], in [0, pi] (the link starts at rest).
+        thetaf: target joint reading [rad], in [0, pi].
+        tf: duration [s].
+        eta: (eta1, eta2), 0 < eta1 < eta2 < 1: the segments switch at eta1 tf and eta2 tf.
         friction: viscous b_v in the planning model [N m s] (6.1.1 uses 0.2).
         gamma: tilt axis [rad] (default the model's own: 0, or -azimuth on a fixed axis).
         max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
@@ -450,6 +470,11 @@ def plan_sigmoid(
         A :class:`Plan`; ``success`` means certified: converged, inside the joint range and
         every tilt bound (the tilt joint's limit from the URDF, ``max_tilt``), and landed in
         the replay.
+
+    Raises:
+        RangeError: a bad argument (theta0, thetaf outside [0, pi], tf, eta, max_tilt,
+            n_steps, tol, landing_tol), or a model without one free joint.
+        PlanningError: ``strict`` and the plan did not succeed.
     """
     plant, th0, thf = _one_link(model, friction, gamma, theta0, thetaf, max_tilt)
     probe = SigmoidTilt(0.0, 0.0, tf, *check_eta(eta))  # validates tf and eta
@@ -482,11 +507,32 @@ def plan_sinusoid(
     landing_tol=LANDING_TOL,
     _certify: bool = True,
 ) -> Plan:
-    """The sin^3 plan of Remark 4.1.1, (4.10)-(4.11): phi_a sin^3 on [0, tf1], phi_b sin^3 on
-    [tf1, tf2]; arguments as :func:`plan_sigmoid` (tf1 < tf2 [s]).
+    """The sin^3 plan of Remark 4.1.1, (4.10)-(4.11), from theta0 to thetaf.
+
+    The tilt is phi_a sin^3 on [0, tf1] and phi_b sin^3 on [tf1, tf2]; the other arguments are
+    as :func:`plan_sigmoid`'s.
+
+    Args:
+        model: a ModulatedPendulum, a Subsystem with one free joint, or a one-link plant.
+        theta0: initial joint reading [rad], in [0, pi] (the link starts at rest).
+        thetaf: target joint reading [rad], in [0, pi].
+        tf1: end of the first lobe [s], > 0.
+        tf2: end of the second lobe, the duration [s], > tf1.
+        friction: viscous b_v in the planning model [N m s].
+        gamma: tilt axis [rad] (default the model's own).
+        max_tilt: bound on max |phi| [rad]; a solution beyond it fails (status 2).
+        n_steps: RK4 steps of the shooting integration (default the plant's).
+        tol: tolerance on both boundary residuals of the shooting grid.
+        strict: raise PlanningError instead of returning a failed plan.
+        x0: initial (phi_a, phi_b) [rad] (default: the linear guess).
+        landing_tol: (angle [rad], velocity [rad/s]) of the independent replay.
 
     Returns:
         A :class:`Plan`, certified as :func:`plan_sigmoid`'s.
+
+    Raises:
+        RangeError: a bad argument, as :func:`plan_sigmoid`.
+        PlanningError: ``strict`` and the plan did not succeed.
     """
     plant, th0, thf = _one_link(model, friction, gamma, theta0, thetaf, max_tilt)
     probe = SinusoidTilt(0.0, 0.0, tf1, tf2)
