@@ -65,7 +65,15 @@ def _normalized_singular_values(cols: list[np.ndarray]) -> np.ndarray:
 class ControlAffine:
     """x_dot = f(x) + g(x) u of (3.30) for a subsystem, u the tilt torque minus its hold value.
 
-    ``tau_star`` is the torque that holds the reference state x* (3.30): G at x*.
+    ``tau_star`` is the torque that holds the reference state x* (3.30): G at x*.  States are
+    x = (q, v) of the subsystem, shape (2 nq,): joint angles [rad], then rates [rad/s].
+
+    Args:
+        sub: a subsystem with one tilt joint (the fixed axis).
+        x_star: the reference state x*, shape (2 nq,).
+
+    Raises:
+        RangeError: the subsystem has more than one tilt joint.
     """
 
     def __init__(self, sub: Subsystem, x_star: np.ndarray):
@@ -89,11 +97,13 @@ class ControlAffine:
         return x[: self.n], x[self.n :]
 
     def f(self, x) -> np.ndarray:
+        """The drift at x: (v, ABA(q, v, tau*)) [rad/s, rad/s^2], shape (2 nq,)."""
         q, v = self._split(x)
         a = pin.aba(self.sub.model, self.data, q, v, self.tau_star)
         return np.concatenate([v, a])
 
     def g(self, x) -> np.ndarray:
+        """The input field at x: (0, H^-1 e_1), per unit tilt torque [N m], shape (2 nq,)."""
         q, _ = self._split(x)
         minv = pin.computeMinverse(self.sub.model, self.data, q)
         minv = np.triu(minv) + np.triu(minv, 1).T
@@ -137,7 +147,15 @@ class ControlAffine:
 
 
 def linearization(sub: Subsystem, theta) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of (3.24) at the rest state phi = 0, theta_i = ``theta``, holding torque applied."""
+    """The linearisation (A, B) of (3.24) at rest, phi = 0, with the holding torque applied.
+
+    Args:
+        sub: a fixed-axis subsystem (one tilt joint); the joint analysed is its first free one.
+        theta: the free joint's reading theta_i [rad].
+
+    Returns:
+        (A, shape (2 nq, 2 nq); B, shape (2 nq,)), the state x = (q, v).
+    """
     x = np.zeros(2 * sub.nq)
     x[sub.n_tilt] = theta
     sys = ControlAffine(sub, x)
@@ -164,8 +182,13 @@ class LinearControllability(Record):
 def linear_controllability(sub: Subsystem, thetas) -> LinearControllability:
     """Rank, determinant and smallest normalised singular value of (3.29) over ``thetas``.
 
-    Returns arrays ``theta``, ``rank``, ``det`` and ``sigma_min``; ``det`` changes sign where
-    g_i(theta_i) = 0.
+    Args:
+        sub: a fixed-axis subsystem (one tilt joint); the joint analysed is its first free one.
+        thetas: free-joint readings [rad], scalar or shape (n,).
+
+    Returns:
+        A :class:`LinearControllability` of arrays of shape (n,); ``det`` changes sign where
+        g_i(theta_i) = 0.
     """
     thetas = np.atleast_1d(np.asarray(thetas, float))
     rank = np.empty(thetas.size, int)
@@ -189,6 +212,13 @@ def singular_free_angles(sub: Subsystem, n: int = 721) -> np.ndarray:
 
     Found by bracketing sign changes of dG_i/dphi on a grid and refining with brentq, from
     the exact model alone (no closed form).
+
+    Args:
+        sub: a fixed-axis subsystem (one tilt joint); the joint analysed is its first free one.
+        n: grid points over [0, pi].
+
+    Returns:
+        The roots [rad], shape (k,), ascending.
     """
     k = sub.n_tilt
     data = sub.new_data()
@@ -248,7 +278,16 @@ class BracketReport:
 
 
 def lie_bracket_report(sub: Subsystem, theta_star: float, tol: float = 1e-6) -> BracketReport:
-    """Brackets and STLC conditions at x* = (0, theta_star, 0, 0) (Appendix B)."""
+    """Lie brackets and the STLC conditions at x* = (0, theta_star, 0, 0) (Appendix B).
+
+    Args:
+        sub: a fixed-axis subsystem (one tilt joint); the joint analysed is its first free one.
+        theta_star: the free joint's reading at x* [rad].
+        tol: the tolerance of the rank and span tests (relative singular value, residual).
+
+    Returns:
+        A :class:`BracketReport`.
+    """
     x = np.zeros(2 * sub.nq)
     x[sub.n_tilt] = theta_star
     s = ControlAffine(sub, x)
@@ -310,6 +349,16 @@ def concurrent_input_matrix(sub: Subsystem, q_free) -> np.ndarray:
     """Exact B of (3.34): d(free accelerations)/d(phi_x, phi_y) at rest, tilt 0, (2, 2).
 
     The table tilts are the pseudo-input; B = -H_ff^-1 dG_f/dphi from Pinocchio.
+
+    Args:
+        sub: a hexapod subsystem with two tilt joints and two free joints.
+        q_free: (theta2, theta3) [rad].
+
+    Returns:
+        B [rad/s^2 per rad], shape (2, 2).
+
+    Raises:
+        RangeError: the subsystem lacks the two tilts or the two free joints.
     """
     _two_free(sub)
     q = np.zeros(sub.nq)
@@ -322,16 +371,33 @@ def concurrent_input_matrix(sub: Subsystem, q_free) -> np.ndarray:
 
 
 def concurrent_rank(b: np.ndarray) -> tuple[int, float]:
-    """Rank of P = [B, AB, A^2 B, A^3 B] (3.40) and its smallest normalised singular value."""
+    """Rank of P = [B, AB, A^2 B, A^3 B] (3.40) and its smallest normalised singular value.
+
+    Args:
+        b: the input matrix B of (3.34) [rad/s^2 per rad], shape (2, 2).
+
+    Returns:
+        (rank, smallest singular value over the largest).
+    """
     p = concurrent_controllability_matrix(b)
     sv = np.linalg.svd(p, compute_uv=False)
     return int(np.sum(sv > 1e-10 * sv.max())), float(sv.min() / sv.max())
 
 
 def com_cross(sub: Subsystem, q_free) -> float:
-    """z of O2C23 x O3C3 in link 1's plane [m^2], from the exact model's kinematics (3.41).
+    """The z component of O2C23 x O3C3 in link 1's plane [m^2], from the kinematics (3.41).
 
     C23 is the centre of mass of everything joint 2 moves, C3 of everything joint 3 moves.
+
+    Args:
+        sub: a hexapod subsystem with two tilt joints and two free joints.
+        q_free: (theta2, theta3) [rad].
+
+    Returns:
+        The cross product's z component [m^2]; zero on the singular set (3.41).
+
+    Raises:
+        RangeError: the subsystem lacks the two tilts or the two free joints.
     """
     _two_free(sub)
     q = np.zeros(sub.nq)
@@ -351,7 +417,14 @@ def concurrent_singular_set(sub: Subsystem, theta2s, n: int = 361) -> np.ndarray
     """Points (theta2, theta3) [rad] where O2C23 and O3C3 are parallel or antiparallel (3.41).
 
     For each theta2, the roots in [0, pi] of :func:`com_cross` over theta3 (grid + brentq).
-    Returns an array of shape (k, 2).
+
+    Args:
+        sub: a hexapod subsystem with two tilt joints and two free joints.
+        theta2s: theta2 values [rad], scalar or shape (m,).
+        n: grid points of theta3 over [0, pi].
+
+    Returns:
+        The points (theta2, theta3) [rad], shape (k, 2).
     """
     pts = []
     grid = np.linspace(0.0, math.pi, n)

@@ -72,8 +72,19 @@ def _v_closed(k1, k2, theta_f, theta, dtheta):
 
 @dataclass(frozen=True)
 class ClosedLoop:
-    """The non-dimensional closed loop (5.3) with gains k1, k2 > 0 and target theta_f
-    (pendulum angle [rad], |theta_f| < pi)."""
+    """The non-dimensional closed loop (5.3) of the tilt law (5.1).
+
+    Methods take the pendulum angle theta [rad] and its rate theta' = d theta / d tau in
+    non-dimensional time tau = omega_n t, scalars or arrays of one shape.
+
+    Attributes:
+        k1: position gain of psi = k1 (theta_f - theta) - k2 theta', > 0.
+        k2: rate gain, k2 = omega_n k2bar, > 0.
+        theta_f: target pendulum angle [rad], |theta_f| < pi.
+
+    Raises:
+        RangeError: k1 or k2 not > 0, or |theta_f| >= pi.
+    """
 
     k1: float
     k2: float
@@ -87,7 +98,21 @@ class ClosedLoop:
 
     @classmethod
     def from_gains(cls, A: float, k: float, k1: float, k2bar: float, theta_f: float):
-        """From the physical gains of (5.1): k2 = sqrt(A / k) k2bar."""
+        """The loop of the physical gains of (5.1): k2 = sqrt(A / k) k2bar.
+
+        Args:
+            A: the pendulum's gravity coefficient [s^-2] (3.11), > 0.
+            k: the tilt law's gain k >= 1 of (5.1).
+            k1: position gain, > 0.
+            k2bar: rate gain [s], > 0.
+            theta_f: target pendulum angle [rad].
+
+        Returns:
+            The :class:`ClosedLoop`.
+
+        Raises:
+            RangeError: A, k1 or k2bar not > 0, or k < 1.
+        """
         _positive("A", A)
         if not (k >= 1 and math.isfinite(k)):
             raise RangeError(f"k = {k!r} must be >= 1 (so that |sin phi| <= 1 in (5.1))")
@@ -95,6 +120,7 @@ class ClosedLoop:
 
     # --- the closed loop -------------------------------------------------------------
     def psi(self, theta, dtheta):
+        """The argument psi = k1 (theta_f - theta) - k2 theta' of (5.3) [rad]."""
         return self.k1 * (self.theta_f - np.asarray(theta)) - self.k2 * np.asarray(dtheta)
 
     def field(self, theta, dtheta):
@@ -143,7 +169,7 @@ class ClosedLoop:
         )
 
     def Vdot_numeric(self, theta, dtheta, h: float = 1e-6):
-        """grad V . f: the derivative of V along the vector field (5.3), numerically."""
+        """The derivative of V along the vector field (5.3) numerically, grad V . f."""
         gt, gv = self.grad_V(theta, dtheta, h)
         d1, d2 = self.field(theta, dtheta)
         return gt * d1 + gv * d2
@@ -153,9 +179,11 @@ class ClosedLoop:
         return _v_closed(self.k1, 0.0, self.theta_f, theta, dtheta)
 
     def in_omega_hamiltonian(self, theta, dtheta):
-        """Where H is a Lyapunov function of the damped loop: |k1 (theta_f - theta)| <= pi/2
-        (H > 0) and |psi| <= pi/2 (then dH/dtau = theta' sin^2 theta (sin psi -
-        sin(k1 (theta_f - theta))) <= 0), |theta| < pi."""
+        """Where H is a Lyapunov function of the damped loop (Remark 5.1.2), a boolean mask.
+
+        That is |k1 (theta_f - theta)| <= pi/2 (H > 0), |psi| <= pi/2 (then dH/dtau = theta'
+        sin^2 theta (sin psi - sin(k1 (theta_f - theta))) <= 0) and |theta| < pi.
+        """
         u = self.k1 * (self.theta_f - np.asarray(theta))
         return (np.abs(u) <= HALF_PI) & self.in_omega(theta, dtheta)
 
@@ -188,6 +216,7 @@ class ClosedLoop:
         return -2.0 * math.sin(self.k1 * self.theta_f)
 
     def d3V_numeric(self, h: float = 1e-3) -> float:
+        """d^3 V / d theta^3 at (0, 0) by central differences of the closed form, step h [rad]."""
         f = self.V
         return float((f(2 * h, 0) - 2 * f(h, 0) + 2 * f(-h, 0) - f(-2 * h, 0)) / (2 * h**3))
 
@@ -196,8 +225,17 @@ class ClosedLoop:
 # Appendix C
 # --------------------------------------------------------------------------------------
 def appendix_c(k1: float, psi):
-    """P, Q, R, S of (C.2)-(C.4), (C.7) at psi, or for k1 = 2 the limits p2, q2, r2, s2 of
-    (C.10)-(C.13) (each divided by k1 - 2, s2 by (k1 - 2)^2).  Returns a dict of arrays:
+    """The functions P, Q, R, S of Appendix C, (C.2)-(C.4) and (C.7), at psi.
+
+    For k1 = 2 they are the limits p2, q2, r2, s2 of (C.10)-(C.13) (each divided by k1 - 2, s2
+    by (k1 - 2)^2).
+
+    Args:
+        k1: position gain, > 0.
+        psi: psi [rad], scalar or array.
+
+    Returns:
+        A dict of arrays of the shape of ``psi``: ``P``, ``Q``, ``R`` and
 
     * ``S``: (C.7) as printed (k1 != 2); for k1 = 2 the correct limit
       3 sin^2 psi - 2 psi sin psi cos psi - psi^2 (see below);
@@ -207,6 +245,9 @@ def appendix_c(k1: float, psi):
       which is not the limit of (C.13) (the sign of psi^2 is wrong; its derivative (C.15)
       follows the misprint).  The correct s2 has derivative 4 cos psi (sin psi - psi cos psi),
       also >= 0 on [0, pi/2], so the conclusion s2 >= 0 stands.
+
+    Raises:
+        RangeError: k1 is not > 0.
     """
     _positive("k1", k1)
     psi = np.asarray(psi, float)
@@ -295,12 +336,18 @@ class AppendixELevel(Record):
 
 
 def verify_vdot(loop: ClosedLoop, n_theta: int = 361, n_psi: int = 181) -> VdotCheck:
-    """Appendix C numerically: V-dot on a grid covering Omega (theta in (-pi, pi),
-    psi in [-pi/2, pi/2]), closed form and grad V . f.
+    """Appendix C numerically: V-dot (5.8) and grad V . f on a grid covering Omega.
 
-    Returns the largest V-dot found, the largest relative V-dot (over |V-dot| scale), the
-    largest difference between (5.8) and grad V . f, and Appendix C's sign claims (S >= 0 and
-    S equal to ((P + R) R - Q^2) / sin^2 psi, and the signs of P and R)."""
+    Args:
+        loop: the closed loop.
+        n_theta: grid points in theta, over (-pi, pi).
+        n_psi: grid points in psi, over [-pi/2, pi/2].
+
+    Returns:
+        A :class:`VdotCheck`: the largest V-dot found, the largest relative V-dot (over the
+        |V-dot| scale), the largest difference between (5.8) and grad V . f, and Appendix C's
+        sign claims (S >= 0, S = ((P + R) R - Q^2) / sin^2 psi, the signs of P and R).
+    """
     T, D, P = _omega_grid(loop, n_theta, n_psi)
     vd = loop.Vdot(T, D)
     vn = loop.Vdot_numeric(T, D)
@@ -356,8 +403,17 @@ def appendix_e_level(loop: ClosedLoop, n_psi: int = 200) -> AppendixELevel:
     2 theta_f + E is near pi, so it is the branch that matters).  theta then lies within
     w = (psi_max + k2 sqrt(2 l)) / k1 of theta_f, and (E.9) becomes
     2 w + (spread of E) + |2 theta_f + E_mid - m pi| <= delta.  For each psi_max the largest l
-    meeting it is found by root finding; l is the best over psi_max.  k1 = 2 is not covered
-    by (E.1) and raises.
+    meeting it is found by root finding; l is the best over psi_max.
+
+    Args:
+        loop: the closed loop, k1 != 2.
+        n_psi: psi_max values tried, over (0, pi/2).
+
+    Returns:
+        An :class:`AppendixELevel` (l = 0.0 if no level was found).
+
+    Raises:
+        RangeError: k1 = 2, which (E.1) does not cover.
     """
     k1, k2, tf = loop.k1, loop.k2, loop.theta_f
     if k1 == 2.0:
@@ -402,7 +458,18 @@ def appendix_e_level(loop: ClosedLoop, n_psi: int = 200) -> AppendixELevel:
 def simulate_closed_loop(
     loop: ClosedLoop, theta0, dtheta0, tau_final: float = 150.0, h: float = 0.02
 ):
-    """RK4 of (5.3) from arrays of initial states (vectorised); returns the final states."""
+    """Integrate (5.3) by fixed-step RK4 from many initial states at once.
+
+    Args:
+        loop: the closed loop.
+        theta0: initial pendulum angles [rad], any shape.
+        dtheta0: initial rates theta' (non-dimensional), of the shape of ``theta0``.
+        tau_final: non-dimensional duration tau.
+        h: RK4 step in tau.
+
+    Returns:
+        (theta, theta') at tau_final, each of the shape of ``theta0``.
+    """
     x = np.array(theta0, float)
     v = np.array(dtheta0, float)
     n = int(math.ceil(tau_final / h))
@@ -428,7 +495,8 @@ def simulate_closed_loop(
 class RegionEstimate:
     """The estimates of the domain of attraction on one grid (theta, theta' non-dimensional).
 
-    Masks have shape (len(theta), len(dtheta)); ``levels`` holds l of each estimate."""
+    Masks have shape (len(theta), len(dtheta)); ``levels`` holds l of each estimate.
+    """
 
     loop: ClosedLoop
     theta: np.ndarray
@@ -449,8 +517,10 @@ def _component(mask: np.ndarray, seed: tuple[int, int]) -> np.ndarray:
 
 
 def _largest_level(fun, domain, seed, cap, lo=0.0, hi=None, iters=50):
-    """Largest l <= cap such that the component of {fun < l} containing ``seed`` stays in
-    ``domain`` and off the grid's edge (bisection on l)."""
+    """Largest l <= cap whose component of {fun < l} holding ``seed`` stays in ``domain``.
+
+    The component must also stay off the grid's edge; l is found by bisection.
+    """
     inner = ndimage.binary_erosion(domain, border_value=0)
 
     def ok(l):
@@ -478,9 +548,11 @@ def region_of_attraction(
     tau_final: float = 150.0,
     tol: float = 1e-2,
 ) -> RegionEstimate:
-    """Appendix E's estimate, the direct level-set search and the Hamiltonian's estimate on an
-    n x n grid, and (``basin=True``) the true basin found by simulating (5.3) from every grid
-    point for ``tau_final``: a point converges if it ends within ``tol`` of (theta_f, 0).
+    """Estimates of the domain of attraction of (5.3) and its true basin on an n x n grid.
+
+    The estimates are Appendix E's, the direct level-set search and the Hamiltonian's; with
+    ``basin`` the true basin is found by simulating (5.3) from every grid point for
+    ``tau_final``: a point converges if it ends within ``tol`` of (theta_f, 0).
 
     The direct estimate is the largest l for which the connected component of {V < l} that
     holds (theta_f, 0) lies inside Omega, and l <= V(0, 0) so that the unstable equilibrium is
@@ -489,7 +561,22 @@ def region_of_attraction(
     Lyapunov function (:meth:`ClosedLoop.in_omega_hamiltonian`).  ``numerical_omega`` drops the
     cap l <= V(0, 0): the largest level set inside Omega, which may hold the unstable
     equilibrium (0, 0); by LaSalle, its points converge to (theta_f, 0) except those on the
-    stable manifold of (0, 0), the reading of the proof's last sentence."""
+    stable manifold of (0, 0), the reading of the proof's last sentence.
+
+    Args:
+        loop: the closed loop.
+        theta_range: (low, high) of the pendulum angle [rad].
+        dtheta_range: (low, high) of the non-dimensional rate theta'.
+        n: grid points on each axis.
+        basin: also simulate the true basin (n^2 RK4 runs).
+        tau_final: non-dimensional duration of each simulation.
+        tol: convergence tolerance on theta [rad] and on theta'.
+
+    Returns:
+        A :class:`RegionEstimate` with the masks (``numerical``, ``numerical_omega``,
+        ``hamiltonian``, ``appendix_e`` when k1 != 2), their levels and a report (areas,
+        coverage of the basin).
+    """
     th = np.linspace(*theta_range, n)
     dth = np.linspace(*dtheta_range, n)
     T, D = np.meshgrid(th, dth, indexing="ij")
