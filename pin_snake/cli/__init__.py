@@ -44,6 +44,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``pin-snake``.
+
+    Args:
+        argv: the arguments after the program name (default ``sys.argv[1:]``).
+
+    Returns:
+        The exit code: the subcommand's, or 2 after a one-line error for bad input.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -32,6 +32,17 @@ __all__ = [
 
 
 def parse_locks(items: list[str] | None) -> dict[str, float]:
+    """Parse the ``--lock JOINT=DEG`` options.
+
+    Args:
+        items: strings ``"JOINT=DEG"`` (angles in degrees), or None.
+
+    Returns:
+        {joint name: angle [rad]}.
+
+    Raises:
+        RangeError: an item is not ``JOINT=DEG`` or its angle is not a number.
+    """
     out: dict[str, float] = {}
     for item in items or []:
         name, sep, value = item.partition("=")
@@ -87,8 +98,10 @@ def _wingbox(args):
 
 
 def _probe_folder(folder: Path, flag: str, named: Path) -> None:
-    """Make ``folder`` and write a scratch file in it, or a one-line DataError naming the
-    option and the path (checked before any work)."""
+    """Make ``folder`` and write a scratch file in it, before any work is done.
+
+    Raises a one-line DataError naming the option and the path if it cannot.
+    """
     try:
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / f".pin-snake-write-test-{os.getpid()}"
@@ -115,6 +128,24 @@ def check_out_dir(path: Path, flag: str = "--out") -> None:
 
 
 def visual_outputs(args, arm, result, q, default_html: str) -> dict:
+    """Write the page, the snapshot and the live view that the visual options ask for.
+
+    Args:
+        args: the parsed options of :func:`add_visual_args` (``--html``, ``--png``, ``--at``
+            [s], ``--open``, ``--fps``, the wing-box's sizes [m]) and ``--json``.
+        arm: the arm shown.
+        result: a simulation result to animate, or None for a static scene.
+        q: the joint angles [rad] of a static scene.
+        default_html: the page written when no output is named.
+
+    Returns:
+        What was written: ``model``, the page's report (``html``, ``bytes``, ...), ``png`` and
+        its ``png_renderer``, the live view's ``url``.
+
+    Raises:
+        RangeError: ``--fps`` outside (0, 240] or ``--at`` outside the result's duration.
+        DataError: an output cannot be written, or the default page exists.
+    """
     import tempfile
 
     from ..viz import (
@@ -187,6 +218,7 @@ def visual_outputs(args, arm, result, q, default_html: str) -> dict:
 
 
 def render_visual(out: dict) -> str:
+    """The text report of :func:`visual_outputs`' result ``out``, one line per output."""
     lines = [f"{out['model']}:"]
     if "html" in out:
         lines.append(
@@ -206,6 +238,7 @@ def render_visual(out: dict) -> str:
 
 
 def add_visual_args(p) -> None:
+    """Add the visual options (--html, --png, --at, --open, --fps, wing-box sizes) to ``p``."""
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML file")
     p.add_argument("--png", metavar="OUT.png", help="write a PNG snapshot")
     p.add_argument("--at", type=float, metavar="S", help="snapshot time (default: the end)")

@@ -25,8 +25,10 @@ def add_parser(sp) -> None:
 
 
 def _read_spec(path: Path):
-    """The :class:`~pin_snake.models.ArmSpec` in the JSON file ``path``, or a one-line
-    GeometryError naming the file."""
+    """The :class:`~pin_snake.models.ArmSpec` in the JSON file ``path``.
+
+    Raises a one-line GeometryError naming the file if it cannot be read or is not a spec.
+    """
     from ..errors import GeometryError
     from ..models import ArmSpec
 

@@ -34,8 +34,11 @@ def _link(arm, joint: str, locked: dict[str, float]) -> dict:
 
 
 def run(args) -> dict:
-    """Each free link's pendulum, coefficients and singular angles; with two free links the
-    double pendulum (3.22) and the concurrent singular set (3.41)."""
+    """The ``inspect`` report: each free link's pendulum, coefficients and singular angles.
+
+    With two free links it adds the double pendulum (3.22) and the concurrent singular set
+    (3.41).  Angles are in degrees in ``_deg`` fields.
+    """
     arm = load(args.model)
     locked = parse_locks(args.lock)
     free = list(args.free) if args.free else [arm.passive_joints[0]]

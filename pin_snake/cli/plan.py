@@ -158,9 +158,11 @@ def _one_link(args, model, th0: float, thf: float) -> dict:
 
 
 def run(args) -> dict:
-    """The plan of ``args.kind`` as its summary (degrees in ``_deg``, ``success``, ...), with
-    ``replay_*`` fields after ``--replay``; ``_kind``, ``_theta0``, ``_thetaf`` (the angles as
-    typed [deg]) are for the text."""
+    """The plan of ``args.kind`` as its summary (degrees in ``_deg``, ``success``, ...).
+
+    ``replay_*`` fields follow ``--replay``; ``_kind``, ``_theta0``, ``_thetaf`` (the angles as
+    typed [deg]) are for the text.
+    """
     model = model_from_args(args)
     if args.kind == "concurrent":
         out = _concurrent(args, model)
@@ -224,7 +226,10 @@ def render(out: dict) -> str:
 
 
 def cmd_plan(args) -> int:
-    """``pin-snake plan``: :func:`run`, printed as JSON or :func:`render`; exit 1 if the plan
-    failed."""
+    """Run ``pin-snake plan``: :func:`run`, printed as JSON or by :func:`render`.
+
+    Returns:
+        The exit code: 0, or 1 if the plan failed.
+    """
     out = run(args)
     return finish(out, args, render, 0 if out["success"] else 1)
