@@ -1,5 +1,6 @@
-"""The main job (``pin-snake demo``): deploy hexapod4 inside the wing-box end to end on the
-actual system, then contract it.
+"""The main job (``pin-snake demo``): deploy hexapod4 in the wing-box end to end, then fold it.
+
+The run is on the actual system (the simulator with its unmodelled effects):
 
 1. Folded at the porthole (every passive joint at 0).
 2. Sequential deployment, closed loop: each link in turn by the time-varying tilt law (5.16)
@@ -58,8 +59,18 @@ FINE_GAINS = (8.0, 2.0, 0.35)
 
 @dataclass
 class DemoPhase:
-    """One phase of the demo: a move of ``joints`` to ``target_deg``, what it reached, the
-    largest tilt [deg], its simulated ``duration_s``, brake events and ``wall_s``."""
+    """One phase of the demo: a move of some passive joints to their targets.
+
+    Attributes:
+        name: the phase's name.
+        joints: the joints moved.
+        target_deg: their targets [deg].
+        reached_deg: the angles they reached [deg].
+        max_tilt_deg: the largest tilt of the phase [deg].
+        duration_s: its simulated duration [s].
+        brake_events: the simulator's brake events in the phase.
+        wall_s: its wall-clock time [s].
+    """
 
     name: str
     joints: list[str]
@@ -72,6 +83,7 @@ class DemoPhase:
 
     @property
     def error_deg(self) -> list[float]:
+        """Reached minus target for each joint [deg]."""
         return [r - t for r, t in zip(self.reached_deg, self.target_deg, strict=True)]
 
     def row(self) -> dict:
@@ -90,8 +102,15 @@ class DemoPhase:
 
 @dataclass
 class DemoResult:
-    """The demo: its phases, the whole run as one result, the end-effector at the two
-    fasteners [m] and the wall-clock time [s]."""
+    """The demo's outcome: its phases and the whole run as one result.
+
+    Attributes:
+        phases: the phases in order.
+        result: the whole run as one simulation result.
+        fasteners: the end-effector's world position [m] at the two fasteners
+            (``working_tip_m``, ``second_tip_m``, shape (3,) each) and a ``note``.
+        wall_s: the wall-clock time [s].
+    """
 
     phases: list[DemoPhase]
     result: SimulationResult
@@ -99,11 +118,14 @@ class DemoResult:
     wall_s: float
 
     def summary(self, wall_s: float | None = None) -> dict:
-        """Phases, simulated and wall time [s], the largest tilt [deg] and every passive
-        joint's final angle [deg] (folded again: target 0).
+        """The demo's headline numbers, as a JSON-ready dict.
 
         Args:
             wall_s: the wall-clock time to report [s]; None: :attr:`wall_s`.
+
+        Returns:
+            ``phases``, ``simulated_s`` and ``wall_s`` [s], ``max_tilt_deg`` and every passive
+            joint's final angle ``final_fold_error_deg`` [deg] (folded again: target 0).
         """
         r = self.result
         return {
@@ -145,8 +167,18 @@ def _concat(parts: list[tuple[float, SimulationResult]]) -> SimulationResult:
 
 
 def demo_arm(model: str = "hexapod4") -> Arm:
-    """The loaded arm if the demo can run on it (a hexapod with three passive joints), else a
-    RangeError (or ModelError) saying why."""
+    """Load the arm ``model`` and check that the demo can run on it.
+
+    Args:
+        model: an embedded model name or a URDF path (:func:`pin_snake.load`).
+
+    Returns:
+        The arm.
+
+    Raises:
+        RangeError: the arm is not a hexapod (two tilt joints) with three passive joints.
+        ModelError: the model cannot be loaded.
+    """
     arm = load(model)
     if len(arm.tilt_joints) != 2 or len(arm.passive_joints) < 3:
         raise RangeError(
@@ -157,8 +189,11 @@ def demo_arm(model: str = "hexapod4") -> Arm:
 
 
 class _DemoRun:
-    """The demo's state between phases: the arm, the simulator, the current joint angles
-    ``q`` [rad], the phases so far and the clock [s]; one method per kind of move."""
+    """The demo's state between phases, with one method per kind of move.
+
+    It holds the arm, the simulator, the current joint angles ``q`` [rad], the phases so far and
+    the clock [s].
+    """
 
     def __init__(self, arm: Arm, fx: Effects, quick: bool, say: Callable[[str], None]):
         self.arm, self.fx, self.say = arm, fx, say
@@ -199,10 +234,12 @@ class _DemoRun:
         )
 
     def single(self, name, joint, target_deg, fine=False) -> None:
-        """One link by the law: the move puts the pendulum angle at 90 deg at the move's
-        midpoint (start and target then stay inside (0, 180) deg, so the law never has to
-        cross its singular angle); the correction puts it at 90 deg at the target, where the
-        law's gain is largest."""
+        """Move one link by the tilt law (5.16).
+
+        The move puts the pendulum angle at 90 deg at the move's midpoint (start and target
+        then stay inside (0, 180) deg, so the law never has to cross its singular angle); the
+        correction puts it at 90 deg at the target, where the law's gain is largest.
+        """
         w0 = time.perf_counter()
         thf = D(target_deg)
         res = law_move(
@@ -262,9 +299,12 @@ class _DemoRun:
         self.phases[-1].replans = ctrl.report()["replans"]
 
     def seat(self, joint) -> None:
-        """Fold a link onto its stop: a small constant tilt about the axis whose gravity pulls
-        it towards 0 (theta_p = theta_i - 90 deg), brake at the end.  The stop, not the law,
-        is then the reference: near the fold the law's gain is small and the hose pulls."""
+        """Fold a link onto its stop by a small constant tilt, brake at the end.
+
+        The tilt is about the axis whose gravity pulls it towards 0 (theta_p = theta_i - 90
+        deg).  The stop, not the law, is then the reference: near the fold the law's gain is
+        small and the hose pulls.
+        """
         w0 = time.perf_counter()
         arm, q, ramp = self.arm, self.q, self.ramp
         locked = {n: v for n, v in q.items() if n != joint}
@@ -379,8 +419,9 @@ def plot_tilt(result: SimulationResult):
 
 
 def save_demo(demo: DemoResult, out_dir, model: str = "hexapod4", fps: float = 10.0) -> dict:
-    """Write the demo's result (``demo.npz``), its playback (``playback.html``) and the plots
-    (``joints.png``, ``tilt.png``) to ``out_dir`` (made if missing).
+    """Write the demo's result, its playback and its plots to ``out_dir`` (made if missing).
+
+    The files are ``demo.npz``, ``playback.html``, ``joints.png`` and ``tilt.png``.
 
     Args:
         demo: what :func:`run_demo` returned.
