@@ -82,8 +82,25 @@ def law_move(
     The tilt axis puts the link's pendulum angle at 90 deg when the joint is at ``axis_at``
     (where the law's gain sin^2 theta is largest); the brake is released at 0 (a logged event
     with ``log_release``, else released from the start), engaged at ``t_lock``, and the tilt
-    returns to level over ``ramp``.  ``q`` holds every non-tilt joint's angle; ``gains`` is
-    (k, k1, k2bar [s])."""
+    returns to level over ``ramp``.
+
+    Args:
+        sim: the simulator (its arm a hexapod).
+        q: every non-tilt joint's angle {joint: [rad]} at the start.
+        joint: the passive joint moved.
+        thetaf: its target reading [rad].
+        gains: (k, k1, k2bar [s]) of the law (5.1).
+        axis_at: the joint reading [rad] at which the pendulum angle is 90 deg.
+        t_lock: the time the brake engages [s].
+        max_tilt: bound on the law's tilt magnitude [rad].
+        tf1: duration of the quintic reference (5.15) of (5.16) [s], or None for (5.1).
+        ramp: duration of the tilt's return to level [s].
+        log_release: release the brake by a logged event at 0 (else released from the start).
+        record_every: record one control period in this many.
+
+    Returns:
+        The simulation result, over t_lock + ramp + 0.2 s.
+    """
     arm = sim.arm
     locked = {n: v for n, v in q.items() if n != joint}
     sub = arm.subsystem(free=[joint], locked=locked)
@@ -118,7 +135,17 @@ def law_move(
 
 @dataclass
 class AxisDeployment:
-    """The result of :func:`deploy_axis`: one entry per move, the last simulation."""
+    """The result of :func:`deploy_axis`: one entry per move, the last simulation.
+
+    Attributes:
+        plans: each move's :class:`~pin_snake.planning.AxisPlan` (None for the feedback stage).
+        results: each move's simulation.
+        reached: the joint's angle after each move [rad].
+        errors: reached minus target after each move [rad].
+        success: the last error is within the tolerance.
+        message: a one-line summary (angles in degrees).
+        stages: each move's kind, ``"axis"`` or ``"feedback"``.
+    """
 
     plans: list[AxisPlan]
     results: list[SimulationResult] = field(repr=False)
@@ -130,6 +157,7 @@ class AxisDeployment:
 
     @property
     def final_error(self) -> float:
+        """The last move's error, reached minus target [rad]."""
         return self.errors[-1]
 
 
@@ -170,6 +198,30 @@ def deploy_axis(
     coupling gain kappa = 0.04 s stays below the command filter's limit (module
     :mod:`pin_snake.control.lyapunov`); the encoder's count is the limit.
     ``fine="none"``: moves only.
+
+    Args:
+        arm: a hexapod arm (two tilt joints).
+        joint: the passive joint to move.
+        thetaf: its target reading [rad], in [0, pi].
+        q0: the initial angles {joint: [rad]} of the non-tilt joints (default all 0).
+        phi0: the first move's tilt magnitude [rad].
+        phi_max: the largest tilt magnitude [rad] of the moves and of the feedback stage.
+        effects: the simulator's unmodelled effects (default ``Effects()``).
+        tol: the target tolerance on the measured error [rad].
+        max_moves: the most moves of 4.1.4 before the feedback stage.
+        ramp: duration of each tilt ramp [s].
+        exact: invert the exact table rotation for the tilts (else (4.17)-(4.18)).
+        dt: the simulator's step [s].
+        fine: ``"feedback"`` or ``"none"``, as above.
+        fine_gains: (k, k1, k2bar [s]) of the feedback stage's law (5.1).
+        fine_time: duration of the feedback stage [s].
+
+    Returns:
+        An :class:`AxisDeployment`; ``success`` when the final error is within ``tol``.
+
+    Raises:
+        RangeError: an unknown ``fine``, or thetaf outside [0, pi] (and the planner's and the
+            simulator's checks of the other arguments).
     """
     if fine not in ("feedback", "none"):
         raise RangeError(f"fine = {fine!r}: 'feedback' or 'none'")
@@ -206,9 +258,10 @@ def deploy_axis(
 
 
 def _axis_moves(sim, arm, joint, thetaf, q, phi0, phi_max, tol, max_moves, ramp, exact):
-    """The moves of :func:`deploy_axis` (see there): each from the measured angle, aiming
-    beyond the target by the share of its swing the last move achieved, the tilt doubled
-    (up to ``phi_max``) after a move that barely moved the link.
+    """The moves of :func:`deploy_axis` (see there), each from the measured angle.
+
+    Each aims beyond the target by the share of its swing the last move achieved; the tilt is
+    doubled (up to ``phi_max``) after a move that barely moved the link.
 
     Returns:
         (q, plans, results, reached, errors): the joint angles [rad] after the last move and
@@ -250,9 +303,11 @@ def _passive_angles(arm: Arm, res: SimulationResult) -> dict[str, float]:
 
 
 def _axis_move(sim, arm, q, joint, th_meas, aim, phi_k, ramp, exact):
-    """One move of 4.1.4 from the measured ``th_meas`` towards ``aim`` [rad]: the plan of
-    :func:`plan_axis` at tilt ``phi_k`` [rad], tilted with the brake on, released after
-    ``ramp`` [s], locked at zero velocity, tilted back.  Returns (plan, result)."""
+    """One move of 4.1.4 from the measured ``th_meas`` towards ``aim`` [rad].
+
+    The plan of :func:`plan_axis` at tilt ``phi_k`` [rad], tilted with the brake on, released
+    after ``ramp`` [s], locked at zero velocity, tilted back.  Returns (plan, result).
+    """
     locked = {n: v for n, v in q.items() if n != joint}
     sub = arm.subsystem(free=[joint], locked=locked)
     plan = plan_axis(sub, th_meas, aim, phi_k, exact=exact)
