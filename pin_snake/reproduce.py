@@ -1,5 +1,6 @@
-"""``pin-snake reproduce``: run the analysis scripts and write ``report.md`` and
-``report.json``, the thesis's numbers beside ours with one line on each difference.
+"""``pin-snake reproduce``: run the analysis scripts and write ``report.md`` and ``report.json``.
+
+The report sets the thesis's numbers beside ours, with one line on each difference.
 
 The scripts are the package's :mod:`pin_snake.studies` (one per chapter section; each also
 runs alone, ``python -m pin_snake.studies.planners_ch4``), so ``pin-snake reproduce`` works
@@ -105,7 +106,15 @@ def _diff(a, b):
 
 
 def comparison_table(comps: list[dict]) -> list[str]:
-    """The comparisons as Markdown table lines."""
+    """The comparisons as Markdown table lines.
+
+    Args:
+        comps: rows with ``figure``, ``quantity``, ``thesis``, ``ours``, ``difference`` and
+            ``why``.
+
+    Returns:
+        The table's lines: the header, the rule, one line per row.
+    """
     lines = [
         "| figure | quantity | thesis | ours | difference | why they differ |",
         "|---|---|---|---|---|---|",
@@ -120,8 +129,7 @@ def comparison_table(comps: list[dict]) -> list[str]:
 
 @dataclass(frozen=True)
 class ReproduceReport(Record):
-    """What :func:`run_reproduce` computed and wrote (``report.json`` holds all but
-    ``finite``).
+    """What :func:`run_reproduce` computed and wrote (``report.json`` holds all but ``finite``).
 
     Attributes:
         figures: figure id -> ``script`` (its path in the package), ``numbers`` (what the
@@ -148,8 +156,10 @@ def studies_dir() -> Path:
 
 
 def _run_script(analysis_dir: Path, name: str, out: Path, quick: bool):
-    """Load ``<name>.py`` from ``analysis_dir`` and return its ``main(argv)`` (stdout
-    swallowed), with ``--out`` if the script takes it and ``--quick``."""
+    """Run the script ``<name>.py`` of ``analysis_dir`` and return what its ``main`` returns.
+
+    Its stdout is swallowed; it gets ``--out`` if it takes it, and ``--quick``.
+    """
     spec = importlib.util.spec_from_file_location(
         f"_pin_snake_studies_{name}", analysis_dir / f"{name}.py"
     )
@@ -207,6 +217,9 @@ def run_reproduce(analysis_dir, out, quick: bool = False, progress=None) -> Repr
 
     Returns:
         A :class:`ReproduceReport` (also written as ``report.json``).
+
+    Raises:
+        PinSnakeError: ``analysis_dir`` does not hold the study scripts.
     """
     analysis_dir = studies_dir() if analysis_dir is None else Path(analysis_dir)
     out = Path(out)
@@ -254,7 +267,15 @@ BEGIN, END = "<!-- reproduce-table:begin", "<!-- reproduce-table:end -->"
 
 
 def update_readme(readme, report: ReproduceReport) -> None:
-    """Replace the table between the README's reproduce-table markers with the report's."""
+    """Replace the table between the README's reproduce-table markers with the report's.
+
+    Args:
+        readme: path of the README, rewritten in place.
+        report: what :func:`run_reproduce` returned.
+
+    Raises:
+        PinSnakeError: the README has no reproduce-table markers.
+    """
     path = Path(readme)
     text = path.read_text()
     i, j = text.find(BEGIN), text.find(END)
