@@ -43,8 +43,18 @@ class PseudoInputBounds:
 
 
 def sigmoid_bounds(amplitude: float, segment: float) -> PseudoInputBounds:
-    """Peak tilt, rate and acceleration of a quintic sigmoid (4.8) of ``amplitude`` [rad] over
-    ``segment`` [s]: rate 15/8 a/T, acceleration 10/sqrt(3) a/T^2."""
+    """Peak tilt, rate and acceleration of a quintic sigmoid (4.8).
+
+    Args:
+        amplitude: the sigmoid's change a [rad].
+        segment: its duration T [s], > 0.
+
+    Returns:
+        The bounds |a| [rad], 15/8 |a|/T [rad/s] and 10/sqrt(3) |a|/T^2 [rad/s^2].
+
+    Raises:
+        RangeError: ``segment`` is not > 0.
+    """
     if not segment > 0:
         raise RangeError(f"segment duration {segment} s must be > 0")
     a = abs(amplitude)
@@ -221,12 +231,29 @@ def pendulum_error(
 
 
 def tilt_small_angle(phi_x: float, phi_y: float) -> tuple[float, float]:
-    """(phi, gamma) from the table tilts by (4.17)-(4.18)."""
+    """The tilt (phi, gamma) of link 1 from the table tilts by (4.17)-(4.18).
+
+    Args:
+        phi_x: the table's tilt about world x [rad].
+        phi_y: the table's tilt about world y [rad].
+
+    Returns:
+        (phi = hypot(phi_x, phi_y) [rad], gamma = atan2(phi_y, phi_x) [rad]).
+    """
     return math.hypot(phi_x, phi_y), math.atan2(phi_y, phi_x)
 
 
 def tilt_exact(sub: Subsystem, phi_x: float, phi_y: float) -> tuple[float, float]:
-    """Exact (phi, gamma) of link 1 for table tilts (phi_x, phi_y) (tilt_x then tilt_y)."""
+    """The exact tilt (phi, gamma) of link 1 for the table tilts (tilt_x then tilt_y).
+
+    Args:
+        sub: a hexapod subsystem (two tilt joints).
+        phi_x: the ``tilt_x`` joint's angle [rad].
+        phi_y: the ``tilt_y`` joint's angle [rad].
+
+    Returns:
+        (phi [rad], gamma [rad]) of :meth:`Subsystem.tilt_state`.
+    """
     q = np.zeros(sub.nq)
     q[:2] = (phi_x, phi_y)
     return sub.tilt_state(q)
@@ -238,8 +265,16 @@ def double_pendulum_error(
     n: int = 500,
     seed: int = 0,
 ) -> DoublePendulumError:
-    """Errors of the modulated double pendulum (3.22) against the exact two-free-link hexapod
-    subsystem.
+    """Errors of the modulated double pendulum (3.22) against the exact hexapod subsystem.
+
+    Samples states with (theta2, theta3) in [0, pi]^2, free-link rates in +-1 rad/s and the
+    pseudo-input inside ``bounds``.
+
+    Args:
+        sub: the hexapod subsystem with two free joints.
+        bounds: the pseudo-input's bounds.
+        n: the number of sampled states.
+        seed: the sampler's seed.
 
     Returns:
         A :class:`DoublePendulumError`: ``mass_matrix_rel``, ``coriolis_rel``: the free-free
@@ -250,6 +285,9 @@ def double_pendulum_error(
         ``accel_rel``, ``accel_rms_rel``: the free-link accelerations of (3.22) against the
         exact ones with the pseudo-input inside ``bounds`` (what neglecting the coupling
         with link 1 and the non-commuting tilts costs).
+
+    Raises:
+        RangeError: ``sub`` lacks the two tilt joints or the two free joints.
     """
     if sub.n_tilt != 2 or len(sub.free_joints) != 2:
         raise RangeError("double_pendulum_error needs the hexapod subsystem with two free joints")
@@ -333,9 +371,15 @@ def link_summary(sub: Subsystem) -> dict:
 
 
 def double_pendulum_summary(dp: ModulatedDoublePendulum) -> dict:
-    """The parameters of a :class:`~pin_snake.approximate.ModulatedDoublePendulum` (3.22)
-    with units in the names: masses [kg], radii and length [m], angles [deg], inertias
-    ``Izz2``, ``Izz3`` [kg m^2] and ``s``."""
+    """The parameters of a modulated double pendulum (3.22), with units in the names.
+
+    Args:
+        dp: the :class:`~pin_snake.approximate.ModulatedDoublePendulum`.
+
+    Returns:
+        Masses [kg], radii and length [m], angles [deg], inertias ``Izz2``, ``Izz3`` [kg m^2]
+        and ``s`` (+1 or -1, the sense of joint 3 relative to joint 2).
+    """
     return {
         "m2_kg": dp.m2,
         "m3_kg": dp.m3,
