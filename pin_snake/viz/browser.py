@@ -46,9 +46,11 @@ def _command(exe: str, html, out: Path, profile: str, size, at_s: float) -> list
 
 
 def _scratch_dir() -> str:
-    """A short scratch folder for Chromium's own (org.chromium.Chromium.*) folders, removed
-    after the shot, not the user's TMPDIR; short because Chromium's unix sockets in it take
-    108 bytes at most, so a long TMPDIR falls back to /tmp."""
+    """A short scratch folder for Chromium's own (org.chromium.Chromium.*) folders.
+
+    It is removed after the shot, and is not the user's TMPDIR; it is short because Chromium's
+    unix sockets in it take 108 bytes at most, so a long TMPDIR falls back to /tmp.
+    """
     scratch = tempfile.mkdtemp(prefix="psc-")
     if len(scratch) > 48:
         shutil.rmtree(scratch, ignore_errors=True)
@@ -104,8 +106,9 @@ def screenshot(
     timeout: float = 30.0,
     attempts: int = 3,
 ) -> Path:
-    """Render ``html`` in headless Chromium with the network cut off and save a PNG taken
-    ``at_s`` seconds (virtual time) after loading.
+    """Render ``html`` in headless Chromium with the network cut off and save a PNG of it.
+
+    The shot is taken ``at_s`` seconds (virtual time) after loading.
 
     Each attempt uses a fresh profile directory and no /dev/shm (a container's small /dev/shm
     and a shared profile are the usual causes of a headless Chromium that never returns).  An
@@ -124,6 +127,10 @@ def screenshot(
 
     Returns:
         The PNG's resolved path.
+
+    Raises:
+        RangeError: ``at_s`` is not finite and >= 0, no Chromium is found, or every attempt
+            failed (the message gives each one's reason).
     """
     if not (math.isfinite(at_s) and at_s >= 0):
         raise RangeError(f"at_s = {at_s!r} s must be finite and >= 0")

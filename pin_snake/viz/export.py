@@ -1,5 +1,7 @@
-"""The scene as one self-contained HTML file (meshcat's viewer inline, no server, no network),
-or live on a meshcat server."""
+"""The scene as one self-contained HTML file, or live on a meshcat server.
+
+The HTML file holds meshcat's viewer inline and needs no server and no network.
+"""
 
 from __future__ import annotations
 
@@ -104,7 +106,18 @@ def live(
     wingbox: WingBox | None = None,
     fps: float = 25.0,
 ):
-    """Show the scene on a local meshcat server; returns (visualizer, report)."""
+    """Show the scene (and animation) on a local meshcat server.
+
+    Args:
+        arm: the arm drawn.
+        result: a simulation to play, or None for a static scene.
+        q: the configuration drawn first [rad] (default: the result's first, or folded).
+        wingbox: the task environment (default :class:`WingBox`).
+        fps: playback frames per second of simulated time.
+
+    Returns:
+        (the meshcat visualizer, the animation's report as a dict with the server's ``url``).
+    """
     vis = meshcat.Visualizer()
     cmds, report = scene_commands(arm, result, q, wingbox=wingbox, fps=fps)
     for c in cmds:

@@ -1,5 +1,8 @@
-"""The meshcat scene: the arm from its visual model, brakes, axes, centre of mass, the trace,
-the hexapod's legs; its animation from a simulation result."""
+"""The meshcat scene of the arm in the wing-box, and its animation from a simulation result.
+
+The scene draws the arm from its visual model, the brakes, axes, centre of mass, the trace and
+the hexapod's legs.
+"""
 
 from __future__ import annotations
 
@@ -22,13 +25,16 @@ from .wingbox import GREEN, RED, WingBox, _mat, _wingbox
 
 
 class RecordingWindow:
-    """Stands in for meshcat's viewer window: keeps the lowered commands instead of sending
-    them to a server."""
+    """A stand-in for meshcat's viewer window that records commands instead of sending them.
+
+    The commands are kept lowered (as dicts) in :attr:`commands`, for a page without a server.
+    """
 
     def __init__(self):
         self.commands: list[dict] = []
 
     def send(self, command) -> None:
+        """Record the meshcat ``command``, lowered to a dict."""
         self.commands.append(command.lower())
 
 
@@ -94,8 +100,10 @@ class _Scene:
         self.leg_lengths = None  # of the last pose (hexapod)
 
     def pose(self, target, q, released=()):
-        """Draw configuration q (full) into ``target`` (the visualizer or an animation
-        frame); ``released`` names the passive joints whose brakes are off."""
+        """Draw the full configuration q into ``target`` (the visualizer or an animation frame).
+
+        ``released`` names the passive joints whose brakes are off.
+        """
         self.viz.viewer = target
         self.viz.display(q)
         self.viz.viewer = self.vis
@@ -151,7 +159,18 @@ def _hidden() -> np.ndarray:
 def build_scene(
     vis, arm: Arm, q=None, *, wingbox: WingBox | None = None, hexapod: Hexapod | None = None
 ) -> _Scene:
-    """Draw the wing-box, the arm at configuration q (default folded) and its markers."""
+    """Draw the wing-box, the arm at configuration q (default folded) and its markers.
+
+    Args:
+        vis: the meshcat visualizer to draw in.
+        arm: the arm.
+        q: the arm's full configuration [rad], shape (arm.model.nq,); None: neutral (folded).
+        wingbox: the wing-box (default ``WingBox()``).
+        hexapod: the hexapod's legs (default ``Hexapod()``).
+
+    Returns:
+        The scene, for :func:`animate`.
+    """
     scene = _Scene(
         vis,
         arm,
@@ -208,6 +227,9 @@ def animate(
 
     Returns:
         An :class:`AnimationReport` (frames, duration, hexapod legs out of stroke).
+
+    Raises:
+        RangeError: ``fps`` is not > 0, or the result lacks some of the arm's joints.
     """
     if not (fps > 0 and math.isfinite(fps)):
         raise RangeError(f"fps = {fps!r} must be > 0")
@@ -256,8 +278,18 @@ def scene_commands(
     wingbox: WingBox | None = None,
     fps: float = 25.0,
 ) -> tuple[list, dict]:
-    """The meshcat commands of the scene (and animation), recorded without a server, and the
-    animation's report as a dict (empty for a static scene)."""
+    """The meshcat commands of the scene (and animation), recorded without a server.
+
+    Args:
+        arm: the arm.
+        result: a simulation result to animate, or None for a static scene.
+        q: the full configuration drawn first [rad] (default the result's first, or folded).
+        wingbox: the wing-box (default ``WingBox()``).
+        fps: animation frames per second of simulated time.
+
+    Returns:
+        (the commands, the animation's report as a dict, empty for a static scene).
+    """
     rec = RecordingWindow()
     vis = meshcat.Visualizer(window=rec)
     if result is not None and q is None:
