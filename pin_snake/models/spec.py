@@ -48,6 +48,7 @@ class JointHardware:
 
     @property
     def mass(self) -> float:
+        """Total mass of brake, encoder and bearing [kg]."""
         return self.brake_mass + self.encoder_mass + self.bearing_mass
 
 
@@ -109,6 +110,11 @@ class ArmSpec:
         drive_velocity: output speed of a tilt/azimuth drive [rad/s] (3000 rpm / 100).
         passive_velocity: velocity limit written for the passive joints [rad/s].
         notes: free text recorded in the parameter file.
+
+    Raises:
+        GeometryError: an unknown ``tilt``, fewer than 2 links, joint hardware that does not
+            match the links, or a failed :meth:`validate`.
+        RangeError: ``tilt_limit`` outside (0, pi/2).
     """
 
     name: str
@@ -146,18 +152,27 @@ class ArmSpec:
 
     @property
     def n_links(self) -> int:
+        """The number of links n."""
         return len(self.channels)
 
     @property
     def tilt_joints(self) -> tuple[str, ...]:
+        """The tilt joints' names: ``("tilt",)`` or ``("tilt_x", "tilt_y")``."""
         return ("tilt",) if self.tilt == "fixed" else ("tilt_x", "tilt_y")
 
     @property
     def passive_joints(self) -> tuple[str, ...]:
+        """The passive joints' names, ``joint2`` .. ``jointn``."""
         return tuple(f"joint{i}" for i in range(2, self.n_links + 1))
 
     def validate(self) -> None:
-        """Raise :class:`GeometryError` if the channels do not nest or a size is not positive."""
+        """Check the name, the sizes, masses and ratings, and that the channels nest.
+
+        Raises:
+            GeometryError: the name is not a plain identifier, a size, mass or rating is out
+                of range, or a channel does not nest in the previous one.
+            RangeError: ``tilt_limit`` is outside (0, pi/2).
+        """
         if not (
             isinstance(self.name, str) and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", self.name)
         ):
@@ -269,10 +284,24 @@ class ArmSpec:
 
     # --- serialisation -------------------------------------------------------------
     def to_dict(self) -> dict:
+        """The spec as plain nested dicts (SI units, radians), the inverse of :meth:`from_dict`."""
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> ArmSpec:
+        """The spec of the plain dict ``d`` of :meth:`to_dict`.
+
+        Args:
+            d: the fields of :class:`ArmSpec`, with ``channels``, ``joints``, ``base`` and
+                ``payload`` as dicts.
+
+        Returns:
+            The validated spec.
+
+        Raises:
+            GeometryError: the spec fails its checks.
+            RangeError: ``tilt_limit`` is outside (0, pi/2).
+        """
         d = dict(d)
         d["channels"] = tuple(Channel(**c) for c in d["channels"])
         d["joints"] = tuple(JointHardware(**j) for j in d["joints"])
@@ -284,10 +313,12 @@ class ArmSpec:
         return cls(**d)
 
     def to_json(self) -> str:
+        """The spec as JSON text (:meth:`to_dict`, keys sorted)."""
         return json.dumps(self.to_dict(), indent=2, sort_keys=True) + "\n"
 
     @classmethod
     def from_json(cls, text: str) -> ArmSpec:
+        """The spec of the JSON ``text`` of :meth:`to_json` (checked as :meth:`from_dict`)."""
         return cls.from_dict(json.loads(text))
 
     def with_channel(self, index: int, **changes) -> ArmSpec:
