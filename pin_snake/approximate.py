@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._checks import number
 from .errors import RangeError
 
 __all__ = [
@@ -40,10 +41,7 @@ G0 = 9.81
 
 
 def _finite(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise RangeError(f"{name} = {value!r} must be finite")
-    return v
+    return number(name, value)
 
 
 def concurrent_controllability_matrix(b: np.ndarray) -> np.ndarray:

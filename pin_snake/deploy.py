@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._checks import angle
 from .control import LyapunovController
 from .errors import RangeError
 from .model import Arm
@@ -95,7 +96,7 @@ def law_move(
         thetaf,
         k=k,
         k1=k1,
-        k2=k2,
+        k2bar=k2,
         tf1=tf1,
         theta0=q[joint],
         max_tilt=max_tilt,
@@ -173,10 +174,7 @@ def deploy_axis(
     """
     if fine not in ("feedback", "none"):
         raise RangeError(f"fine = {fine!r}: 'feedback' or 'none'")
-    if not (0.0 <= float(thetaf) <= math.pi):
-        raise RangeError(
-            f"thetaf = {thetaf!r} rad ({math.degrees(thetaf):.4g} deg) is outside [0, pi]"
-        )
+    angle("thetaf", thetaf)
     sim = Simulator(arm, effects, dt=dt)
     q, plans, results, reached, errors = _axis_moves(
         sim, arm, joint, thetaf, dict(q0 or {}), phi0, phi_max, tol, max_moves, ramp, exact

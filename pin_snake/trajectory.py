@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._checks import number
 from .errors import RangeError
 
 __all__ = [
@@ -184,10 +185,7 @@ class RampHoldTilt(TiltTrajectory):
 
 
 def _check_time(name: str, value: float) -> float:
-    v = float(value)
-    if not (v > 0 and math.isfinite(v)):
-        raise RangeError(f"{name} = {value!r} s must be > 0")
-    return v
+    return number(name, value, "s", lo=0.0, lo_open=True)
 
 
 class _LinearTilt(TiltTrajectory):

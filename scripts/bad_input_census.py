@@ -2251,7 +2251,7 @@ elif which == "fixed3":
     r = ps.simulate(m, RampHoldTilt(math.radians(1), 0.5, 298.0), 300.0)
 elif which == "lyapunov":
     m = ps.load("fixed3").subsystem(free=["joint2"])
-    c = ps.LyapunovController(m, math.radians(50), k=5, k1=1, k2=0.2)
+    c = ps.LyapunovController(m, math.radians(50), k=5, k1=1, k2bar=0.2)
     r = ps.simulate(m, c, 300.0, theta0=math.radians(35))
 else:
     m = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])

@@ -104,7 +104,7 @@ def fast() -> dict:
     out["sim pendulum ramp to stop"] = _sim(
         ps.simulate(pend, RampHoldTilt(D(-1.0), ramp=0.5, hold=5.0), 7.0, theta0=D(20))
     )
-    c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2)
+    c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2bar=0.2)
     out["sim fixed3 lyapunov 35-50"] = _sim(ps.simulate(sub30, c, 8.0, theta0=D(35)))
     cp = plan_concurrent(h23, np.radians([30, 60]), np.radians([90, 100]), 8.0)
     out["sim hexapod concurrent 30,60-90,100"] = _sim(

@@ -12,6 +12,7 @@ LAYERS = {
     "errors": 0,
     "_json": 0,
     "_record": 0,
+    "_checks": 0.5,  # argument checks: above errors, below everything that checks arguments
     "models": 1,
     "approximate": 1,
     "trajectory": 1,

@@ -161,7 +161,7 @@ def test_planner_arguments_are_checked(sub30):
         plan_sigmoid(sub30, D(20), D(50), 4.0, gamma=math.nan)
     from pin_snake.deploy import deploy_axis
 
-    with pytest.raises(ps.RangeError, match="outside"):
+    with pytest.raises(ps.RangeError, match=r"thetaf = 4.0 rad .* must be in \[0, pi\]"):
         deploy_axis(ps.load("hexapod4"), "joint2", 4.0)
 
 

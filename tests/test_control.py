@@ -136,7 +136,7 @@ def test_appendix_e_level_and_k1_two():
 def test_controller_on_the_pendulum_converges_and_starts_at_5_14():
     fx = replace(Effects.ideal(), viscous=0.05)
     for k, k1, k2 in GAINS_612:
-        c = LyapunovController(PEND, D(50), k=k, k1=k1, k2=k2)
+        c = LyapunovController(PEND, D(50), k=k, k1=k1, k2bar=k2)
         res = ps.simulate(PEND, c, 25.0, theta0=D(35), effects=fx, target=D(50))
         assert math.degrees(abs(res.phases[0]["error"][0])) < 0.1
         assert abs(res.dtheta[-1, 0]) < D(0.05)
@@ -148,8 +148,8 @@ def test_controller_on_the_pendulum_converges_and_starts_at_5_14():
 
 def test_time_varying_reference_needs_less_tilt():
     fx = replace(Effects.ideal(), viscous=0.05)
-    fixed = LyapunovController(PEND, D(70), k=5, k1=1, k2=0.2)
-    ref = LyapunovController(PEND, D(70), k=5, k1=1, k2=0.2, tf1=12.0)
+    fixed = LyapunovController(PEND, D(70), k=5, k1=1, k2bar=0.2)
+    ref = LyapunovController(PEND, D(70), k=5, k1=1, k2bar=0.2, tf1=12.0)
     rf = ps.simulate(PEND, fixed, 25.0, theta0=D(10), effects=fx, target=D(70))
     rr = ps.simulate(PEND, ref, 25.0, theta0=D(10), effects=fx, target=D(70))
     assert rr.max_tilt < 0.6 * rf.max_tilt
@@ -160,12 +160,12 @@ def test_time_varying_reference_needs_less_tilt():
 
 
 def test_tilt_bound_clips_and_is_reported():
-    c = LyapunovController(PEND, D(70), k=5, k1=1, k2=0.2, max_tilt=D(2.0))
+    c = LyapunovController(PEND, D(70), k=5, k1=1, k2bar=0.2, max_tilt=D(2.0))
     res = ps.simulate(PEND, c, 20.0, theta0=D(10), effects=Effects.ideal())
     assert np.degrees(res.max_tilt) <= 2.0 + 1e-9
     rep = c.bound_report()
     assert rep["active_s"] > 0 and rep["first_s"] is not None
-    free = LyapunovController(PEND, D(70), k=5, k1=1, k2=0.2)
+    free = LyapunovController(PEND, D(70), k=5, k1=1, k2bar=0.2)
     ps.simulate(PEND, free, 20.0, theta0=D(10), effects=Effects.ideal())
     assert free.bound_report()["active_s"] == 0
 
@@ -179,7 +179,7 @@ def test_closed_loop_beats_open_loop_on_the_actual_system(sub_fixed3):
     opened = ps.simulate(
         sub_fixed3, plan, 8.0, theta0=th0, target=thf, lock_at_rest=True, lock_after=3.5
     )
-    c = LyapunovController(sub_fixed3, thf, k=12, k1=1.2, k2=0.2)
+    c = LyapunovController(sub_fixed3, thf, k=12, k1=1.2, k2bar=0.2)
     closed = ps.simulate(sub_fixed3, c, 15.0, theta0=th0, target=thf)
     e_open = math.degrees(abs(opened.phases[0]["error"][0]))
     e_closed = math.degrees(abs(closed.phases[0]["error"][0]))
@@ -200,7 +200,7 @@ def test_command_filter_prevents_the_fast_coupling_loop(sub_fixed3):
     out = {}
     for w in (None, 40.0):
         c = LyapunovController(
-            sub, D(70), k=5, k1=1, k2=0.2, tf1=12.0, filter_omega=w, observer_omega=None
+            sub, D(70), k=5, k1=1, k2bar=0.2, tf1=12.0, filter_omega=w, observer_omega=None
         )
         res = ps.simulate(sub, c, 30.0, theta0=D(10), target=D(70), effects=Effects.ideal())
         out[w] = (math.degrees(abs(res.phases[0]["error"][0])), math.degrees(res.max_tilt))
@@ -213,7 +213,7 @@ def test_observer_removes_the_quantization_noise_from_the_tilt(sub_fixed3):
     model-based observer keeps phi'' two orders of magnitude quieter for the same move."""
     rms = {}
     for ob in (None, 10.0):
-        c = LyapunovController(sub_fixed3, D(50), k=12, k1=1.2, k2=0.2, observer_omega=ob)
+        c = LyapunovController(sub_fixed3, D(50), k=12, k1=1.2, k2bar=0.2, observer_omega=ob)
         fx = replace(Effects(), encoder_counts=1000)
         res = ps.simulate(sub_fixed3, c, 6.0, theta0=D(35), target=D(50), effects=fx)
         dd = np.gradient(res.dq[:, 0], res.t)[res.t > 0.5]
@@ -224,25 +224,25 @@ def test_observer_removes_the_quantization_noise_from_the_tilt(sub_fixed3):
 
 def test_controller_bad_input(sub_fixed3, hexapod4):
     with pytest.raises(ps.RangeError, match="k = 0.5 must be >= 1"):
-        LyapunovController(PEND, D(50), k=0.5, k1=1, k2=0.2)
+        LyapunovController(PEND, D(50), k=0.5, k1=1, k2bar=0.2)
     with pytest.raises(ps.RangeError, match="k1 = -1"):
-        LyapunovController(PEND, D(50), k=2, k1=-1, k2=0.2)
-    with pytest.raises(ps.RangeError, match="outside"):
-        LyapunovController(PEND, D(190), k=2, k1=1, k2=0.2)
+        LyapunovController(PEND, D(50), k=2, k1=-1, k2bar=0.2)
+    with pytest.raises(ps.RangeError, match=r"thetaf = .* rad \(190 deg\) must be in \[0, pi\]"):
+        LyapunovController(PEND, D(190), k=2, k1=1, k2bar=0.2)
     with pytest.raises(ps.RangeError, match="tf1"):
-        LyapunovController(PEND, D(50), k=2, k1=1, k2=0.2, tf1=0)
+        LyapunovController(PEND, D(50), k=2, k1=1, k2bar=0.2, tf1=0)
     with pytest.raises(ps.RangeError, match="max_tilt"):
-        LyapunovController(PEND, D(50), k=2, k1=1, k2=0.2, max_tilt=-1)
+        LyapunovController(PEND, D(50), k=2, k1=1, k2bar=0.2, max_tilt=-1)
     two = hexapod4.subsystem(free=["joint2", "joint3"])
     with pytest.raises(ps.RangeError, match="exactly one free joint"):
-        LyapunovController(two, D(50), k=2, k1=1, k2=0.2)
+        LyapunovController(two, D(50), k=2, k1=1, k2bar=0.2)
     with pytest.raises(ps.RangeError, match="k1 = 0"):
         ClosedLoop(0.0, 1.0, 0.5)
 
 
 def test_controller_on_hexapod_tilts_along_gamma(hexapod4):
     sub = hexapod4.subsystem(free=["joint2"])
-    c = LyapunovController(sub, D(60), k=12, k1=1, k2=1.0, gamma=D(90))
+    c = LyapunovController(sub, D(60), k=12, k1=1, k2bar=1.0, gamma=D(90))
     res = ps.simulate(sub, c, 20.0, theta0=D(30), target=D(60))
     assert math.degrees(abs(res.phases[0]["error"][0])) < 0.5
     px, py = res.q[:, 0], res.q[:, 1]

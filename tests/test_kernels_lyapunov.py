@@ -24,7 +24,7 @@ PEND = ps.ModulatedPendulum(A=32.8, alpha=D(86.78), inertia=0.1297)
 
 def _ctrl(model=PEND, **kw):
     thf = kw.pop("theta_f", D(50.0))
-    base = dict(k=3.0, k1=1.2, k2=0.4, filter_omega=None, observer_omega=None)
+    base = dict(k=3.0, k1=1.2, k2bar=0.4, filter_omega=None, observer_omega=None)
     base.update(kw)
     return LyapunovController(model, thf, **base)
 
@@ -34,7 +34,9 @@ def _ctrl(model=PEND, **kw):
 )
 def test_closed_loop_acceleration_is_5_3_on_the_pendulum(pend):
     thf = D(70.0)
-    c = LyapunovController(pend, thf, k=2.5, k1=1.1, k2=0.3, filter_omega=None, observer_omega=None)
+    c = LyapunovController(
+        pend, thf, k=2.5, k1=1.1, k2bar=0.3, filter_omega=None, observer_omega=None
+    )
     off = pend.alpha - pend.axis_sign * pend.gamma
     for th in (D(5.0), D(40.0), D(69.0), D(71.0), D(120.0), D(170.0)):
         for dth in (-0.6, 0.0, 0.25):
@@ -87,7 +89,7 @@ def test_tilt_reaches_ninety_degrees_at_k_one():
     round-off from making asin fail)."""
     pend = ps.ModulatedPendulum(A=5.0, alpha=0.0)
     c = LyapunovController(
-        pend, math.pi / 2, k=1.0, k1=1.0, k2=1.0, filter_omega=None, observer_omega=None
+        pend, math.pi / 2, k=1.0, k1=1.0, k2bar=1.0, filter_omega=None, observer_omega=None
     )
     phi, psi, _ = c.tilt(0.0, math.pi / 2, -math.pi / 2)
     assert psi == pytest.approx(math.pi / 2)
@@ -164,7 +166,7 @@ def test_dead_band_needs_the_inertia():
 def test_initial_tilt_5_14_is_the_law_at_rest(th0):
     pend = ps.ModulatedPendulum(A=20.0, alpha=D(30.0), axis_sign=-1, gamma=0.2)
     c = LyapunovController(
-        pend, D(80.0), k=4.0, k1=1.5, k2=0.7, filter_omega=None, observer_omega=None
+        pend, D(80.0), k=4.0, k1=1.5, k2bar=0.7, filter_omega=None, observer_omega=None
     )
     phi0 = c.initial_tilt(th0)
     assert phi0 == pytest.approx(c.tilt(0.0, th0, 0.0)[0], abs=1e-15)

@@ -76,7 +76,7 @@ def test_quintic_patch_matches_both_ends():
     [
         (dict(tf=0.0), "tf = 0.0 s must be > 0"),
         (dict(eta=(0.6, 0.4)), "must satisfy 0 < eta1 < eta2 < 1"),
-        (dict(thetaf=4.0), r"thetaf = 4.0 rad .* outside \[0, pi\]"),
+        (dict(thetaf=4.0), r"thetaf = 4.0 rad .* must be in \[0, pi\]"),
         (dict(max_tilt=-1.0), "max_tilt"),
     ],
 )
@@ -274,7 +274,7 @@ def test_axis_plan_bad_input(fixed3, hexapod4):
 
     with pytest.raises(ps.RangeError, match="two tilt joints"):
         plan_axis(fixed3.subsystem(free=["joint2"]), 0.1, 1.0)
-    with pytest.raises(ps.RangeError, match=r"thetaf = 4.0 rad .* outside \[0, pi\]"):
+    with pytest.raises(ps.RangeError, match=r"thetaf = 4.0 rad .* must be in \[0, pi\]"):
         plan_axis(hexapod4.subsystem(free=["joint2"]), 0.1, 4.0)
 
 

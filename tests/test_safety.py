@@ -24,13 +24,13 @@ def sub30():
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_offline_a_non_finite_state_raises(sub30, bad):
-    c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2)
+    c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2bar=0.2)
     for args in ((0.0, bad, 0.0), (0.0, 0.6, bad), (bad, 0.6, 0.0)):
         with pytest.raises(ps.RangeError, match="not finite; no tilt is commanded"):
             c.tilt(*args)
     # max(-1, nan) is -1: without the check, NaN became a -90 deg command
     with pytest.raises(ps.RangeError, match="gamma"):
-        LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2, gamma=math.nan)
+        LyapunovController(sub30, D(50), k=12, k1=1.2, k2bar=0.2, gamma=math.nan)
 
 
 class _Corrupted:
@@ -60,7 +60,7 @@ class _NanCommand:
 
 @pytest.mark.parametrize("kind", [_Corrupted, _NanCommand])
 def test_in_the_loop_the_arm_goes_to_its_safe_state(sub30, kind):
-    law = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2)
+    law = LyapunovController(sub30, D(50), k=12, k1=1.2, k2bar=0.2)
     later = [BrakeEvent("joint2", "release", at=4.0)]  # refused once faulted
     res = ps.simulate(
         sub30, kind(law, 2.0), 6.0, theta0=D(35), effects=ps.Effects.ideal(), brake_events=later
@@ -79,7 +79,7 @@ def test_in_the_loop_the_arm_goes_to_its_safe_state(sub30, kind):
 
 def test_the_pendulum_loop_locks_and_levels_too(sub30):
     pend = sub30.pendulum()
-    law = LyapunovController(pend, D(50), k=12, k1=1.2, k2=0.2)
+    law = LyapunovController(pend, D(50), k=12, k1=1.2, k2bar=0.2)
     res = ps.simulate(pend, _NanCommand(law, 1.0), 3.0, theta0=D(35))
     kinds = [e["kind"] for e in res.events]
     assert "fault" in kinds
@@ -90,7 +90,7 @@ def test_the_pendulum_loop_locks_and_levels_too(sub30):
 
 def test_keywords_a_path_does_not_use_are_refused(sub30):
     pend = sub30.pendulum()
-    law = LyapunovController(pend, D(50), k=12, k1=1.2, k2=0.2)
+    law = LyapunovController(pend, D(50), k=12, k1=1.2, k2bar=0.2)
     for kw in (
         {"servo": "ideal"},
         {"lam": 50.0},
@@ -101,7 +101,7 @@ def test_keywords_a_path_does_not_use_are_refused(sub30):
 
 
 def test_a_controller_reused_for_a_second_run_starts_fresh(sub30):
-    law = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2, tf1=4.0)
+    law = LyapunovController(sub30, D(50), k=12, k1=1.2, k2bar=0.2, tf1=4.0)
     first = ps.simulate(sub30, law, 3.0, theta0=D(35), effects=ps.Effects.ideal())
     calls = law.history()["t"].size
     second = ps.simulate(sub30, law, 3.0, theta0=D(35), effects=ps.Effects.ideal())

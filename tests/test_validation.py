@@ -112,7 +112,7 @@ BAD_SPECS = {
     "negative clearance": (_spec(clearance=-0.001), "clearance = -0.001 must be >= 0"),
     "zero mast radius": (_spec(mast_radius=0.0), "mast_radius = 0.0 must be > 0"),
     "nan arm height": (_spec(arm_height=float("nan")), "arm_height = nan must be > 0"),
-    "text density": (_spec(density="dense"), "density = 'dense' must be > 0"),
+    "text density": (_spec(density="dense"), "density = 'dense' must be a number > 0"),
     "negative base": (_spec(**{"base.mass": -4.0}), "base.mass = -4.0 kg must be > 0"),
 }
 
@@ -235,7 +235,7 @@ def test_planner_angles_and_eta_are_checked():
         ps.plan_sigmoid(pend, 0.3, 0.9, 4.0, eta=(0.3,))
     with pytest.raises(ps.RangeError, match="must satisfy 0 < eta1 < eta2 < 1"):
         ps.plan_sigmoid(pend, 0.3, 0.9, 4.0, eta=(0.7, 0.3))
-    with pytest.raises(ps.RangeError, match="theta0 = 'a' must be an angle"):
+    with pytest.raises(ps.RangeError, match=r"theta0 = 'a' must be a number in \[0, pi\] \[rad\]"):
         ps.plan_sigmoid(pend, "a", 0.9, 4.0)
 
 

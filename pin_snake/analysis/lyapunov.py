@@ -28,6 +28,7 @@ from scipy import ndimage
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
+from .._checks import number
 from .._record import OMIT_NONE, Record
 from ..errors import RangeError
 
@@ -47,10 +48,7 @@ HALF_PI = 0.5 * math.pi
 
 
 def _positive(name: str, v: float) -> float:
-    v = float(v)
-    if not (v > 0 and math.isfinite(v)):
-        raise RangeError(f"{name} = {v!r} must be > 0")
-    return v
+    return number(name, v, lo=0.0, lo_open=True)
 
 
 def _v_closed(k1, k2, theta_f, theta, dtheta):

@@ -123,7 +123,7 @@ def _controller(args, model, free: list[str], gamma):
         math.radians(args.thetaf),
         k=args.k,
         k1=args.k1,
-        k2=args.k2,
+        k2bar=args.k2,
         tf1=args.tf1,
         max_tilt=math.radians(args.max_tilt) if args.max_tilt is not None else None,
         gamma=gamma,

@@ -8,7 +8,7 @@ encoder angle and its estimated (filtered) velocity.
     sin phi = sin(k1 (theta_ref - theta) + k2bar (theta_ref' - theta')) sin(theta) / k
 
 with theta = theta_i + alpha the pendulum angle (3.10) (theta_i the joint reading), and
-theta_ref = theta_f (5.1) or the quintic sigmoid (5.15) from theta_0 to theta_f over tf1.
+theta_ref = thetaf (5.1) or the quintic sigmoid (5.15) from theta0 to thetaf over tf1.
 
 The command filter
 ------------------
@@ -37,6 +37,7 @@ import math
 
 import numpy as np
 
+from .._checks import MISSING, angle, number, renamed
 from ..analysis.lyapunov import ClosedLoop
 from ..errors import RangeError
 from ..plants import PendulumPlant, plant_of
@@ -46,7 +47,7 @@ __all__ = ["LyapunovController", "sigmoid_reference"]
 
 
 def sigmoid_reference(theta0: float, thetaf: float, tf1: float, t):
-    """theta_ref, theta_ref', theta_ref'' of (5.15) at t [s] (theta_f after tf1)."""
+    """theta_ref, theta_ref', theta_ref'' of (5.15) at t [s] (thetaf after tf1)."""
     if not (tf1 > 0 and math.isfinite(tf1)):
         raise RangeError(f"tf1 = {tf1!r} s must be > 0")
     p, dp, ddp = smoothstep(np.asarray(t, float) / tf1)
@@ -62,8 +63,10 @@ class LyapunovController:
             into pendulum angles) or a ``Subsystem`` with one free joint (its pendulum is
             used, and the tilt is returned along the axis at ``gamma`` for the hexapod), or a
             one-link plant of either (:func:`pin_snake.plants.plant_of`).
-        theta_f: target joint reading [rad], in [0, pi].
-        k: scale k >= 1; k1: stiffness > 0; k2: damping k2bar > 0 [s].
+        thetaf: target joint reading [rad], in [0, pi] (``theta_f=``: its deprecated name).
+        k: scale k >= 1; k1: stiffness > 0; k2bar: damping k2bar > 0 [s] of (5.1)/(5.16)
+            (``k2=``: its deprecated name; the non-dimensional k2 of (5.3) is
+            sqrt(A / k) k2bar, :meth:`closed_loop`).
         tf1: duration of the sigmoid reference (5.15) [s]; None for the fixed reference.
         theta0: start of the reference [rad]; default: the first measured angle.
         max_tilt: bound on |phi| [rad] (wing-box clearance); the command is clipped to it and
@@ -90,18 +93,22 @@ class LyapunovController:
     def __init__(
         self,
         model,
-        theta_f: float,
+        thetaf: float = MISSING,
         *,
         k: float,
         k1: float,
-        k2: float,
+        k2bar: float = MISSING,
         tf1: float | None = None,
         theta0: float | None = None,
         max_tilt: float | None = None,
         gamma: float | None = None,
         filter_omega: float | str | None = "auto",
         observer_omega: float | str | None = "auto",
+        theta_f: float = MISSING,
+        k2: float = MISSING,
     ):
+        thetaf = renamed("LyapunovController", "thetaf", thetaf, "theta_f", theta_f)
+        k2bar = renamed("LyapunovController", "k2bar", k2bar, "k2", k2)
         plant = plant_of(model, gamma=gamma, n_free=1, user="LyapunovController")
         self.plant = plant
         self.pendulum = plant.approximation
@@ -110,19 +117,13 @@ class LyapunovController:
         self.direction = plant.tilt_vector
         if not (k >= 1 and math.isfinite(k)):
             raise RangeError(f"k = {k!r} must be >= 1 (so that |sin phi| <= 1 in (5.1))")
-        for name, v in (("k1", k1), ("k2", k2)):
-            if not (v > 0 and math.isfinite(v)):
-                raise RangeError(f"{name} = {v!r} must be > 0")
-        if not 0.0 <= theta_f <= math.pi:
-            raise RangeError(
-                f"theta_f = {theta_f!r} rad ({math.degrees(theta_f):.4g} deg) is outside [0, pi]"
-            )
+        number("k1", k1, lo=0, lo_open=True)
+        number("k2bar", k2bar, "s", lo=0, lo_open=True)
+        angle("thetaf", thetaf)
         if tf1 is not None and not (tf1 > 0 and math.isfinite(tf1)):
             raise RangeError(f"tf1 = {tf1!r} s must be > 0")
-        if theta0 is not None and not 0.0 <= theta0 <= math.pi:
-            raise RangeError(
-                f"theta0 = {theta0!r} rad ({math.degrees(theta0):.4g} deg) is outside [0, pi]"
-            )
+        if theta0 is not None:
+            angle("theta0", theta0)
         if max_tilt is not None and not (0 < max_tilt <= math.pi / 2):
             raise RangeError(f"max_tilt = {max_tilt!r} rad must be in (0, pi/2]")
         if isinstance(filter_omega, str):
@@ -143,8 +144,8 @@ class LyapunovController:
         ):
             raise RangeError(f"observer_omega = {observer_omega!r} rad/s must be > 0 (or None)")
         self.observer_omega = observer_omega
-        self.k, self.k1, self.k2 = float(k), float(k1), float(k2)
-        self.theta_f = float(theta_f)
+        self.k, self.k1, self.k2bar = float(k), float(k1), float(k2bar)
+        self.thetaf = float(thetaf)
         self.tf1 = tf1
         self.theta0 = theta0
         self.max_tilt = max_tilt
@@ -164,12 +165,22 @@ class LyapunovController:
         self._f = None  # filter state (phi, dphi)
         self._obs = None  # observer state (theta, dtheta, t)
 
+    @property
+    def theta_f(self) -> float:
+        """The deprecated name of :attr:`thetaf` [rad]."""
+        return self.thetaf
+
+    @property
+    def k2(self) -> float:
+        """The deprecated name of :attr:`k2bar` [s] (not the non-dimensional k2 of (5.3))."""
+        return self.k2bar
+
     # --- the law ---------------------------------------------------------------------
     def reference(self, t: float) -> tuple[float, float]:
         """(theta_ref, theta_ref') as joint readings [rad, rad/s] at t."""
         if self.tf1 is None:
-            return self.theta_f, 0.0
-        r, dr, _ = sigmoid_reference(self._theta0, self.theta_f, self.tf1, t)
+            return self.thetaf, 0.0
+        r, dr, _ = sigmoid_reference(self._theta0, self.thetaf, self.tf1, t)
         return float(r), float(dr)
 
     def tilt(self, t: float, theta_i: float, dtheta_i: float) -> tuple[float, float, bool]:
@@ -187,7 +198,7 @@ class LyapunovController:
         if self._theta0 is None:
             self._theta0 = float(theta_i)
         ref, dref = self.reference(t)
-        psi = self.k1 * (ref - theta_i) + self.k2 * (dref - dtheta_i)
+        psi = self.k1 * (ref - theta_i) + self.k2bar * (dref - dtheta_i)
         s = math.sin(psi) * math.sin(theta_i + self.offset) / self.k
         phi = math.asin(min(1.0, max(-1.0, s)))
         active = False
@@ -261,13 +272,13 @@ class LyapunovController:
 
     def closed_loop(self) -> ClosedLoop:
         """The non-dimensional loop (5.3) of the fixed-reference law on the planning pendulum
-        (k2 = sqrt(A / k) k2bar, theta_f as a pendulum angle)."""
+        (k2 = sqrt(A / k) k2bar, thetaf as a pendulum angle)."""
         return ClosedLoop.from_gains(
-            self.pendulum.A, self.k, self.k1, self.k2, self.theta_f + self.offset
+            self.pendulum.A, self.k, self.k1, self.k2bar, self.thetaf + self.offset
         )
 
     def dead_band(self, torque: float) -> float:
-        """Half-width [rad] of the band around theta_f where the law's gravity torque is below
+        """Half-width [rad] of the band around thetaf where the law's gravity torque is below
         ``torque`` [N m] (Coulomb friction, stiction, hose): there sin(k1 e) sin^2(theta) / k
         M g r < torque with e the error, so a link stopped in it stays stopped.  This is the
         steady-state error 5.1.4 attributes to Coulomb friction; it grows with k / k1.
@@ -275,11 +286,11 @@ class LyapunovController:
         if self.pendulum.inertia is None:
             raise RangeError("dead_band needs the pendulum's inertia (M g r = A inertia)")
         mgr = self.pendulum.A * self.pendulum.inertia
-        s2 = math.sin(self.theta_f + self.offset) ** 2
+        s2 = math.sin(self.thetaf + self.offset) ** 2
         x = torque * self.k / (mgr * s2)
         return math.asin(min(1.0, x)) / self.k1 if x < 1 else math.pi / (2 * self.k1)
 
     def initial_tilt(self, theta0: float) -> float:
         """phi_0 of (5.14) for a start at rest at joint reading theta0 [rad]."""
-        s = math.sin(self.k1 * (self.theta_f - theta0)) * math.sin(theta0 + self.offset) / self.k
+        s = math.sin(self.k1 * (self.thetaf - theta0)) * math.sin(theta0 + self.offset) / self.k
         return math.asin(s)

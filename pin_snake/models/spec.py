@@ -7,6 +7,7 @@ import math
 import re
 from dataclasses import asdict, dataclass, field, replace
 
+from .._checks import number
 from ..errors import GeometryError, RangeError
 
 #: Full axes of the elliptical access porthole, (major, minor) [m] (2.1).
@@ -197,16 +198,7 @@ class ArmSpec:
             ("drive_velocity", 0.0, True),
             ("passive_velocity", 0.0, True),
         ):
-            v = getattr(self, key)
-            ok = (
-                isinstance(v, (int, float))
-                and math.isfinite(v)
-                and (v > low if strict else v >= low)
-            )
-            if not ok:
-                raise GeometryError(
-                    f"{key} = {v!r} must be {'>' if strict else '>='} {low:g} and finite"
-                )
+            number(key, getattr(self, key), lo=low, lo_open=strict, error=GeometryError)
 
     def _check_base_and_payload(self) -> None:
         """The base body's and the payload's sizes [m], position [m] and masses [kg]."""

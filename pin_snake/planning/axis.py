@@ -29,6 +29,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
+from .._checks import angle
 from ..errors import RangeError
 from ..model import Subsystem
 from ..plants import plant_of
@@ -156,8 +157,7 @@ def plan_axis(
     t0 = time.perf_counter()
     plant = _axis_plant(sub)
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
-        if not 0.0 <= float(x) <= math.pi:
-            raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
+        angle(name, x)
     if not (0 < phi0 < math.radians(15)):
         raise RangeError(f"phi0 = {phi0!r} rad must be in (0, 15 deg)")
     pend = plant.approximation

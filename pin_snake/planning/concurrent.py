@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._checks import angle
 from ..errors import RangeError
 from ..plants import plant_of
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
@@ -175,11 +176,8 @@ def _check_move(q0, qf, dq0, start, max_tilt) -> _Move:
     for name, v in (("q0", q0), ("qf", qf)):
         if v.shape != (2,):
             raise RangeError(f"{name} must have two angles (theta2, theta3), got shape {v.shape}")
-        for x in v:
-            if not 0.0 <= x <= math.pi:
-                raise RangeError(
-                    f"{name} angle {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]"
-                )
+        for i, x in enumerate(v):
+            angle(f"{name}[{i}]", float(x))
     if max_tilt is not None and not max_tilt > 0:
         raise RangeError(f"max_tilt = {max_tilt!r} rad must be > 0")
     dq0 = np.zeros(2) if dq0 is None else np.asarray(dq0, float)

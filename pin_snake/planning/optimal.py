@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_bvp
 
+from .._checks import angle
 from ..approximate import ModulatedPendulum
 from ..errors import RangeError
 from ..model import Subsystem
@@ -364,8 +365,7 @@ def plan_optimal(
 def _one_link_plant(model, theta0, thetaf, tf, friction, gamma):
     """The one-link plant of ``model`` for the move, checked (RangeError names the value)."""
     for name, x in (("theta0", theta0), ("thetaf", thetaf)):
-        if not 0.0 <= float(x) <= math.pi:
-            raise RangeError(f"{name} = {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
+        angle(name, x)
     if not (tf > 0 and math.isfinite(tf)):
         raise RangeError(f"tf = {tf!r} s must be > 0")
     return plant_of(model, friction, gamma, n_free=1, user="plan_optimal")

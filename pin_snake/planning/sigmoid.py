@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import root
 
+from .._checks import angle
 from ..errors import RangeError
 from ..plants import plant_of
 from ..trajectory import SigmoidTilt, SinusoidTilt
@@ -29,12 +30,7 @@ __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
 
 
 def _check_angle(name, x):
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.number)):
-        raise RangeError(f"{name} = {x!r} must be an angle [rad] in [0, pi]")
-    v = float(x)
-    if not (0.0 <= v <= math.pi) or not math.isfinite(v):
-        raise RangeError(f"{name} = {x!r} rad ({math.degrees(v):.4g} deg) is outside [0, pi]")
-    return v
+    return angle(name, x)
 
 
 def _grid(knots, n):

@@ -3,12 +3,14 @@ measurement a controller sees, and the bounds on a run's size."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import MISSING, number, renamed
 from ..errors import RangeError
 
 TWO_PI = 2.0 * math.pi
@@ -26,12 +28,7 @@ MAX_ENGAGE_TIME = 1.0
 
 
 def _check_engage_time(v) -> None:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.number)):
-        raise RangeError(f"Effects.brake_engage_time = {v!r} must be a number [s]")
-    if not 0.0 <= v <= MAX_ENGAGE_TIME:
-        raise RangeError(
-            f"Effects.brake_engage_time = {v!r} s must be in [0, {MAX_ENGAGE_TIME:g}] s"
-        )
+    number("Effects.brake_engage_time", v, "s", lo=0.0, hi=MAX_ENGAGE_TIME)
 
 
 @dataclass(frozen=True)
@@ -81,8 +78,10 @@ class Effects:
             of fixed3 (H12 = 0.13 kg m^2) and shook it out of a 0.05 N m stiction at 0.99x
             its breakaway tilt; at 2^23 x 100 the ripple is 3e-5 N m.
         tilt_noise: standard deviation of the tilt sensor's noise [rad].
-        velocity_cutoff: cutoff of the velocity estimator's low-pass filter [Hz] (None: the
-            controller is given the exact velocities).
+        velocity_bandwidth: bandwidth of the velocity estimator's first-order low-pass
+            filter [rad/s] (None: the controller is given the exact velocities); the default
+            is 2 pi x 20 Hz.  ``velocity_cutoff=`` [Hz] is its deprecated name: it is
+            converted as 2 pi f, and the attribute ``velocity_cutoff`` reads it back in Hz.
         seed: seed of every random draw (plant perturbation, noise).
         brake_engage_time: delay between a brake's engage command and its torque [s]: the
             link moves on freely for this long, then the brake applies its rated torque until
@@ -100,7 +99,7 @@ class Effects:
     encoder_counts: int | None = 4000
     tilt_encoder_counts: int | None = 100 * 2**23
     tilt_noise: float = math.radians(0.01)
-    velocity_cutoff: float | None = 20.0
+    velocity_bandwidth: float | None = TWO_PI * 20.0
     seed: int = 0
     brake_engage_time: float = BRAKE_ENGAGE_TIME
 
@@ -114,11 +113,7 @@ class Effects:
             "com_error",
             "tilt_noise",
         ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)):
-                raise RangeError(f"Effects.{name} = {v!r} must be a number")
-            if not (v >= 0 and math.isfinite(v)):
-                raise RangeError(f"Effects.{name} = {v!r} must be >= 0 and finite")
+            number(f"Effects.{name}", getattr(self, name), lo=0.0)
         if _is_number(self.stiction) and _is_number(self.coulomb) and self.stiction < self.coulomb:
             raise RangeError(
                 f"Effects.stiction = {self.stiction} N m must be >= coulomb = {self.coulomb} N m"
@@ -133,9 +128,16 @@ class Effects:
             raise RangeError(f"Effects.seed = {self.seed!r} must be an integer >= 0")
         if self.seed < 0:
             raise RangeError(f"Effects.seed = {self.seed!r} must be an integer >= 0")
-        if self.velocity_cutoff is not None and not self.velocity_cutoff > 0:
-            raise RangeError(f"Effects.velocity_cutoff = {self.velocity_cutoff!r} Hz must be > 0")
+        if self.velocity_bandwidth is not None:
+            number("Effects.velocity_bandwidth", self.velocity_bandwidth, "rad/s", lo=0.0,
+                   lo_open=True, finite=False)  # fmt: skip
         _check_engage_time(self.brake_engage_time)
+
+    @property
+    def velocity_cutoff(self) -> float | None:
+        """The deprecated name of ``velocity_bandwidth``, in Hz (bandwidth / 2 pi)."""
+        w = self.velocity_bandwidth
+        return None if w is None else w / TWO_PI
 
     @classmethod
     def ideal(cls) -> Effects:
@@ -151,9 +153,28 @@ class Effects:
             encoder_counts=None,
             tilt_encoder_counts=None,
             tilt_noise=0.0,
-            velocity_cutoff=None,
+            velocity_bandwidth=None,
             brake_engage_time=0.0,
         )
+
+
+_effects_init = Effects.__init__
+
+
+@functools.wraps(_effects_init)
+def _init_effects(self, *args, velocity_cutoff=MISSING, **kwargs):
+    """Effects(...), with ``velocity_cutoff=`` [Hz] taken as velocity_bandwidth = 2 pi f."""
+    if velocity_cutoff is not MISSING:
+        # dataclasses.replace passes the current bandwidth along: the old name wins then
+        kwargs.pop("velocity_bandwidth", None)
+        f = renamed("Effects", "velocity_bandwidth", MISSING, "velocity_cutoff", velocity_cutoff)
+        if f is not None:
+            number("Effects.velocity_cutoff", f, "Hz", lo=0.0, lo_open=True, finite=False)
+        kwargs["velocity_bandwidth"] = None if f is None else TWO_PI * f
+    _effects_init(self, *args, **kwargs)
+
+
+Effects.__init__ = _init_effects
 
 
 def _is_number(v) -> bool:

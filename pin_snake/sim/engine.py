@@ -255,7 +255,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         self.res_safe = np.where(self.res > 0, self.res, 1.0)
         self.quantize = bool(self.res.any())
         self.alpha_f = (
-            1.0 - math.exp(-TWO_PI * e.velocity_cutoff * sim.dt) if e.velocity_cutoff else None
+            1.0 - math.exp(-e.velocity_bandwidth * sim.dt) if e.velocity_bandwidth else None
         )
         self.prev_meas = None
         self.vel_est = np.zeros(len(names))

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import angle
 from .._json import to_plain as _plain
 from ..errors import DataError, JointNameError, RangeError
 from .config import _angles
@@ -306,9 +307,8 @@ def _add_phase(res: SimulationResult, name, joints, a, b, target) -> None:
     tgt = None
     if target is not None:
         tgt = [float(x) for x in _angles(joints, target, "target").values()]
-        for x in tgt:
-            if not 0.0 <= x <= math.pi:
-                raise RangeError(f"target {x!r} rad ({math.degrees(x):.4g} deg) is outside [0, pi]")
+        for j, x in zip(joints, tgt, strict=True):
+            angle(f"target[{j!r}]", x)
     sel = (res.t >= a - 1e-12) & (res.t <= b + 1e-12)
     k_end = int(np.nonzero(sel)[0][-1])
     reached = [float(res.joint(j)[k_end]) for j in joints]

@@ -14,7 +14,7 @@ class SensorMixin:
         """Sample the sensors at tick ``k_tick`` (time ``t`` [s]).
 
         The controller's velocities are the encoder differences through the first-order
-        low-pass of ``Effects.velocity_cutoff``.  The tilt servo does not close its loop
+        low-pass of ``Effects.velocity_bandwidth``.  The tilt servo does not close its loop
         through that filter (see :meth:`observe_tilt`).
 
         Args:

@@ -160,7 +160,7 @@ def _fig5_4(plt, pend, fx_pend, t_fb, out_dir) -> dict:
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     res = {"friction_Nms": fx_pend.viscous, "inertia": pend.inertia}
     for k, k1, k2 in GAINS_612:
-        c = LyapunovController(pend, D(50), k=k, k1=k1, k2=k2)
+        c = LyapunovController(pend, D(50), k=k, k1=k1, k2bar=k2)
         r = ps.simulate(pend, c, t_fb, theta0=D(35), effects=fx_pend, target=D(50))
         lab = f"k={k}, k1={k1}, k2={k2} s"
         res[lab] = _summary(r, "theta", D(50))
@@ -183,7 +183,7 @@ def _fig5_5(plt, pend, fx_pend, out_dir) -> dict:
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for k in (1, 2, 5):
         for tf1 in (None, 10.0):
-            c = LyapunovController(pend, D(70), k=k, k1=1.0, k2=0.2, tf1=tf1)
+            c = LyapunovController(pend, D(70), k=k, k1=1.0, k2bar=0.2, tf1=tf1)
             r = ps.simulate(pend, c, 25.0, theta0=D(10), effects=fx_pend, target=D(70))
             lab = f"k={k}, " + ("fixed reference" if tf1 is None else f"sigmoid tf1={tf1:g} s")
             res[lab] = _summary(r, "theta", D(70), tf1)
@@ -191,7 +191,7 @@ def _fig5_5(plt, pend, fx_pend, out_dir) -> dict:
     # the thesis does not give Fig. 5-5's friction: the sigmoid reference's tilt against it
     res["sigmoid k=5 max tilt vs b_v"] = {}
     for b_v in (0.0, 0.05, 0.2):
-        c = LyapunovController(pend, D(70), k=5, k1=1.0, k2=0.2, tf1=10.0)
+        c = LyapunovController(pend, D(70), k=5, k1=1.0, k2bar=0.2, tf1=10.0)
         fx = replace(Effects.ideal(), viscous=b_v)
         r = ps.simulate(pend, c, 25.0, theta0=D(10), effects=fx, target=D(70))
         res["sigmoid k=5 max tilt vs b_v"][f"{b_v:g}"] = math.degrees(r.max_tilt)
@@ -232,7 +232,7 @@ def _prototype_612(plt, res, sub0, sub30, real, t_fb, out_dir) -> dict:
     fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     runs = {}
     for k, k1, k2 in GAINS_612:
-        c = LyapunovController(sub30, D(50), k=k, k1=k1, k2=k2)
+        c = LyapunovController(sub30, D(50), k=k, k1=k1, k2bar=k2)
         r = ps.simulate(sub30, c, t_fb, theta0=D(35), effects=real, target=D(50))
         lab = f"k={k}, k1={k1}, k2={k2} s"
         s = _summary(r, "joint2", D(50))
@@ -245,7 +245,7 @@ def _prototype_612(plt, res, sub0, sub30, real, t_fb, out_dir) -> dict:
     # the thesis ran (5.16) with joint 3 at 0 (our fixed3 then has alpha = 82.96 deg); the
     # identified model (joint 3 at 30, alpha = 86.78 deg) is run beside it
     for sub, j3, style in ((sub0, 0, "k--"), (sub30, 30, "k:")):
-        c = LyapunovController(sub, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
+        c = LyapunovController(sub, D(70), k=5, k1=1.0, k2bar=0.2, tf1=12.0)
         r = ps.simulate(sub, c, t_fb + 5, theta0=D(10), effects=real, target=D(70))
         lab = f"(5.16) 10 -> 70, joint3 = {j3}, k=5, k1=1, k2=0.2 s, tf1=12 s"
         res[lab] = _summary(r, "joint2", D(70), 12.0)
@@ -314,10 +314,10 @@ def _open_vs_closed(sub30, real, t_fb, quick) -> tuple[dict, dict]:
     for seed in seeds:
         fx = replace(real, seed=seed)
         o = _open_loop(sub30, plan, 8.0, D(35), D(50), fx, 3.5)
-        c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2=0.2)
+        c = LyapunovController(sub30, D(50), k=12, k1=1.2, k2bar=0.2)
         f = ps.simulate(sub30, c, t_fb, theta0=D(35), effects=fx, target=D(50))
         o2 = _open_loop(sub30, plan_tv, 16.0, D(10), D(70), fx, 11.5)
-        c2 = LyapunovController(sub30, D(70), k=5, k1=1.0, k2=0.2, tf1=12.0)
+        c2 = LyapunovController(sub30, D(70), k=5, k1=1.0, k2bar=0.2, tf1=12.0)
         f2 = ps.simulate(sub30, c2, t_fb + 5, theta0=D(10), effects=fx, target=D(70))
         res[f"seed {seed}"] = {
             "35->50 open-loop sigmoid error_deg": math.degrees(o.phases[0]["error"][0]),
