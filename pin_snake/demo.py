@@ -98,9 +98,16 @@ class DemoResult:
     fasteners: dict
     wall_s: float
 
+    @property
+    def max_fold_error_deg(self) -> float:
+        """The largest |final angle| [deg] of the passive joints (folded again: target 0)."""
+        r = self.result
+        return max(abs(math.degrees(float(r.joint(j)[-1]))) for j in r.passive_joints)
+
     def summary(self, wall_s: float | None = None) -> dict:
         """Phases, simulated and wall time [s], the largest tilt [deg] and every passive
-        joint's final angle [deg] (folded again: target 0).
+        joint's final angle [deg] (folded again: target 0), as a JSON-ready dict (the CLI's
+        output format, as :meth:`SimulationResult.summary`).
 
         Args:
             wall_s: the wall-clock time to report [s]; None: :attr:`wall_s`.

@@ -30,8 +30,8 @@ def run(args) -> dict:
 
     Returns:
         ``model``, the phase ``table``, the ``summary`` (``wall_s`` counts the whole command),
-        the ``fasteners`` and the ``files`` written (``_out_dir``, the folder, is for the
-        text).
+        the ``fasteners`` and the ``files`` written (``_out_dir``, the folder, and
+        ``_max_fold_error_deg`` are for the text).
     """
     from ..demo import demo_arm, run_demo, save_demo
 
@@ -54,6 +54,7 @@ def run(args) -> dict:
         "fasteners": res.fasteners,
         "files": files,
         "_out_dir": str(Path(args.out)),
+        "_max_fold_error_deg": res.max_fold_error_deg,
     }
 
 
@@ -78,7 +79,7 @@ def render(out: dict) -> str:
     lines.append(
         f"summary: {summary['phases']} phases, {summary['simulated_s']:.1f} s simulated in "
         f"{summary['wall_s']:.1f} s, max tilt {summary['max_tilt_deg']:.2f} deg, folded again "
-        f"within {max(abs(x) for x in summary['final_fold_error_deg']):.2f} deg; wrote "
+        f"within {out['_max_fold_error_deg']:.2f} deg; wrote "
         f"{out_dir}/ (demo.npz, playback.html, joints.png, tilt.png)"
     )
     return "\n".join(lines) + "\n"

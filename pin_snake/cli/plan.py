@@ -77,32 +77,16 @@ def _concurrent(args, model) -> dict:
         res = simulate(
             model, plan, plan.duration, theta0=np.radians(args.theta0), effects=Effects.ideal()
         )
-        out["replay_final_deg"] = [math.degrees(float(res.joint(j)[-1])) for j in model.free_joints]
+        final = res.final_theta()
+        out["replay_final_deg"] = [math.degrees(final[j]) for j in model.free_joints]
     return out
-
-
-def _axis_summary(ap) -> dict:
-    """An :class:`~pin_snake.planning.AxisPlan` with degrees in ``_deg`` and ms in ``_ms``."""
-    return {
-        "success": ap.success,
-        "status": ap.status,
-        "message": ap.message,
-        "landing_error_deg": [math.degrees(float(x)) for x in ap.landing_error],
-        "gamma_deg": math.degrees(ap.gamma),
-        "phi0_deg": math.degrees(ap.phi0),
-        "phi_x_deg": math.degrees(ap.phi_xy[0]),
-        "phi_y_deg": math.degrees(ap.phi_xy[1]),
-        "max_tilt_deg": abs(math.degrees(ap.phi0)),
-        "swing_time_s": ap.swing_time,
-        "solve_ms": 1e3 * ap.solve_time,
-    }
 
 
 def _axis(args, model, th0: float, thf: float) -> dict:
     """``plan axis``: the constant tilt of 4.1.4, optionally deployed on the nominal arm."""
     from ..planning import plan_axis
 
-    out = _axis_summary(plan_axis(model, th0, thf, math.radians(args.tilt)))
+    out = plan_axis(model, th0, thf, math.radians(args.tilt)).summary()
     if args.replay:
         from ..deploy import deploy_axis
         from ..sim import Effects
@@ -152,7 +136,7 @@ def _one_link(args, model, th0: float, thf: float) -> dict:
         if isinstance(model, Subsystem):
             res = simulate(model, plan, plan.duration, theta0=th0, effects=Effects.ideal())
             j = model.free_joints[0]
-            out["replay_final_deg"] = math.degrees(float(res.joint(j)[-1]))
+            out["replay_final_deg"] = math.degrees(res.final_theta()[j])
             out["replay_error_deg"] = out["replay_final_deg"] - args.thetaf[0]
     return out
 

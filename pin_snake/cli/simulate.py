@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import DataError, RangeError
 from ..sim import BrakeEvent, Effects, simulate
 from ..trajectory import RampHoldTilt
@@ -182,11 +180,7 @@ def _brake_events(args, model, free: list[str]) -> list[BrakeEvent]:
 def _summary(res, free: list[str], target, t_final: float) -> dict:
     """The result's summary for the free links (settling within 0.1 deg)."""
     summ = res.summary()
-    tol = math.radians(0.1)
-    settle = {}
-    for k, j in enumerate(free):
-        x = res.joint(j)
-        settle[j] = res.settle_time(j, target[k] if target else float(x[-1]), tol)
+    settle = res.settle_times(free, target or None, math.radians(0.1))
     return {
         "model": res.meta["model"],
         "free": free,
@@ -220,14 +214,12 @@ def _controller_report(args, ctrl, res, joint: str, target: float) -> dict:
             "thetaf_deg": args.thetaf,
             "tf1_s": args.tf1,
             "filter_omega_rad_s": ctrl.filter_omega,
-            "initial_tilt_deg": math.degrees(ctrl.history()["phi_d"][0]),
-            "tilt_bound": ctrl.bound_report(),
+            "initial_tilt_deg": math.degrees(ctrl.history().initial_tilt),
+            "tilt_bound": ctrl.bound_report().as_dict(),
         }
     }
-    x = res.joint(joint)
     if args.tf1:
-        k = int(np.searchsorted(res.t, args.tf1 - 1e-9))
-        out["theta_at_tf1_deg"] = math.degrees(float(x[min(k, len(x) - 1)]))
+        out["theta_at_tf1_deg"] = math.degrees(res.joint_at(joint, args.tf1))
     out["settle_time_1deg_s"] = res.settle_time(joint, target, math.radians(1.0))
     return out
 

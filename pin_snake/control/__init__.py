@@ -4,7 +4,16 @@
 Controllers are callables ``f(t, measurement) -> phi_d`` (or ``(phi_d, dphi_d, ddphi_d)``) that
 :func:`pin_snake.simulate` runs at the control rate; they use only the measured state."""
 
-from .intermittent import IntermittentController
-from .lyapunov import LyapunovController, sigmoid_reference
+from .intermittent import CheckEvent, IntermittentController, IntermittentReport, ReplanOutcome
+from .lyapunov import CommandHistory, LyapunovController, TiltBoundReport, sigmoid_reference
 
-__all__ = ["IntermittentController", "LyapunovController", "sigmoid_reference"]
+__all__ = [
+    "CheckEvent",
+    "CommandHistory",
+    "IntermittentController",
+    "IntermittentReport",
+    "LyapunovController",
+    "ReplanOutcome",
+    "TiltBoundReport",
+    "sigmoid_reference",
+]

@@ -19,14 +19,88 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._record import OMIT_NONE, Record
 from ..errors import RangeError
 from ..planning import Plan, plan_concurrent
 from ..plants import plant_of
 
-__all__ = ["IntermittentController"]
+__all__ = ["CheckEvent", "IntermittentController", "IntermittentReport", "ReplanOutcome"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplanOutcome(Record):
+    """What :meth:`IntermittentController.replan` did; the plan's fields only when it replanned.
+
+    Attributes:
+        replanned: whether a new concurrent plan was patched on.
+        reason: why not (absent when it replanned).
+        delta_tf: the new plan's duration Delta t_f [s] (absent when it did not replan).
+        params: the new plan's tilt parameters phi_xa, phi_xb, phi_ya, phi_yb [rad].
+        max_ddphi: the new plan's max |(phi_x'', phi_y'')| [rad/s^2].
+        max_tilt: the new plan's max |phi| [rad].
+        solve_s: wall time of the boundary value problems solved [s].
+        tried: (Delta t_f [s], converged, max |phi''| [rad/s^2], inf if not converged) of
+            each duration tried, in order.
+    """
+
+    replanned: bool
+    reason: str | None = field(default=None, metadata=OMIT_NONE)
+    delta_tf: float | None = field(default=None, metadata=OMIT_NONE)
+    params: dict | None = field(default=None, metadata=OMIT_NONE)
+    max_ddphi: float | None = field(default=None, metadata=OMIT_NONE)
+    max_tilt: float | None = field(default=None, metadata=OMIT_NONE)
+    solve_s: float | None = field(default=None, metadata=OMIT_NONE)
+    tried: list | None = field(default=None, metadata=OMIT_NONE)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CheckEvent(ReplanOutcome):
+    """One measurement check of :class:`IntermittentController` at a time t_c (Fig. 5-6): the
+    measured and predicted free-link state and what the check did (the fields of
+    :class:`ReplanOutcome`; a check within the threshold, or after the plan's end, has only
+    ``replanned`` (False) and ``reason``).
+
+    Attributes:
+        t: the check's time [s].
+        measured, measured_rate: the measured (theta2, theta3) [rad] and rates [rad/s].
+        predicted, predicted_rate: the running plan's prediction of them.
+        discrepancy, rate_discrepancy: measured - predicted [rad], [rad/s].
+    """
+
+    t: float
+    measured: list
+    measured_rate: list
+    predicted: list
+    predicted_rate: list
+    discrepancy: list
+    rate_discrepancy: list
+
+    def keys(self) -> list[str]:
+        """The measured fields first, then the outcome's (the old dict's order)."""
+        head = ["t", "measured", "measured_rate", "predicted", "predicted_rate"]
+        head += ["discrepancy", "rate_discrepancy"]
+        return head + [k for k in super().keys() if k not in head]
+
+
+@dataclass(frozen=True)
+class IntermittentReport(Record):
+    """The checks and replans of an :class:`IntermittentController` run.
+
+    Attributes:
+        checks: the number of checks made.
+        replans: how many of them replanned.
+        end_time: when the final plan ends [s].
+        events: the checks, in time order.
+    """
+
+    checks: int
+    replans: int
+    end_time: float
+    events: list[CheckEvent]
 
 
 class IntermittentController:
@@ -107,7 +181,7 @@ class IntermittentController:
     def reset(self) -> None:
         """Back to the precomputed plan, no checks done (to reuse the controller)."""
         self.segments: list[tuple[float, Plan]] = [(0.0, self.plan0)]
-        self.events: list[dict] = []
+        self.events: list[CheckEvent] = []
         self._next = 0
 
     # --- plans in time -----------------------------------------------------------------
@@ -150,7 +224,7 @@ class IntermittentController:
         base = max(self.end_time - t, self.min_horizon)
         return [base * 1.25**k for k in range(10)]
 
-    def replan(self, t: float, q: np.ndarray, dq: np.ndarray) -> dict:
+    def replan(self, t: float, q: np.ndarray, dq: np.ndarray) -> ReplanOutcome:
         """Solve the concurrent problem from (q, dq) at t, patched onto the running tilt."""
         phi, dphi, ddphi = self.tilt(t)
         start = ((phi[0], dphi[0], ddphi[0]), (phi[1], dphi[1], ddphi[1]))
@@ -177,26 +251,26 @@ class IntermittentController:
             )
             if p.success and (fixed or peak <= self.max_ddphi):
                 self.segments.append((t, p))
-                return {
-                    "replanned": True,
-                    "delta_tf": dtf,
-                    "params": {k: p.params[k] for k in ("phi_xa", "phi_xb", "phi_ya", "phi_yb")},
-                    "max_ddphi": peak,
-                    "max_tilt": p.trajectory.max_abs(),
-                    "solve_s": time.perf_counter() - t_solve,
-                    "tried": tried,
-                }
-        return {
-            "replanned": False,
-            "reason": (
+                return ReplanOutcome(
+                    replanned=True,
+                    delta_tf=dtf,
+                    params={k: p.params[k] for k in ("phi_xa", "phi_xb", "phi_ya", "phi_yb")},
+                    max_ddphi=peak,
+                    max_tilt=p.trajectory.max_abs(),
+                    solve_s=time.perf_counter() - t_solve,
+                    tried=tried,
+                )
+        return ReplanOutcome(
+            replanned=False,
+            reason=(
                 f"no duration gave a converged plan within the tilt acceleration bound "
                 f"(last: {last_message})"
                 if tried
                 else f"less than min_horizon = {self.min_horizon} s left"
             ),
-            "solve_s": time.perf_counter() - t_solve,
-            "tried": tried,
-        }
+            solve_s=time.perf_counter() - t_solve,
+            tried=tried,
+        )
 
     def __call__(self, t: float, meas):
         while self._next < len(self.check_times) and t >= self.check_times[self._next] - 1e-12:
@@ -204,32 +278,36 @@ class IntermittentController:
             q = np.array([meas.angle(j) for j in self.joints])
             dq = np.array([meas.velocity(j) for j in self.joints])
             qp, dqp = self.predicted(t)
-            ev = {
-                "t": t,
-                "measured": q.tolist(),
-                "measured_rate": dq.tolist(),
-                "predicted": qp.tolist(),
-                "predicted_rate": dqp.tolist(),
-                "discrepancy": (q - qp).tolist(),
-                "rate_discrepancy": (dq - dqp).tolist(),
-            }
+            ev = dict(
+                t=t,
+                measured=q.tolist(),
+                measured_rate=dq.tolist(),
+                predicted=qp.tolist(),
+                predicted_rate=dqp.tolist(),
+                discrepancy=(q - qp).tolist(),
+                rate_discrepancy=(dq - dqp).tolist(),
+            )
             big = bool(
                 np.max(np.abs(q - qp)) > self.threshold
                 or np.max(np.abs(dq - dqp)) > self.rate_threshold
             )
             if big and t < self.end_time:
-                ev.update(self.replan(t, q, dq))
+                outcome = self.replan(t, q, dq)
             else:
-                ev["replanned"] = False
-                ev["reason"] = "within the threshold" if not big else "after the plan's end"
-            self.events.append(ev)
+                why = "within the threshold" if not big else "after the plan's end"
+                outcome = ReplanOutcome(replanned=False, reason=why)
+            self.events.append(CheckEvent(**ev, **vars(outcome)))
         return self.tilt(t)
 
-    def report(self) -> dict:
-        """The checks made, the replans, and the final plan's end [s]."""
-        return {
-            "checks": len(self.events),
-            "replans": sum(1 for e in self.events if e.get("replanned")),
-            "end_time": self.end_time,
-            "events": self.events,
-        }
+    def report(self) -> IntermittentReport:
+        """The checks made, the replans, and the final plan's end.
+
+        Returns:
+            An :class:`IntermittentReport` (``report()["replans"]`` still works).
+        """
+        return IntermittentReport(
+            checks=len(self.events),
+            replans=sum(1 for e in self.events if e.replanned),
+            end_time=self.end_time,
+            events=list(self.events),
+        )

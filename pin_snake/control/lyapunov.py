@@ -34,15 +34,61 @@ consistent.  ``filter_omega=None`` gives the raw law.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from .._record import Record
 from ..analysis.lyapunov import ClosedLoop
 from ..errors import RangeError
 from ..plants import PendulumPlant, plant_of
 from ..trajectory import smoothstep
 
-__all__ = ["LyapunovController", "sigmoid_reference"]
+__all__ = ["CommandHistory", "LyapunovController", "TiltBoundReport", "sigmoid_reference"]
+
+
+@dataclass(frozen=True)
+class CommandHistory(Record):
+    """The commands :class:`LyapunovController` issued, one entry per call.
+
+    ``history()["phi_d"]`` and ``dict(history())`` still work (the dict it returned before).
+
+    Attributes:
+        t: call times [s], shape (n,).
+        phi_d: the law's tilt (5.1) / (5.16) before the command filter, clipped to
+            ``max_tilt`` [rad], shape (n,).
+        psi: the law's argument k1 (theta_ref - theta) + k2bar (theta_ref' - theta') [rad],
+            shape (n,).
+        bound_active: whether ``max_tilt`` clipped phi_d, shape (n,) (bool).
+    """
+
+    t: np.ndarray
+    phi_d: np.ndarray
+    psi: np.ndarray
+    bound_active: np.ndarray
+
+    @property
+    def initial_tilt(self) -> float:
+        """The first command phi_d [rad]: phi_0 of (5.14) for a start at rest (nan before
+        any call)."""
+        return float(self.phi_d[0]) if self.phi_d.size else math.nan
+
+
+@dataclass(frozen=True)
+class TiltBoundReport(Record):
+    """When the tilt bound of :class:`LyapunovController` was active.
+
+    Attributes:
+        max_tilt_deg: the bound [deg] (None: no bound).
+        active_s: total time the bound clipped the command [s].
+        first_s: the first clipped call's time [s] (None: never clipped).
+        last_s: the last clipped call's time [s] (None: never clipped).
+    """
+
+    max_tilt_deg: float | None
+    active_s: float
+    first_s: float | None
+    last_s: float | None
 
 
 def sigmoid_reference(theta0: float, thetaf: float, tf1: float, t):
@@ -243,21 +289,29 @@ class LyapunovController:
         return x * u, v * u, acc * u
 
     # --- records and analysis ----------------------------------------------------------
-    def history(self) -> dict[str, np.ndarray]:
-        """Arrays t [s], phi_d [rad], psi, bound_active over the calls made."""
-        a = np.array(self._log, float).reshape(-1, 4)
-        return {"t": a[:, 0], "phi_d": a[:, 1], "psi": a[:, 2], "bound_active": a[:, 3] > 0.5}
+    def history(self) -> CommandHistory:
+        """The law's commands over the calls made since the last :meth:`reset`.
 
-    def bound_report(self) -> dict:
-        """When the tilt bound was active: total time [s] and first/last instants."""
+        Returns:
+            A :class:`CommandHistory` (arrays of shape (n_calls,)).
+        """
+        a = np.array(self._log, float).reshape(-1, 4)
+        return CommandHistory(t=a[:, 0], phi_d=a[:, 1], psi=a[:, 2], bound_active=a[:, 3] > 0.5)
+
+    def bound_report(self) -> TiltBoundReport:
+        """When the tilt bound ``max_tilt`` clipped the law's command.
+
+        Returns:
+            A :class:`TiltBoundReport` (total time [s], first and last clipped instants).
+        """
         h = self.history()
-        on = h["t"][h["bound_active"]]
-        return {
-            "max_tilt_deg": None if self.max_tilt is None else math.degrees(self.max_tilt),
-            "active_s": self.bound_active_time,
-            "first_s": float(on[0]) if on.size else None,
-            "last_s": float(on[-1]) if on.size else None,
-        }
+        on = h.t[h.bound_active]
+        return TiltBoundReport(
+            max_tilt_deg=None if self.max_tilt is None else math.degrees(self.max_tilt),
+            active_s=self.bound_active_time,
+            first_s=float(on[0]) if on.size else None,
+            last_s=float(on[-1]) if on.size else None,
+        )
 
     def closed_loop(self) -> ClosedLoop:
         """The non-dimensional loop (5.3) of the fixed-reference law on the planning pendulum

@@ -78,6 +78,36 @@ class AxisPlan:
     def realized(self) -> tuple[float, float]:
         return float(abs(self.phi0)), float(self.gamma)
 
+    @property
+    def max_tilt(self) -> float:
+        """max |phi| [rad]: |phi0| (the tilt is constant), as :attr:`Plan.max_tilt`."""
+        return abs(self.phi0)
+
+    def summary(self) -> dict:
+        """The plan as a JSON-ready dict (what ``pin-snake plan axis --json`` prints), as
+        :meth:`Plan.summary`: degrees in ``_deg`` fields, milliseconds in ``_ms``.
+
+        Returns:
+            ``success``, ``status``, ``message``, ``landing_error_deg`` (angle [deg], rate
+            [deg/s]), ``gamma_deg``, ``phi0_deg``, ``phi_x_deg``, ``phi_y_deg``,
+            ``max_tilt_deg``, ``swing_time_s`` and ``solve_ms``.
+        """
+        return {
+            "success": self.success,
+            "status": self.status,
+            "message": self.message,
+            "landing_error_deg": None
+            if self.landing_error is None
+            else [math.degrees(float(x)) for x in self.landing_error],
+            "gamma_deg": math.degrees(self.gamma),
+            "phi0_deg": math.degrees(self.phi0),
+            "phi_x_deg": math.degrees(self.phi_xy[0]),
+            "phi_y_deg": math.degrees(self.phi_xy[1]),
+            "max_tilt_deg": math.degrees(self.max_tilt),
+            "swing_time_s": self.swing_time,
+            "solve_ms": 1e3 * self.solve_time,
+        }
+
 
 def _half_period(a_eff: float, amplitude: float) -> float:
     """Half period [s] of theta'' = -a_eff sin(theta) from amplitude ``amplitude`` at rest."""

@@ -91,7 +91,13 @@ class Plan:
         return self.trajectory.max_abs()
 
     def summary(self) -> dict:
-        """Degrees in ``_deg`` fields, milliseconds in ``_ms``."""
+        """The plan as a JSON-ready dict (what ``pin-snake plan --json`` prints): degrees in
+        ``_deg`` fields, milliseconds in ``_ms``, the parameters ``phi*``, ``theta*`` and
+        ``gamma*`` in degrees and the others as they are.
+
+        A summary stays a plain dict on purpose: it is the CLI's output format (a flat,
+        unit-suffixed view for JSON and text), not a second result type; the typed result is
+        the plan itself, whose attributes are in SI units."""
         out = {
             "success": self.success,
             "status": self.status,

@@ -111,6 +111,20 @@ class SimulationResult:
         idx = np.nonzero(bad)[0]
         return float(self.t[0] if idx.size == 0 else self.t[min(idx[-1] + 1, len(self.t) - 1)])
 
+    def joint_at(self, name: str, t: float) -> float:
+        """``name``'s angle [rad] at the first sample at or after ``t`` [s] (1e-9 s slack; the
+        last sample for a ``t`` after the end)."""
+        x = self.joint(name)
+        k = int(np.searchsorted(self.t, t - 1e-9))
+        return float(x[min(k, len(x) - 1)])
+
+    def settle_times(self, joints, targets=None, tol: float = math.radians(0.5)) -> dict:
+        """:meth:`settle_time` of each of ``joints`` [s] against ``targets`` [rad] (one per
+        joint; None: each joint's final angle), keyed by joint."""
+        if targets is None:
+            return {j: self.settle_time(j, float(self.joint(j)[-1]), tol) for j in joints}
+        return {j: self.settle_time(j, g, tol) for j, g in zip(joints, targets, strict=True)}
+
     def kinetic_energy_lost(self) -> float:
         """Energy dissipated at events [J]: the brakes' friction work while they stop moving
         links, and the plastic stops' loss (the sum of the events' ``energy_lost``; the whole
@@ -229,7 +243,11 @@ class SimulationResult:
         return path
 
     def summary(self) -> dict:
-        """The numbers the CLI prints (degrees in ``_deg`` fields).
+        """The numbers the CLI prints, as a JSON-ready dict (degrees in ``_deg`` fields).
+
+        Like :meth:`pin_snake.planning.Plan.summary` it stays a plain dict: it is the CLI's
+        output format (unit-suffixed, nested event and phase records), and the result itself
+        is the typed object.
 
         ``events`` lists every event but the ``reverse`` ones (a free link's velocity changing
         sign under friction: hundreds a second while the tilt servo's dither shakes a resting

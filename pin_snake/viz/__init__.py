@@ -8,7 +8,7 @@ matplotlib fallback.  The arm's kinematics (end-effector, the hexapod's legs) ar
 
 from ..kinematics import Hexapod, configuration_at, tip_in_link, tip_position
 from .browser import find_browser, screenshot
-from .export import HtmlExport, export_html, live
+from .export import HtmlExport, LiveView, export_html, live
 from .scene import AnimationReport, RecordingWindow, animate, build_scene, scene_commands
 from .sketch import snapshot_matplotlib
 from .wingbox import WingBox
@@ -21,6 +21,7 @@ __all__ = [
     "animate",
     "AnimationReport",
     "HtmlExport",
+    "LiveView",
     "scene_commands",
     "export_html",
     "live",

@@ -49,6 +49,23 @@ class HtmlExport(Record):
     commands: int
 
 
+@dataclass(frozen=True, kw_only=True)
+class LiveView(Record):
+    """What :func:`live` showed; the animation's fields only with a result.
+
+    Attributes:
+        frames, duration_s, fps, legs_out_of_stroke_s, stroke_m: as :class:`HtmlExport`.
+        url: the meshcat server's address to open in a browser.
+    """
+
+    frames: int | None = field(default=None, metadata=OMIT_NONE)
+    duration_s: float | None = field(default=None, metadata=OMIT_NONE)
+    fps: float | None = field(default=None, metadata=OMIT_NONE)
+    legs_out_of_stroke_s: list[float] | None = field(default=None, metadata=OMIT_NONE)
+    stroke_m: float | None = field(default=None, metadata=OMIT_NONE)
+    url: str
+
+
 def export_html(
     path,
     arm: Arm,
@@ -103,8 +120,16 @@ def live(
     *,
     wingbox: WingBox | None = None,
     fps: float = 25.0,
-):
-    """Show the scene on a local meshcat server; returns (visualizer, report)."""
+) -> tuple[meshcat.Visualizer, LiveView]:
+    """Show the scene (and play ``result``) on a local meshcat server.
+
+    Args:
+        arm, result, q, wingbox, fps: as :func:`export_html`.
+
+    Returns:
+        (the visualizer, a :class:`LiveView` with the server's ``url``); ``report["url"]``
+        still works.
+    """
     vis = meshcat.Visualizer()
     cmds, report = scene_commands(arm, result, q, wingbox=wingbox, fps=fps)
     for c in cmds:
@@ -112,5 +137,4 @@ def live(
             [c["type"].encode("utf-8"), c["path"].encode("utf-8"), umsgpack.packb(c)]
         )
         vis.window.zmq_socket.recv()
-    report["url"] = vis.url()
-    return vis, report
+    return vis, LiveView(**report, url=vis.url())
