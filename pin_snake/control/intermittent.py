@@ -1,5 +1,7 @@
-"""Intermittent feedback for concurrent deployment (5.2.1, Fig. 5-6, 5-7), and its extension
-to several measurement instants down to a receding horizon (7.2 leaves this open).
+"""Intermittent feedback for concurrent deployment (5.2.1, Fig. 5-6, 5-7).
+
+It extends to several measurement instants, down to a receding horizon (7.2 leaves this
+open).
 
 A precomputed concurrent plan drives both tilts.  At each measurement time t_c the measured
 (theta2, theta3, theta2', theta3') is compared with the plan's prediction; if they differ by
@@ -59,8 +61,9 @@ class ReplanOutcome(Record):
 
 @dataclass(frozen=True, kw_only=True)
 class CheckEvent(ReplanOutcome):
-    """One measurement check of :class:`IntermittentController` at a time t_c (Fig. 5-6): the
-    measured and predicted free-link state and what the check did (the fields of
+    """One measurement check of :class:`IntermittentController` at a time t_c (Fig. 5-6).
+
+    It holds the measured and predicted free-link state and what the check did (the fields of
     :class:`ReplanOutcome`; a check within the threshold, or after the plan's end, has only
     ``replanned`` (False) and ``reason``).
 
@@ -124,6 +127,16 @@ class IntermittentController:
             precomputed plan's).
         min_horizon: no replan with less than this left, or shorter than this [s].
         joints: the measured free joints (default: the subsystem's, or joint2, joint3).
+
+    Calling it with (t, measurement) runs the checks due by t and returns the current plan's
+    (phi, phi', phi'') at t, each of shape (2,) [rad, rad/s, rad/s^2].  ``events`` lists the
+    checks (:class:`CheckEvent`), ``segments`` the (start time [s], plan) pairs in force.
+
+    Raises:
+        RangeError: ``plan`` not a successful concurrent :class:`~pin_snake.planning.Plan`, an
+            unknown ``horizon``, a negative threshold, friction or check time, a non-positive
+            ``delta_tf``, ``max_ddphi`` or ``min_horizon``, or a model with other than two
+            free joints.
     """
 
     def __init__(
@@ -198,7 +211,12 @@ class IntermittentController:
         return self.segments[0]
 
     def predicted(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """The current plan's predicted (theta, theta') at t."""
+        """The free links' motion the plan in force at ``t`` [s] predicts.
+
+        Returns:
+            (theta [rad], theta' [rad/s]), each of shape (2,), interpolated on the plan's
+            grid (held at its end after it).
+        """
         t0, p = self._active(t)
         tl = min(max(t - t0, 0.0), float(p.t[-1]))
         q = np.array([np.interp(tl, p.t, p.theta[:, i]) for i in range(2)])
@@ -206,7 +224,12 @@ class IntermittentController:
         return q, dq
 
     def tilt(self, t: float):
-        """(phi, phi', phi'') of the current plan at t (zero after its end)."""
+        """The tilt of the plan in force at ``t`` [s].
+
+        Returns:
+            (phi [rad], phi' [rad/s], phi'' [rad/s^2]), each of shape (2,) (phi_x, phi_y);
+            zero after the plan's end.
+        """
         t0, p = self._active(t)
         tl = t - t0
         if tl >= float(p.params["tf"]):
@@ -225,7 +248,21 @@ class IntermittentController:
         return [base * 1.25**k for k in range(10)]
 
     def replan(self, t: float, q: np.ndarray, dq: np.ndarray) -> ReplanOutcome:
-        """Solve the concurrent problem from (q, dq) at t, patched onto the running tilt."""
+        """Solve the concurrent problem (4.2) again from a measured state.
+
+        The new tilt starts from the running tilt's (phi, phi', phi'') at ``t`` through the
+        quintic patch (5.17)-(5.23); Delta t_f is the shortest of the candidate durations
+        (module docstring) whose plan converges with max |phi''| <= ``max_ddphi``.  A
+        converged plan becomes the plan in force from ``t``.
+
+        Args:
+            t: the check's time [s].
+            q: the measured (theta2, theta3) [rad], shape (2,) (clipped to [0, pi]).
+            dq: their measured rates [rad/s], shape (2,).
+
+        Returns:
+            A :class:`ReplanOutcome`.
+        """
         phi, dphi, ddphi = self.tilt(t)
         start = ((phi[0], dphi[0], ddphi[0]), (phi[1], dphi[1], ddphi[1]))
         q = np.clip(q, 0.0, math.pi)
@@ -273,6 +310,15 @@ class IntermittentController:
         )
 
     def __call__(self, t: float, meas):
+        """Run the checks due by ``t`` [s] on the measurement, then the tilt at ``t``.
+
+        Args:
+            t: time [s].
+            meas: the simulator's measurement (``angle(joint)``, ``velocity(joint)``).
+
+        Returns:
+            (phi [rad], phi' [rad/s], phi'' [rad/s^2]) of the plan in force, each shape (2,).
+        """
         while self._next < len(self.check_times) and t >= self.check_times[self._next] - 1e-12:
             self._next += 1
             q = np.array([meas.angle(j) for j in self.joints])

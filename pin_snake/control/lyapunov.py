@@ -69,8 +69,7 @@ class CommandHistory(Record):
 
     @property
     def initial_tilt(self) -> float:
-        """The first command phi_d [rad]: phi_0 of (5.14) for a start at rest (nan before
-        any call)."""
+        """The first command phi_d [rad]: phi_0 of (5.14) for a start at rest (nan: no calls)."""
         return float(self.phi_d[0]) if self.phi_d.size else math.nan
 
 
@@ -92,7 +91,20 @@ class TiltBoundReport(Record):
 
 
 def sigmoid_reference(theta0: float, thetaf: float, tf1: float, t):
-    """theta_ref, theta_ref', theta_ref'' of (5.15) at t [s] (theta_f after tf1)."""
+    """The time-varying reference (5.15): a quintic sigmoid from theta0 to thetaf over tf1.
+
+    Args:
+        theta0: the reference's start [rad].
+        thetaf: its end, held after ``tf1`` [rad].
+        tf1: its duration [s], > 0.
+        t: time(s) [s], a scalar or an array of any shape.
+
+    Returns:
+        (theta_ref [rad], theta_ref' [rad/s], theta_ref'' [rad/s^2]), each of ``t``'s shape.
+
+    Raises:
+        RangeError: ``tf1`` not a finite positive duration.
+    """
     if not (tf1 > 0 and math.isfinite(tf1)):
         raise RangeError(f"tf1 = {tf1!r} s must be > 0")
     p, dp, ddp = smoothstep(np.asarray(t, float) / tf1)
@@ -131,6 +143,12 @@ class LyapunovController:
     Calling it with (t, measurement) returns (phi_d, phi_d', phi_d'') with the filter, or
     phi_d without it (each of shape (n_tilt,)).  ``history()`` gives the
     commands it issued; ``bound_active_time`` the time [s] the tilt bound clipped them.
+
+    Raises:
+        RangeError: k < 1 (then |sin phi| in (5.1) could exceed 1), k1 or k2 not > 0,
+            theta_f or theta0 outside [0, pi], tf1 not > 0, max_tilt outside (0, pi/2],
+            filter_omega or observer_omega not > 0 (or None, "auto"), or a model with other
+            than one free joint.
     """
 
     def __init__(
@@ -212,14 +230,31 @@ class LyapunovController:
 
     # --- the law ---------------------------------------------------------------------
     def reference(self, t: float) -> tuple[float, float]:
-        """(theta_ref, theta_ref') as joint readings [rad, rad/s] at t."""
+        """The reference of the law at time ``t`` [s], as joint readings.
+
+        Returns:
+            (theta_ref [rad], theta_ref' [rad/s]): (theta_f, 0) for (5.1), the sigmoid (5.15)
+            from the latched start for (5.16).
+        """
         if self.tf1 is None:
             return self.theta_f, 0.0
         r, dr, _ = sigmoid_reference(self._theta0, self.theta_f, self.tf1, t)
         return float(r), float(dr)
 
     def tilt(self, t: float, theta_i: float, dtheta_i: float) -> tuple[float, float, bool]:
-        """(phi_d, psi, bound active) for the joint reading and velocity at t.
+        """The law (5.1) / (5.16) for one state, before the command filter.
+
+        sin phi_d = sin(psi) sin(theta_i + alpha) / k with
+        psi = k1 (theta_ref - theta_i) + k2bar (theta_ref' - theta_i'); the first call latches
+        the reference's start theta0 (when not given).
+
+        Args:
+            t: time [s].
+            theta_i: the free joint's reading [rad].
+            dtheta_i: its velocity [rad/s].
+
+        Returns:
+            (phi_d [rad], psi [rad], whether ``max_tilt`` clipped phi_d).
 
         Raises:
             RangeError: a non-finite time, angle or rate (no command is made of it; in the
@@ -243,7 +278,18 @@ class LyapunovController:
         return phi, psi, active
 
     def estimate(self, t: float, meas) -> tuple[float, float]:
-        """(theta_i, theta_i') the law uses: the measurement, or the observer's estimate."""
+        """The free-joint state the law uses at ``t`` [s].
+
+        Without an observer it is the measurement; with one, the observer predicts with the
+        pendulum (3.9) under the measured tilt and corrects with the encoder reading.
+
+        Args:
+            t: time [s].
+            meas: the simulator's measurement (``angle(joint)``, ``velocity(joint)``, ``phi``).
+
+        Returns:
+            (theta_i [rad], theta_i' [rad/s]).
+        """
         y = meas.angle(self.joint)
         if self.observer_omega is None:
             return y, meas.velocity(self.joint)
@@ -266,6 +312,19 @@ class LyapunovController:
         return x, v
 
     def __call__(self, t: float, meas):
+        """The tilt command at ``t`` [s] from the measurement (the simulator's controller call).
+
+        Args:
+            t: time [s], non-decreasing between calls (the filter integrates over the step).
+            meas: the simulator's measurement.
+
+        Returns:
+            phi_d [rad] along the tilt direction, shape (n_tilt,), without the command filter;
+            with it (phi_d, phi_d' [rad/s], phi_d'' [rad/s^2]) of the filtered command.
+
+        Raises:
+            RangeError: a non-finite time or state (see :meth:`tilt`).
+        """
         phi, psi, active = self.tilt(t, *self.estimate(t, meas))
         dt = 0.0 if self._t_prev is None else t - self._t_prev
         if active:
@@ -314,18 +373,35 @@ class LyapunovController:
         )
 
     def closed_loop(self) -> ClosedLoop:
-        """The non-dimensional loop (5.3) of the fixed-reference law on the planning pendulum
-        (k2 = sqrt(A / k) k2bar, theta_f as a pendulum angle)."""
+        """The non-dimensional closed loop (5.3) of the fixed-reference law (5.1).
+
+        On the planning pendulum, with the time scale tau = sqrt(A / k) t, so that
+        k2 = sqrt(A / k) k2bar, and theta_f taken as a pendulum angle (3.10).
+
+        Returns:
+            A :class:`~pin_snake.analysis.lyapunov.ClosedLoop` (for V (5.5), its derivative
+            (5.8) and the region of attraction).
+        """
         return ClosedLoop.from_gains(
             self.pendulum.A, self.k, self.k1, self.k2, self.theta_f + self.offset
         )
 
     def dead_band(self, torque: float) -> float:
-        """Half-width [rad] of the band around theta_f where the law's gravity torque is below
-        ``torque`` [N m] (Coulomb friction, stiction, hose): there sin(k1 e) sin^2(theta) / k
-        M g r < torque with e the error, so a link stopped in it stays stopped.  This is the
+        """Half-width of the band around theta_f where the law cannot beat a resisting torque.
+
+        There the law's gravity torque sin(k1 e) sin^2(theta) / k M g r (from (5.2), e the
+        error) is below ``torque``, so a link stopped in the band stays stopped.  This is the
         steady-state error 5.1.4 attributes to Coulomb friction; it grows with k / k1.
-        Needs the pendulum's inertia (M g r = A H_ii)."""
+
+        Args:
+            torque: the resisting torque [N m] (Coulomb friction, stiction, hose).
+
+        Returns:
+            The half-width [rad]; pi / (2 k1) when the law cannot overcome ``torque`` at all.
+
+        Raises:
+            RangeError: the pendulum has no inertia (M g r = A H_ii needs it).
+        """
         if self.pendulum.inertia is None:
             raise RangeError("dead_band needs the pendulum's inertia (M g r = A inertia)")
         mgr = self.pendulum.A * self.pendulum.inertia
@@ -334,6 +410,14 @@ class LyapunovController:
         return math.asin(min(1.0, x)) / self.k1 if x < 1 else math.pi / (2 * self.k1)
 
     def initial_tilt(self, theta0: float) -> float:
-        """phi_0 of (5.14) for a start at rest at joint reading theta0 [rad]."""
+        """The first tilt phi_0 of the fixed-reference law, (5.14).
+
+        Args:
+            theta0: the joint reading at the start, at rest [rad].
+
+        Returns:
+            phi_0 = asin(sin(k1 (theta_f - theta0)) sin(theta0 + alpha) / k) [rad] (before any
+            ``max_tilt`` clipping).
+        """
         s = math.sin(self.k1 * (self.theta_f - theta0)) * math.sin(theta0 + self.offset) / self.k
         return math.asin(s)
