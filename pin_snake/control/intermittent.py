@@ -1,5 +1,7 @@
-"""Intermittent feedback for concurrent deployment (5.2.1, Fig. 5-6, 5-7), and its extension
-to several measurement instants down to a receding horizon (7.2 leaves this open).
+"""Intermittent feedback for concurrent deployment (5.2.1, Fig. 5-6, 5-7).
+
+It extends to several measurement instants, down to a receding horizon (7.2 leaves this
+open).
 
 A precomputed concurrent plan drives both tilts.  At each measurement time t_c the measured
 (theta2, theta3, theta2', theta3') is compared with the plan's prediction; if they differ by
@@ -19,14 +21,89 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._record import OMIT_NONE, Record
 from ..errors import RangeError
 from ..planning import Plan, plan_concurrent
 from ..plants import plant_of
 
-__all__ = ["IntermittentController"]
+__all__ = ["CheckEvent", "IntermittentController", "IntermittentReport", "ReplanOutcome"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReplanOutcome(Record):
+    """What :meth:`IntermittentController.replan` did; the plan's fields only when it replanned.
+
+    Attributes:
+        replanned: whether a new concurrent plan was patched on.
+        reason: why not (absent when it replanned).
+        delta_tf: the new plan's duration Delta t_f [s] (absent when it did not replan).
+        params: the new plan's tilt parameters phi_xa, phi_xb, phi_ya, phi_yb [rad].
+        max_ddphi: the new plan's max |(phi_x'', phi_y'')| [rad/s^2].
+        max_tilt: the new plan's max |phi| [rad].
+        solve_s: wall time of the boundary value problems solved [s].
+        tried: (Delta t_f [s], converged, max |phi''| [rad/s^2], inf if not converged) of
+            each duration tried, in order.
+    """
+
+    replanned: bool
+    reason: str | None = field(default=None, metadata=OMIT_NONE)
+    delta_tf: float | None = field(default=None, metadata=OMIT_NONE)
+    params: dict | None = field(default=None, metadata=OMIT_NONE)
+    max_ddphi: float | None = field(default=None, metadata=OMIT_NONE)
+    max_tilt: float | None = field(default=None, metadata=OMIT_NONE)
+    solve_s: float | None = field(default=None, metadata=OMIT_NONE)
+    tried: list | None = field(default=None, metadata=OMIT_NONE)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CheckEvent(ReplanOutcome):
+    """One measurement check of :class:`IntermittentController` at a time t_c (Fig. 5-6).
+
+    It holds the measured and predicted free-link state and what the check did (the fields of
+    :class:`ReplanOutcome`; a check within the threshold, or after the plan's end, has only
+    ``replanned`` (False) and ``reason``).
+
+    Attributes:
+        t: the check's time [s].
+        measured, measured_rate: the measured (theta2, theta3) [rad] and rates [rad/s].
+        predicted, predicted_rate: the running plan's prediction of them.
+        discrepancy, rate_discrepancy: measured - predicted [rad], [rad/s].
+    """
+
+    t: float
+    measured: list
+    measured_rate: list
+    predicted: list
+    predicted_rate: list
+    discrepancy: list
+    rate_discrepancy: list
+
+    def keys(self) -> list[str]:
+        """The measured fields first, then the outcome's (the old dict's order)."""
+        head = ["t", "measured", "measured_rate", "predicted", "predicted_rate"]
+        head += ["discrepancy", "rate_discrepancy"]
+        return head + [k for k in super().keys() if k not in head]
+
+
+@dataclass(frozen=True)
+class IntermittentReport(Record):
+    """The checks and replans of an :class:`IntermittentController` run.
+
+    Attributes:
+        checks: the number of checks made.
+        replans: how many of them replanned.
+        end_time: when the final plan ends [s].
+        events: the checks, in time order.
+    """
+
+    checks: int
+    replans: int
+    end_time: float
+    events: list[CheckEvent]
 
 
 class IntermittentController:
@@ -50,6 +127,16 @@ class IntermittentController:
             precomputed plan's).
         min_horizon: no replan with less than this left, or shorter than this [s].
         joints: the measured free joints (default: the subsystem's, or joint2, joint3).
+
+    Calling it with (t, measurement) runs the checks due by t and returns the current plan's
+    (phi, phi', phi'') at t, each of shape (2,) [rad, rad/s, rad/s^2].  ``events`` lists the
+    checks (:class:`CheckEvent`), ``segments`` the (start time [s], plan) pairs in force.
+
+    Raises:
+        RangeError: ``plan`` not a successful concurrent :class:`~pin_snake.planning.Plan`, an
+            unknown ``horizon``, a negative threshold, friction or check time, a non-positive
+            ``delta_tf``, ``max_ddphi`` or ``min_horizon``, or a model with other than two
+            free joints.
     """
 
     def __init__(
@@ -107,7 +194,7 @@ class IntermittentController:
     def reset(self) -> None:
         """Back to the precomputed plan, no checks done (to reuse the controller)."""
         self.segments: list[tuple[float, Plan]] = [(0.0, self.plan0)]
-        self.events: list[dict] = []
+        self.events: list[CheckEvent] = []
         self._next = 0
 
     # --- plans in time -----------------------------------------------------------------
@@ -124,7 +211,12 @@ class IntermittentController:
         return self.segments[0]
 
     def predicted(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """The current plan's predicted (theta, theta') at t."""
+        """The free links' motion the plan in force at ``t`` [s] predicts.
+
+        Returns:
+            (theta [rad], theta' [rad/s]), each of shape (2,), interpolated on the plan's
+            grid (held at its end after it).
+        """
         t0, p = self._active(t)
         tl = min(max(t - t0, 0.0), float(p.t[-1]))
         q = np.array([np.interp(tl, p.t, p.theta[:, i]) for i in range(2)])
@@ -132,7 +224,12 @@ class IntermittentController:
         return q, dq
 
     def tilt(self, t: float):
-        """(phi, phi', phi'') of the current plan at t (zero after its end)."""
+        """The tilt of the plan in force at ``t`` [s].
+
+        Returns:
+            (phi [rad], phi' [rad/s], phi'' [rad/s^2]), each of shape (2,) (phi_x, phi_y);
+            zero after the plan's end.
+        """
         t0, p = self._active(t)
         tl = t - t0
         if tl >= float(p.params["tf"]):
@@ -150,8 +247,22 @@ class IntermittentController:
         base = max(self.end_time - t, self.min_horizon)
         return [base * 1.25**k for k in range(10)]
 
-    def replan(self, t: float, q: np.ndarray, dq: np.ndarray) -> dict:
-        """Solve the concurrent problem from (q, dq) at t, patched onto the running tilt."""
+    def replan(self, t: float, q: np.ndarray, dq: np.ndarray) -> ReplanOutcome:
+        """Solve the concurrent problem (4.2) again from a measured state.
+
+        The new tilt starts from the running tilt's (phi, phi', phi'') at ``t`` through the
+        quintic patch (5.17)-(5.23); Delta t_f is the shortest of the candidate durations
+        (module docstring) whose plan converges with max |phi''| <= ``max_ddphi``.  A
+        converged plan becomes the plan in force from ``t``.
+
+        Args:
+            t: the check's time [s].
+            q: the measured (theta2, theta3) [rad], shape (2,) (clipped to [0, pi]).
+            dq: their measured rates [rad/s], shape (2,).
+
+        Returns:
+            A :class:`ReplanOutcome`.
+        """
         phi, dphi, ddphi = self.tilt(t)
         start = ((phi[0], dphi[0], ddphi[0]), (phi[1], dphi[1], ddphi[1]))
         q = np.clip(q, 0.0, math.pi)
@@ -177,59 +288,72 @@ class IntermittentController:
             )
             if p.success and (fixed or peak <= self.max_ddphi):
                 self.segments.append((t, p))
-                return {
-                    "replanned": True,
-                    "delta_tf": dtf,
-                    "params": {k: p.params[k] for k in ("phi_xa", "phi_xb", "phi_ya", "phi_yb")},
-                    "max_ddphi": peak,
-                    "max_tilt": p.trajectory.max_abs(),
-                    "solve_s": time.perf_counter() - t_solve,
-                    "tried": tried,
-                }
-        return {
-            "replanned": False,
-            "reason": (
+                return ReplanOutcome(
+                    replanned=True,
+                    delta_tf=dtf,
+                    params={k: p.params[k] for k in ("phi_xa", "phi_xb", "phi_ya", "phi_yb")},
+                    max_ddphi=peak,
+                    max_tilt=p.trajectory.max_abs(),
+                    solve_s=time.perf_counter() - t_solve,
+                    tried=tried,
+                )
+        return ReplanOutcome(
+            replanned=False,
+            reason=(
                 f"no duration gave a converged plan within the tilt acceleration bound "
                 f"(last: {last_message})"
                 if tried
                 else f"less than min_horizon = {self.min_horizon} s left"
             ),
-            "solve_s": time.perf_counter() - t_solve,
-            "tried": tried,
-        }
+            solve_s=time.perf_counter() - t_solve,
+            tried=tried,
+        )
 
     def __call__(self, t: float, meas):
+        """Run the checks due by ``t`` [s] on the measurement, then the tilt at ``t``.
+
+        Args:
+            t: time [s].
+            meas: the simulator's measurement (``angle(joint)``, ``velocity(joint)``).
+
+        Returns:
+            (phi [rad], phi' [rad/s], phi'' [rad/s^2]) of the plan in force, each shape (2,).
+        """
         while self._next < len(self.check_times) and t >= self.check_times[self._next] - 1e-12:
             self._next += 1
             q = np.array([meas.angle(j) for j in self.joints])
             dq = np.array([meas.velocity(j) for j in self.joints])
             qp, dqp = self.predicted(t)
-            ev = {
-                "t": t,
-                "measured": q.tolist(),
-                "measured_rate": dq.tolist(),
-                "predicted": qp.tolist(),
-                "predicted_rate": dqp.tolist(),
-                "discrepancy": (q - qp).tolist(),
-                "rate_discrepancy": (dq - dqp).tolist(),
-            }
+            ev = dict(
+                t=t,
+                measured=q.tolist(),
+                measured_rate=dq.tolist(),
+                predicted=qp.tolist(),
+                predicted_rate=dqp.tolist(),
+                discrepancy=(q - qp).tolist(),
+                rate_discrepancy=(dq - dqp).tolist(),
+            )
             big = bool(
                 np.max(np.abs(q - qp)) > self.threshold
                 or np.max(np.abs(dq - dqp)) > self.rate_threshold
             )
             if big and t < self.end_time:
-                ev.update(self.replan(t, q, dq))
+                outcome = self.replan(t, q, dq)
             else:
-                ev["replanned"] = False
-                ev["reason"] = "within the threshold" if not big else "after the plan's end"
-            self.events.append(ev)
+                why = "within the threshold" if not big else "after the plan's end"
+                outcome = ReplanOutcome(replanned=False, reason=why)
+            self.events.append(CheckEvent(**ev, **vars(outcome)))
         return self.tilt(t)
 
-    def report(self) -> dict:
-        """The checks made, the replans, and the final plan's end [s]."""
-        return {
-            "checks": len(self.events),
-            "replans": sum(1 for e in self.events if e.get("replanned")),
-            "end_time": self.end_time,
-            "events": self.events,
-        }
+    def report(self) -> IntermittentReport:
+        """The checks made, the replans, and the final plan's end.
+
+        Returns:
+            An :class:`IntermittentReport` (``report()["replans"]`` still works).
+        """
+        return IntermittentReport(
+            checks=len(self.events),
+            replans=sum(1 for e in self.events if e.replanned),
+            end_time=self.end_time,
+            events=list(self.events),
+        )

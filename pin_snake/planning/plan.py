@@ -110,6 +110,10 @@ class Plan:
         Returns:
             The report fields and the parameters; angles in degrees in ``_deg`` fields
             (``max_tilt_deg``, ``phi_a_deg``, ...), times in milliseconds in ``_ms`` fields.
+
+        A summary stays a plain dict on purpose: it is the CLI's output format (a flat,
+        unit-suffixed view for JSON and text), not a second result type; the typed result is
+        the plan itself, whose attributes are in SI units.
         """
         out = {
             "success": self.success,
