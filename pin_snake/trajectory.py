@@ -190,6 +190,10 @@ def _check_time(name: str, value: float) -> float:
     return v
 
 
+#: a basis function and its derivatives where it vanishes
+_REST = (0.0, 0.0, 0.0)
+
+
 class _LinearTilt(TiltTrajectory):
     """phi(t) = phi_a a(t) + phi_b b(t) for subclasses that define ``basis(t)``."""
 
@@ -197,7 +201,45 @@ class _LinearTilt(TiltTrajectory):
     phi_b: float
     direction: np.ndarray | None
 
-    def basis(self, t: float):
+    def __init__(self, phi_a: float, phi_b: float, direction=None):
+        self.phi_a, self.phi_b = float(phi_a), float(phi_b)
+        self.direction = None if direction is None else np.asarray(direction, float)
+
+    def basis(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The two basis functions of the class's equation and their time derivatives at t.
+
+        Args:
+            t: time [s]; both functions vanish outside (0, duration).
+
+        Returns:
+            ((a, a', a''), (b, b', b'')) with phi(t) = phi_a a(t) + phi_b b(t): a, b
+            dimensionless, a', b' [1/s], a'', b'' [1/s^2].
+        """
+        t = float(t)
+        if t <= 0.0 or t >= self.duration:
+            return _REST, _REST
+        return self._basis(t)
+
+    def basis_array(self, t: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`basis`.
+
+        Args:
+            t: times [s], shape (m,).
+
+        Returns:
+            Array of shape (6, m), rows a, a', a'', b, b', b'' (units as in :meth:`basis`).
+        """
+        t = np.asarray(t, float)
+        out = np.zeros((6, t.size))
+        self._fill_basis(t, out)
+        return out
+
+    def _basis(self, t: float):
+        """:meth:`basis` at 0 < t < duration."""
+        raise NotImplementedError
+
+    def _fill_basis(self, t: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`basis_array` into ``out`` (zeros), shape (6, m)."""
         raise NotImplementedError
 
     def _scalar(self, t):
@@ -269,8 +311,7 @@ class SigmoidTilt(_LinearTilt):
         if not 0.0 < e1 < e2 < 1.0:
             raise RangeError(f"eta = ({eta1!r}, {eta2!r}) must satisfy 0 < eta1 < eta2 < 1")
         self.eta1, self.eta2 = e1, e2
-        self.phi_a, self.phi_b = float(phi_a), float(phi_b)
-        self.direction = None if direction is None else np.asarray(direction, float)
+        super().__init__(phi_a, phi_b, direction)
 
     @property
     def duration(self) -> float:
@@ -282,44 +323,25 @@ class SigmoidTilt(_LinearTilt):
         """Switching times (eta1 tf, eta2 tf) [s]."""
         return self.eta1 * self.tf, self.eta2 * self.tf
 
-    def basis(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-        """The two basis functions of (4.9) and their time derivatives at t.
-
-        Args:
-            t: time [s]; both functions vanish outside (0, tf).
-
-        Returns:
-            ((a, a', a''), (b, b', b'')) with phi(t) = phi_a a(t) + phi_b b(t): a, b
-            dimensionless, a', b' [1/s], a'', b'' [1/s^2].
-        """
+    def _basis(self, t: float):
+        """:meth:`basis` of (4.9) at 0 < t < tf."""
         t1, t2 = self.breakpoints
         tf = self.tf
-        if t <= 0.0 or t >= tf:
-            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if t <= t1:
             p, dp, ddp = _smooth(t / t1)
-            return (p, dp / t1, ddp / t1**2), (0.0, 0.0, 0.0)
+            return (p, dp / t1, ddp / t1**2), _REST
         if t <= t2:
             d = t2 - t1
             p, dp, ddp = _smooth((t2 - t) / d)
             return (p, -dp / d, ddp / d**2), (1.0 - p, dp / d, -ddp / d**2)
         d = tf - t2
         p, dp, ddp = _smooth((tf - t) / d)
-        return (0.0, 0.0, 0.0), (p, -dp / d, ddp / d**2)
+        return _REST, (p, -dp / d, ddp / d**2)
 
-    def basis_array(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`basis`.
-
-        Args:
-            t: times [s], shape (m,).
-
-        Returns:
-            Array of shape (6, m), rows a, a', a'', b, b', b'' (units as in :meth:`basis`).
-        """
-        t = np.asarray(t, float)
+    def _fill_basis(self, t: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`basis_array` of (4.9) into ``out``."""
         t1, t2 = self.breakpoints
         tf = self.tf
-        out = np.zeros((6, t.size))
         s1 = (t > 0) & (t <= t1)
         s2 = (t > t1) & (t <= t2)
         s3 = (t > t2) & (t < tf)
@@ -332,7 +354,6 @@ class SigmoidTilt(_LinearTilt):
         d = tf - t2
         p, dp, ddp = smoothstep((tf - t[s3]) / d)
         out[3, s3], out[4, s3], out[5, s3] = p, -dp / d, ddp / d**2
-        return out
 
     def reversed(self) -> SigmoidTilt:
         """The time-reversed tilt phi'(t) = phi(tf - t) of 4.1.2 (the retraction).
@@ -372,8 +393,7 @@ class SinusoidTilt(_LinearTilt):
         self.tf2 = _check_time("tf2", tf2)
         if not self.tf2 > self.tf1:
             raise RangeError(f"tf2 = {tf2!r} s must exceed tf1 = {tf1!r} s")
-        self.phi_a, self.phi_b = float(phi_a), float(phi_b)
-        self.direction = None if direction is None else np.asarray(direction, float)
+        super().__init__(phi_a, phi_b, direction)
 
     @property
     def duration(self) -> float:
@@ -385,36 +405,19 @@ class SinusoidTilt(_LinearTilt):
         s, c = math.sin(x), math.cos(x)
         return s**3, 3 * s * s * c * w, w * w * (6 * s * c * c - 3 * s**3)
 
-    def basis(self, t: float):
-        """The two basis functions of (4.10)-(4.11) and their time derivatives at t.
+    def _basis(self, t: float):
+        """:meth:`basis` of (4.10)-(4.11) at 0 < t < tf2.
 
-        Args:
-            t: time [s]; both functions vanish outside (0, tf2).
-
-        Returns:
-            ((a, a', a''), (b, b', b'')) with phi(t) = phi_a a(t) + phi_b b(t):
-            a = sin^3(w1 t) on [0, tf1], b = sin^3(w2 (t - tf1)) on [tf1, tf2]; a, b
-            dimensionless, a', b' [1/s], a'', b'' [1/s^2].
+        a = sin^3(w1 t) on [0, tf1], b = sin^3(w2 (t - tf1)) on [tf1, tf2].
         """
-        if t <= 0.0 or t >= self.tf2:
-            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         if t <= self.tf1:
             w = math.pi / self.tf1
-            return self._s3(w * t, w), (0.0, 0.0, 0.0)
+            return self._s3(w * t, w), _REST
         w = math.pi / (self.tf2 - self.tf1)
-        return (0.0, 0.0, 0.0), self._s3(w * (t - self.tf1), w)
+        return _REST, self._s3(w * (t - self.tf1), w)
 
-    def basis_array(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`basis`.
-
-        Args:
-            t: times [s], shape (m,).
-
-        Returns:
-            Array of shape (6, m), rows a, a', a'', b, b', b'' (units as in :meth:`basis`).
-        """
-        t = np.asarray(t, float)
-        out = np.zeros((6, t.size))
+    def _fill_basis(self, t: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`basis_array` of (4.10)-(4.11) into ``out``."""
         for row, sel, w, t0 in (
             (0, (t > 0) & (t <= self.tf1), math.pi / self.tf1, 0.0),
             (3, (t > self.tf1) & (t < self.tf2), math.pi / (self.tf2 - self.tf1), self.tf1),
@@ -424,7 +427,6 @@ class SinusoidTilt(_LinearTilt):
             out[row, sel] = sn**3
             out[row + 1, sel] = 3 * sn * sn * cs * w
             out[row + 2, sel] = w * w * (6 * sn * cs * cs - 3 * sn**3)
-        return out
 
 
 def quintic_patch(phi_c, w_c, a_c, phi_f, w_f, a_f, dt: float) -> np.ndarray:
