@@ -68,8 +68,32 @@ def concurrent_controllability_matrix(b: np.ndarray) -> np.ndarray:
     return np.hstack(cols)
 
 
+class _OwnAxis:
+    """Mixin: :meth:`resolve_gamma` of a model with a tilt axis ``gamma`` [rad] of its own.
+
+    The pendulum's is a field, the subsystem's a property.
+    """
+
+    __slots__ = ()
+    gamma: float
+
+    def resolve_gamma(self, gamma: float | None) -> float:
+        """A tilt-axis angle, defaulting to the model's own axis.
+
+        Args:
+            gamma: tilt axis [rad], or None for :attr:`gamma`.
+
+        Returns:
+            gamma [rad] as a float.
+
+        Raises:
+            RangeError: ``gamma`` is not finite.
+        """
+        return self.gamma if gamma is None else _finite("gamma", gamma)
+
+
 @dataclass(frozen=True)
-class ModulatedPendulum:
+class ModulatedPendulum(_OwnAxis):
     """Pendulum in a modulated gravity field, (3.9) and (3.18).
 
     ``theta_ddot = A sin(theta_i + alpha - gamma) sin(phi) - (b / inertia) theta_i_dot``
@@ -107,20 +131,6 @@ class ModulatedPendulum:
         if self.axis_sign not in (-1, 1):
             raise RangeError(f"axis_sign = {self.axis_sign!r} must be +1 or -1")
         _finite("gamma", self.gamma)
-
-    def resolve_gamma(self, gamma) -> float:
-        """A tilt-axis angle, defaulting to the pendulum's own axis.
-
-        Args:
-            gamma: tilt axis [rad], or None for :attr:`gamma`.
-
-        Returns:
-            gamma [rad] as a float.
-
-        Raises:
-            RangeError: ``gamma`` is not finite.
-        """
-        return self.gamma if gamma is None else _finite("gamma", gamma)
 
     # (3.10)
     def theta(self, theta_i):

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from ..approximate import G0, ModulatedDoublePendulum, ModulatedPendulum
+from ..approximate import G0, ModulatedDoublePendulum, ModulatedPendulum, _OwnAxis
 from ..errors import JointNameError, ModelError, RangeError
 from .validate import _joint_axis
 
@@ -136,7 +136,7 @@ def double_pendulum_from_pinocchio(
 
 
 @dataclass(frozen=True)
-class Subsystem:
+class Subsystem(_OwnAxis):
     """A braked arm: the reduced model in which the tilt joint(s) and the free joints move.
 
     The reduced configuration is ``q = [tilt joint(s) ..., free joints ...]`` in kinematic order
@@ -423,25 +423,6 @@ class Subsystem:
         if self.n_tilt == 1:
             return float(math.remainder(-self.azimuth_angle, 2 * math.pi))
         return 0.0
-
-    def resolve_gamma(self, gamma: float | None) -> float:
-        """A tilt-axis angle, defaulting to the subsystem's own axis.
-
-        Args:
-            gamma: tilt axis [rad], or None for :attr:`gamma`.
-
-        Returns:
-            gamma [rad] as a float.
-
-        Raises:
-            RangeError: ``gamma`` is not finite.
-        """
-        if gamma is None:
-            return self.gamma
-        g = float(gamma)
-        if not math.isfinite(g):
-            raise RangeError(f"gamma = {gamma!r} must be finite")
-        return g
 
     def tilt_direction(self, gamma: float | None = None) -> np.ndarray:
         """Unit tilt-joint velocity that tilts link 1 about the axis at ``gamma``, at phi = 0.
