@@ -101,22 +101,24 @@ class WingBox:
         Returns:
             Booleans, shape (N,).
         """
-        p = np.atleast_2d(np.asarray(points, float))
+        x, y = _xy(points)
         a, b = self.porthole[0] / 2, self.porthole[1] / 2
-        return (p[:, 0] / a) ** 2 + (p[:, 1] / b) ** 2 < 1.0
+        return (x / a) ** 2 + (y / b) ** 2 < 1.0
 
     def in_bay(self, points) -> np.ndarray:
         """Whether each point's (x, y) lies strictly between the spars and between the ribs.
 
-        Args:
-            points: points [m] in the world frame, shape (N, 2) or (N, 3), or one point.
-
-        Returns:
-            Booleans, shape (N,).
+        Arguments and result as :meth:`in_porthole`.
         """
-        p = np.atleast_2d(np.asarray(points, float))
+        x, y = _xy(points)
         (x0, x1), (y0, y1) = self.chord, self.span
-        return (x0 < p[:, 0]) & (p[:, 0] < x1) & (y0 < p[:, 1]) & (p[:, 1] < y1)
+        return (x0 < x) & (x < x1) & (y0 < y) & (y < y1)
+
+
+def _xy(points) -> tuple[np.ndarray, np.ndarray]:
+    """World x and y [m], each shape (N,), of points of shape (N, 2) or (N, 3), or of one."""
+    p = np.atleast_2d(np.asarray(points, float))
+    return p[:, 0], p[:, 1]
 
 
 def _skin_with_hole(box: WingBox, z: float, n: int = 64) -> mg.TriangularMeshGeometry:
