@@ -12,6 +12,19 @@ from ..errors import GeometryError, RangeError
 #: Full axes of the elliptical access porthole, (major, minor) [m] (2.1).
 PORTHOLE_AXES = (0.46, 0.25)
 
+#: the spec's scalar sizes and ratings that must be > 0 ...
+_POSITIVE = (
+    "density",
+    "arm_height",
+    "mast_radius",
+    "mast_density",
+    "drive_effort",
+    "drive_velocity",
+    "passive_velocity",
+)
+#: ... and those that may be 0 (none)
+_NON_NEGATIVE = ("pin_inset", "end_margin", "clearance", "mast_offset", "mast_bottom")
+
 
 @dataclass(frozen=True)
 class Channel:
@@ -182,31 +195,19 @@ class ArmSpec:
             raise RangeError(f"tilt_limit {self.tilt_limit} rad must be in (0, pi/2)")
 
     def _check_scalars(self) -> None:
-        """The spec's scalar sizes and ratings: finite, positive (or >= 0)."""
-        for key, low, strict in (
-            ("density", 0.0, True),
-            ("pin_inset", 0.0, False),
-            ("end_margin", 0.0, False),
-            ("clearance", 0.0, False),
-            ("arm_height", 0.0, True),
-            ("mast_offset", 0.0, False),
-            ("mast_radius", 0.0, True),
-            ("mast_density", 0.0, True),
-            ("mast_bottom", 0.0, False),
-            ("drive_effort", 0.0, True),
-            ("drive_velocity", 0.0, True),
-            ("passive_velocity", 0.0, True),
-        ):
-            v = getattr(self, key)
-            ok = (
-                isinstance(v, (int, float))
-                and math.isfinite(v)
-                and (v > low if strict else v >= low)
-            )
-            if not ok:
-                raise GeometryError(
-                    f"{key} = {v!r} must be {'>' if strict else '>='} {low:g} and finite"
+        """The spec's scalar sizes and ratings: finite, and > 0 (>= 0 where zero means none)."""
+        for keys, strict in ((_POSITIVE, True), (_NON_NEGATIVE, False)):
+            for key in keys:
+                v = getattr(self, key)
+                ok = (
+                    isinstance(v, (int, float))
+                    and math.isfinite(v)
+                    and (v > 0 if strict else v >= 0)
                 )
+                if not ok:
+                    raise GeometryError(
+                        f"{key} = {v!r} must be {'>' if strict else '>='} 0 and finite"
+                    )
 
     def _check_base_and_payload(self) -> None:
         """The base body's and the payload's sizes [m], position [m] and masses [kg]."""
