@@ -16,6 +16,17 @@ from ..errors import DataError, JointNameError, RangeError
 from .config import _angles
 
 
+def _columns(series: str, joints: str, doc: str) -> property:
+    """A read-only property: the columns of the time series ``series`` (shape (N, n_joints))
+    of the joints named in the field ``joints``, shape (N, len(joints))."""
+
+    def get(self) -> np.ndarray:
+        cols = [self.names.index(j) for j in getattr(self, joints)]
+        return getattr(self, series)[:, cols]
+
+    return property(get, doc=doc)
+
+
 @dataclass
 class SimulationResult:
     """Time series of a simulation.  Angles [rad], velocities [rad/s], torques [N m].
@@ -59,27 +70,10 @@ class SimulationResult:
     meta: dict = field(default_factory=dict)
     energy: dict = field(default_factory=dict)
 
-    def _cols(self, joints) -> list[int]:
-        return [self.names.index(j) for j in joints]
-
-    @property
-    def phi(self) -> np.ndarray:
-        """Tilt angle(s), shape (N, n_tilt)."""
-        return self.q[:, self._cols(self.tilt_joints)]
-
-    @property
-    def theta(self) -> np.ndarray:
-        """Passive joint angles, shape (N, n_passive)."""
-        return self.q[:, self._cols(self.passive_joints)]
-
-    @property
-    def dtheta(self) -> np.ndarray:
-        return self.dq[:, self._cols(self.passive_joints)]
-
-    @property
-    def tau_tilt(self) -> np.ndarray:
-        """Applied tilt torque(s), shape (N, n_tilt)."""
-        return self.tau[:, self._cols(self.tilt_joints)]
+    phi = _columns("q", "tilt_joints", "Tilt angle(s) [rad], shape (N, n_tilt).")
+    theta = _columns("q", "passive_joints", "Passive joint angles [rad], shape (N, n_passive).")
+    dtheta = _columns("dq", "passive_joints", "Passive joint rates [rad/s], shape (N, n_passive).")
+    tau_tilt = _columns("tau", "tilt_joints", "Applied tilt torque(s) [N m], shape (N, n_tilt).")
 
     def joint(self, name: str) -> np.ndarray:
         if name not in self.names:
