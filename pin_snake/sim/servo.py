@@ -143,21 +143,24 @@ class ServoMixin:
         am = ph.rhs(qm, vm, 0, t).copy()
         tau = pin.rnea(ph.plant, ph.pdata, qm, vm, am)[:nt].copy()
         over = bool((np.abs(tau) > sim.effort).any() or (np.abs(vm[:nt]) > sim.vmax).any())
-        if over and not self.sat:
-            self.events.append(
-                {
-                    "t": t,
-                    "kind": "saturation_start",
-                    "joint": ",".join(sim.tilt),
-                    "torque_Nm": float(np.abs(tau).max()),
-                    "speed_rad_s": float(np.abs(vm[:nt]).max()),
-                    "enforced": False,
-                }
-            )
-        elif self.sat and not over:
-            self.events.append({"t": t, "kind": "saturation_end", "joint": ",".join(sim.tilt)})
-        self.sat = over
+        self._saturation(t, over, tau, vm[:nt], enforced=False)
         return tau
+
+    def _saturation(self, t: float, now: bool, tau, speed, **extra) -> None:
+        """Record a saturation_start (with the peak torque [N m] and speed [rad/s], and
+        ``extra``) or a saturation_end event where the servo's saturation changes."""
+        joint = ",".join(self.sim.tilt)
+        if now and not self.sat:
+            peaks = {
+                "torque_Nm": float(np.abs(tau).max()),
+                "speed_rad_s": float(np.abs(speed).max()),
+            }
+            self.events.append(
+                {"t": t, "kind": "saturation_start", "joint": joint, **peaks, **extra}
+            )
+        elif self.sat and not now:
+            self.events.append({"t": t, "kind": "saturation_end", "joint": joint})
+        self.sat = now
 
     def tilt_model(self, qc: np.ndarray, vc: np.ndarray):
         """The servo's model of the tilt, tau = m_eff a + bias (3.7), on the phase's reduced
@@ -251,18 +254,5 @@ class ServoMixin:
         # integral torque is taken to cancel the model's error)
         d = out - tau
         self.servo_acc[:] = a + (d / m_eff if nt == 1 else np.linalg.solve(m_eff, d))
-        now = bool(over_v.any()) or clipped
-        if now and not self.sat:
-            self.events.append(
-                {
-                    "t": t,
-                    "kind": "saturation_start",
-                    "joint": ",".join(sim.tilt),
-                    "torque_Nm": float(np.abs(tau).max()),
-                    "speed_rad_s": float(np.abs(vt).max()),
-                }
-            )
-        elif self.sat and not now:
-            self.events.append({"t": t, "kind": "saturation_end", "joint": ",".join(sim.tilt)})
-        self.sat = now
+        self._saturation(t, bool(over_v.any()) or clipped, tau, vt)
         return out
