@@ -128,6 +128,20 @@ class DoublePendulumError(Record):
     samples: int
 
 
+def _sampled_fit(approx, exact, bounds: PseudoInputBounds, n: int) -> dict:
+    """The fields both error reports end with: the model's free-link accelerations ``approx``
+    against the exact ones (arrays of one shape [rad/s^2]), max and RMS, relative to the
+    largest exact one; the bounds sampled and the number of samples."""
+    err = np.asarray(approx) - np.asarray(exact)
+    peak = np.max(np.abs(exact))
+    return {
+        "accel_rel": float(np.max(np.abs(err)) / peak),
+        "accel_rms_rel": float(np.sqrt(np.mean(err**2)) / peak),
+        "bounds": bounds,
+        "samples": n,
+    }
+
+
 def modulating_report(sub: Subsystem, n: int = 181, gamma: float | None = None) -> ModulatingReport:
     """The modulating coefficients of (3.6) over [0, pi] and the ordering claimed for Fig. 3-2.
 
@@ -208,15 +222,11 @@ def pendulum_error(
         approx[i] = pend.acceleration(th, dth, phi)
         h, _, g = sub.terms(q, dq)
         grav_err = max(grav_err, abs(-g[k] / h[k, k] - approx[i]))
-    peak = np.max(np.abs(exact))
     return PendulumError(
         A=pend.A,
         alpha=pend.alpha,
         gravity_rel=grav_err / (pend.A * math.sin(bounds.phi)),
-        accel_rel=float(np.max(np.abs(approx - exact)) / peak),
-        accel_rms_rel=float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
-        bounds=bounds,
-        samples=n,
+        **_sampled_fit(approx, exact, bounds, n),
     )
 
 
@@ -284,19 +294,13 @@ def double_pendulum_error(
         dq = np.r_[dphi, dqf]
         exact.append(sub.free_acceleration(q, dq, ddphi))
         approx.append(dp.acceleration(qf, dqf, ps, gs))
-    exact = np.array(exact)
-    approx = np.array(approx)
-    peak = np.abs(exact).max()
     return DoublePendulumError(
         double_pendulum=dp,
         mass_matrix_rel=e_h / scale_h,
         coriolis_rel=e_c / scale_c,
         gravity_rel=e_g / scale_g,
         gravity_small_angle_rel=e_gs / scale_g,
-        accel_rel=float(np.abs(approx - exact).max() / peak),
-        accel_rms_rel=float(np.sqrt(np.mean((approx - exact) ** 2)) / peak),
-        bounds=bounds,
-        samples=n,
+        **_sampled_fit(approx, exact, bounds, n),
     )
 
 
