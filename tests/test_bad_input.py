@@ -59,7 +59,6 @@ CASES = [
     ("simulate fixed3 --tilt 1 --dt 10", "dt = 10.0 s: the control period must be in"),
     ("simulate fixed3 --tilt 1 --dt 1e-8", "the control period must be in"),
     ("simulate fixed3 --tilt 1 --t-final 1e12", "control periods; one run takes at most"),
-    ("simulate --A 32.8 --alpha 86.78 --tilt 1 --release-after 1", "needs an arm"),
     ("simulate fixed3 --tilt 1 --release-after -1", "--release-after -1.0 s must be >= 0"),
     ("show fixed3 --html {d}/adir", "is a folder; give a file name"),
     ("show fixed3 --png /proc/pin-snake-x.png", "cannot write there"),

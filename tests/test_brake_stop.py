@@ -190,11 +190,14 @@ def test_the_default_engagement_time_is_a_catalogue_value():
     for bad in (-0.01, 2.0, math.nan, True, "20 ms"):
         with pytest.raises(RangeError, match="brake_engage_time"):
             Effects(brake_engage_time=bad)
-    # the pendulum's lock holds at once: an engagement time is refused, not ignored
+    # the pendulum runs on the arms' engine (issue 13): its lock applies 20 ms after the
+    # command too, and the link moves on meanwhile
     pend = ModulatedPendulum(A=32.8, alpha=D(86.78))
     fx = replace(IDEAL, brake_engage_time=0.02)
-    with pytest.raises(RangeError, match="brake_engage_time = 0.02 s.*limit 0 s"):
-        simulate(pend, Bump(D(1.0), 0.5), 1.0, theta0=0.3, effects=fx, lock_at_rest=True)
+    res = simulate(pend, Bump(D(1.0), 0.5), 1.0, theta0=0.3, effects=fx, lock_at_rest=True)
+    eng = [e for e in res.events if e["kind"] == "brake_engage"]
+    assert len(eng) == 1 and eng[0]["t_applied"] == pytest.approx(eng[0]["t"] + 0.02)
+    assert eng[0]["travel"] != 0.0
 
 
 # --- the energy balance ------------------------------------------------------------------

@@ -361,11 +361,13 @@ def test_simulate_release_after_tilts_with_the_brake_on(capsys):
     kinds = [e["kind"] for e in d["events"]]
     assert kinds[:2] == ["brake_engage", "brake_release"] and "end_stop" not in kinds
     assert abs(d["final_error_deg"][0]) < 0.05
-    assert (
-        main(["simulate", "--A", "32.8", "--alpha", "86.78", "--tilt", "1", "--release-after", "1"])
-        == 2
-    )
-    assert "--release-after needs an arm" in capsys.readouterr().err
+    # the pendulum runs on the same engine: its link has a brake too (issue 13)
+    argv = ["simulate", "--A", "32.8", "--alpha", "86.78", "--tilt", "1", "--theta0", "30"]
+    assert main([*argv, "--release-after", "1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    kinds = [e["kind"] for e in d["events"]]
+    assert kinds[:2] == ["brake_engage", "brake_release"]
+    assert [e["t"] for e in d["events"][:2]] == [0.0, 1.0]
 
 
 def test_generate_writes_a_valid_arm_and_refuses_bad_specs(tmp_path, capsys):

@@ -91,13 +91,16 @@ def test_the_pendulum_loop_locks_and_levels_too(sub30):
 def test_keywords_a_path_does_not_use_are_refused(sub30):
     pend = sub30.pendulum()
     law = LyapunovController(pend, D(50), k=12, k1=1.2, k2=0.2)
-    for kw in (
-        {"servo": "ideal"},
-        {"lam": 50.0},
-        {"brake_events": [BrakeEvent("x", "engage", at=1)]},
-    ):
+    for kw in ({"servo": "ideal"}, {"servo": "digital"}, {"lam": 50.0}):
         with pytest.raises(ps.RangeError, match="would be ignored"):
             ps.simulate(pend, law, 1.0, theta0=D(35), **kw)
+    # the pendulum runs on the arms' engine (issue 13): its joint theta has a brake
+    with pytest.raises(ps.JointNameError, match="'x' is not a passive joint"):
+        ps.simulate(pend, law, 1.0, theta0=D(35), brake_events=[BrakeEvent("x", "engage", at=1)])
+    res = ps.simulate(
+        pend, law, 1.0, theta0=D(35), brake_events=[BrakeEvent("theta", "engage", at=0.5)]
+    )
+    assert res.brake[res.t >= 0.5].all() and np.ptp(res.theta[res.t > 0.51]) == 0.0
 
 
 def test_a_controller_reused_for_a_second_run_starts_fresh(sub30):

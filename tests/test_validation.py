@@ -207,7 +207,9 @@ def test_a_non_finite_trajectory_on_the_pendulum_is_a_fault():
     pend = ps.ModulatedPendulum(A=32.8, alpha=math.radians(86.78), inertia=0.13)
     res = ps.simulate(pend, Bad(), 2.0, theta0=0.5)
     kinds = [e["kind"] for e in res.events]
-    assert kinds == ["brake_engage", "fault"] and "phi = nan" in res.events[1]["reason"]
+    # the engine's order: the fault, then the brake it engages, which stops the link
+    assert kinds == ["fault", "brake_engage", "stick"] and "phi = nan" in res.events[0]["reason"]
+    assert 1.0 <= res.events[0]["t"] < 1.001  # within the step that met the NaN, not later
     assert np.all(np.isfinite(res.q)) and np.all(res.brake[res.t > 1.0])
     assert abs(res.phi[-1, 0]) < 1e-12  # levelled
 

@@ -80,7 +80,7 @@ def add_parser(sp) -> None:
     p.add_argument("--ideal", action="store_true", help="no unmodelled effects")
     p.add_argument("--viscous", type=float, metavar="NMS", help="viscous friction b_v [N m s]")
     p.add_argument("--seed", type=int, help="seed of the plant error and sensor noise")
-    p.add_argument("--servo", choices=("digital", "ideal"), default="digital")
+    p.add_argument("--servo", choices=("digital", "ideal"), help="default digital (arms)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="control period")
     p.add_argument("--lam", type=float, default=100.0, help="servo gain lambda [1/s]")
     p.add_argument("--A", type=float, help="approximate pendulum: A [s^-2]")
@@ -135,16 +135,14 @@ def _controller(args, model, free: list[str], gamma):
     return ctrl, t_final, [math.radians(args.thetaf)]
 
 
-def _open_loop(args, model, n_tilt: int, gamma):
+def _open_loop(args, arm, n_tilt: int, gamma):
     """The ramp-hold-return profile of ``--tilt``: (driver, t_final [s], target [rad] or None)."""
-    from ..approximate import ModulatedPendulum
-
     for n in ("k", "k1", "k2", "thetaf", "tf1", "max_tilt", "filter_omega"):
         if getattr(args, n) is not None:
             raise RangeError(f"--{n.replace('_', '-')} needs --controller lyapunov")
     if args.tilt is None:
         raise RangeError("give --tilt DEG (open-loop profile) or --controller lyapunov")
-    limit = 90.0 if isinstance(model, ModulatedPendulum) else math.degrees(model.tilt_limit)
+    limit = math.degrees(min(min(abs(x) for x in arm.limits(j)) for j in arm.tilt_joints))
     if not math.isfinite(args.tilt):
         raise RangeError(f"--tilt {args.tilt} deg must be finite")
     if not abs(args.tilt) <= limit:
@@ -159,14 +157,10 @@ def _open_loop(args, model, n_tilt: int, gamma):
     return driver, t_final, target
 
 
-def _brake_events(args, model, free: list[str]) -> list[BrakeEvent]:
+def _brake_events(args, free: list[str]) -> list[BrakeEvent]:
     """``--release-after``: the free links braked from 0 and released then."""
-    from ..approximate import ModulatedPendulum
-
     if args.release_after is None:
         return []
-    if isinstance(model, ModulatedPendulum):
-        raise RangeError("--release-after needs an arm: the pendulum has no brake")
     if not (args.release_after >= 0 and math.isfinite(args.release_after)):
         raise RangeError(f"--release-after {args.release_after!r} s must be >= 0")
     return [
@@ -241,7 +235,7 @@ def run(args) -> dict:
         (the first fault event) if the arm went to its safe state; ``_has_target`` and
         ``_max_tilt`` (the flag's value [deg] or None) are for the text.
     """
-    from ..approximate import ModulatedPendulum
+    from ..model import PendulumArm, pendulum_arm
 
     effects = _effects(args)
     theta0 = [math.radians(x) for x in (args.theta0 or [])]
@@ -249,8 +243,10 @@ def run(args) -> dict:
     # open-loop profile's axis on the table (default 0: tilt_x, or the fixed axis)
     gamma = None if args.gamma is None else math.radians(args.gamma)
     model = model_from_args(args)
-    if isinstance(model, ModulatedPendulum):
-        n_tilt = 1
+    arm = model.arm if hasattr(model, "arm") else pendulum_arm(model)  # a Subsystem's, or
+    free = list(getattr(model, "free_joints", arm.passive_joints))  # the pendulum's
+    n_tilt = len(arm.tilt_joints)
+    if isinstance(arm, PendulumArm):
         if not args.ideal:  # the pendulum takes viscous friction only: no brake, stiction,
             # hose or plant error (with --viscous it failed on the brakes' engagement time)
             effects = Effects.ideal()
@@ -258,17 +254,13 @@ def run(args) -> dict:
                 from dataclasses import replace
 
                 effects = replace(effects, viscous=args.viscous)
-        free = ["theta"]
-    else:
-        free = list(model.free_joints)
-        n_tilt = model.n_tilt
     ctrl = None
     if args.controller == "lyapunov":
         ctrl, t_final, target = _controller(args, model, free, gamma)
         driver = ctrl
     else:
-        driver, t_final, target = _open_loop(args, model, n_tilt, gamma)
-    brake_events = _brake_events(args, model, free)
+        driver, t_final, target = _open_loop(args, arm, n_tilt, gamma)
+    brake_events = _brake_events(args, free)
     lock_after = args.lock_after if args.lock_after is not None else args.ramp
     if args.release_after is not None:
         lock_after = max(lock_after, args.release_after)

@@ -14,6 +14,7 @@ approximate models, extracted from the model (never typed in).
 """
 
 from .arm import DEFAULT_MODEL, EMBEDDED_MODELS, Arm, embedded_models, load, model_path
+from .pendulum import PendulumArm, pendulum_arm
 from .subsystem import Subsystem, double_pendulum_from_pinocchio, tilt_from_gravity
 
 __all__ = [
@@ -21,6 +22,8 @@ __all__ = [
     "DEFAULT_MODEL",
     "Arm",
     "Subsystem",
+    "PendulumArm",
+    "pendulum_arm",
     "load",
     "embedded_models",
     "model_path",

@@ -270,12 +270,31 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
             ``joint2`` ... ``jointn``).
     """
     path, text = _read_urdf(name_or_path)
+    return _arm_from_urdf(text, path)
+
+
+def _arm_from_urdf(text: str, path, roles=None, cls=None, **extra):
+    """The :class:`Arm` of a URDF's text.
+
+    Args:
+        text: the URDF text.
+        path: where it came from (for the messages and ``Arm.source``).
+        cls: the class to build (a subclass of :class:`Arm`; default ``Arm``).
+        **extra: ``cls``'s further fields.
+        roles: ``(tilt joints, passive joints)``, or None to sort the joints into the roles of
+            :func:`load` (then an ``azimuth`` joint is needed; with ``roles`` it is not).
+    """
     model, visual, collision = _parse(text, str(path))
     _check_inertias(model, visual, str(path))
-    tilt, passive = _joint_roles(model, path)
-    _check_axes(model, tilt, passive, str(path))
+    if roles is None:
+        tilt, passive = _joint_roles(model, path)
+        azimuth = "azimuth"
+    else:
+        (tilt, passive), azimuth = roles, ""
+    _check_axes(model, tilt, passive, str(path), azimuth=azimuth)
     uphill = _uphill(model, tilt[0], str(path))
-    return Arm(
+    return (cls or Arm)(
+        **extra,
         uphill=uphill,
         name=model.name,
         source=str(path),
@@ -284,8 +303,8 @@ def load(name_or_path: str | Path = DEFAULT_MODEL) -> Arm:
         data=model.createData(),
         visual_model=visual,
         collision_model=collision,
-        tilt_joints=tilt,
-        azimuth="azimuth",
+        tilt_joints=tuple(tilt),
+        azimuth=azimuth,
         passive_joints=tuple(passive),
     )
 

@@ -113,11 +113,14 @@ def _check_joint(joint, source: str) -> None:
             )
 
 
-def _check_axes(model: pin.Model, tilt, passive, source: str) -> None:
-    """Tilt axes horizontal, azimuth and passive axes along the link-plane normal (z)."""
+def _check_axes(model: pin.Model, tilt, passive, source: str, azimuth: str = "azimuth") -> None:
+    """Tilt axes horizontal, azimuth and passive axes along the link-plane normal (z).
+
+    No azimuth joint is checked if ``azimuth`` is empty.
+    """
     data = model.createData()
     q = pin.neutral(model)
-    for name in (*tilt, "azimuth", *passive):
+    for name in (*tilt, *((azimuth,) if azimuth else ()), *passive):
         j = model.getJointId(name)
         try:
             axis = _joint_axis(model, data, q, j)

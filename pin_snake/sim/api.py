@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..approximate import ModulatedPendulum
 from ..errors import RangeError
-from ..model import Arm, Subsystem
+from ..model import Arm, PendulumArm, Subsystem, pendulum_arm
 from .config import BrakeEvent, Effects, _angles
 from .engine import Simulator
-from .pendulum import _simulate_pendulum
 from .result import SimulationResult, _add_phase
 
 
@@ -28,7 +26,7 @@ def simulate(
     dt: float = 1e-3,
     lam: float = 100.0,
     substeps: int = 1,
-    servo: str = "digital",
+    servo: str | None = None,
     lock_at_rest: bool = False,
     lock_after: float = 0.0,
     brake_events: Sequence[BrakeEvent] = (),
@@ -41,8 +39,9 @@ def simulate(
         model: a :class:`~pin_snake.model.Subsystem` (its free joints are released, its locked
             joints start at their lock angles), an :class:`~pin_snake.model.Arm` (release
             ``free``, lock the rest at ``locked``), or a
-            :class:`~pin_snake.approximate.ModulatedPendulum` (the approximate model, tilt as
-            pseudo-input; default effects ideal).
+            :class:`~pin_snake.approximate.ModulatedPendulum` (the approximate model, run as
+            the arm :func:`~pin_snake.model.pendulum_arm` whose exact dynamics it is: joints
+            ``phi`` and ``theta``, the tilt a pseudo-input, effects ideal by default).
         driver: a tilt trajectory (``phi``, ``dphi``, ``ddphi``, ``duration``) or a controller
             ``f(t, Measurement) -> phi_d`` (or ``(phi_d, dphi_d, ddphi_d)``).
         t_final: simulated time [s].
@@ -50,10 +49,16 @@ def simulate(
             of the free joints, or a dict).
         effects: unmodelled effects; default ``Effects()`` for arms, ideal for the pendulum.
         dt: control period [s]; lam: servo gain [1/s]; substeps: RK4 steps per period;
-        servo: ``"digital"`` or ``"ideal"`` (see :class:`Simulator`).  On the pendulum the
-            tilt is a pseudo-input: ``servo``, ``lam``, ``brake_events``, ``free`` and
-            ``locked`` do not apply and are refused.  A driver with a ``reset()`` method (a
-            controller) is reset first, so a controller reused for another run starts fresh.
+        servo: ``"digital"`` (the default on arms), ``"ideal"`` or ``"pseudo"`` (see
+            :class:`Simulator`).  On the pendulum the tilt is a pseudo-input (``"pseudo"``:
+            it follows a trajectory exactly, a controller's command is held over each
+            period): another ``servo`` or a ``lam`` is refused, and so are a plant error
+            (``mass_error``, ``com_error``: its plant is (3.9)) and ``Effects.viscous=None``.
+            Friction, the hose, brake events and a brake's engagement time work on its joint
+            ``theta`` when the pendulum has an ``inertia``; without one the body has
+            I_z = 1 kg m^2, friction is refused, and torques and energies are per unit
+            inertia.  A driver with a ``reset()`` method (a controller) is reset first, so
+            a controller reused for another run starts fresh.
         lock_at_rest: engage each free joint's brake when its velocity crosses zero after
             ``lock_after`` seconds (the lock of 4.1.4).
         brake_events: further scheduled or conditional brake events.
@@ -61,22 +66,8 @@ def simulate(
             move with its final error.
     """
     t_final, dt, lock_after = _checked(driver, t_final, dt, lock_after, effects)
-    if isinstance(model, ModulatedPendulum):
-        unused = {
-            "servo": servo != "digital",
-            "lam": lam != 100.0,
-            "brake_events": bool(brake_events),
-            "free": free is not None,
-            "locked": bool(locked),
-        }
-        return _on_pendulum(
-            model,
-            driver,
-            (t_final, theta0, effects, target),
-            [name for name, given in unused.items() if given],
-            (dt, lock_at_rest, lock_after, substeps, record_every),
-        )
     arm, free, lock = _arm_free_locked(model, free, locked)
+    servo, effects = _servo_effects(arm, servo, lam, effects)
     angles = {**lock, **_angles(free, theta0, "theta0")}
     q0 = arm.configuration(angles)
     _check_tilt_range(arm, driver, t_final)
@@ -120,43 +111,50 @@ def _checked(driver, t_final, dt, lock_after, effects) -> tuple[float, float, fl
     return t_final, dt, lock_after
 
 
-def _on_pendulum(pend, driver, run, unused, opts):
-    """``simulate`` on the modulated pendulum (the tilt a pseudo-input).
-
-    Args:
-        run: (t_final [s], theta0, effects, target) as ``simulate`` took them.
-        unused: the names of arguments given that the pendulum has no use for (refused).
-        opts: (dt, lock_at_rest, lock_after, substeps, record_every) as ``simulate`` took them.
-
-    Returns:
-        The pendulum's result, with its one phase.
-    """
+def _servo_effects(arm: Arm, servo, lam, effects) -> tuple[str, Effects | None]:
+    """The servo and effects of a run: an arm's as given (servo default ``"digital"``); on
+    the modulated pendulum the tilt is a pseudo-input (``servo="pseudo"``), its effects
+    default ideal and are checked (:func:`_check_pendulum_effects`)."""
+    if not isinstance(arm, PendulumArm):
+        return ("digital" if servo is None else servo), effects
+    unused = [
+        n for n, given in (("servo", servo not in (None, "pseudo")), ("lam", lam != 100.0)) if given
+    ]
     if unused:
         raise RangeError(
-            f"simulate() on the modulated pendulum has no servo, brakes or joints to name: "
-            f"{', '.join(unused)} would be ignored (the tilt is a pseudo-input)"
+            f"simulate() on the modulated pendulum has no tilt servo: {', '.join(unused)} would "
+            "be ignored (the tilt is a pseudo-input)"
         )
-    t_final, theta0, effects, target = run
-    if effects is not None and effects.brake_engage_time:  # its lock holds at once
+    effects = Effects.ideal() if effects is None else effects
+    _check_pendulum_effects(arm, effects)
+    return "pseudo", effects
+
+
+def _check_pendulum_effects(arm: PendulumArm, e: Effects) -> None:
+    """The effects the modulated pendulum takes: no plant error (its plant is (3.9) itself),
+    the viscous friction as a number or a mapping, and friction only with its inertia."""
+    if e.mass_error or e.com_error:
         raise RangeError(
-            f"Effects.brake_engage_time = {effects.brake_engage_time!r} s: the modulated "
-            "pendulum's lock holds at once (limit 0 s); simulate an arm for a brake's engagement"
+            f"Effects.mass_error = {e.mass_error!r}, com_error = {e.com_error!r}: the modulated "
+            "pendulum's plant is (3.9) itself (limit 0); give it another A or alpha instead"
         )
-    dt, lock_at_rest, lock_after, substeps, record_every = opts
-    res = _simulate_pendulum(
-        pend,
-        driver,
-        t_final,
-        theta0,
-        effects if effects is not None else Effects.ideal(),
-        dt,
-        lock_at_rest,
-        lock_after,
-        substeps,
-        record_every,
-    )
-    _add_phase(res, "move", ("theta",), 0.0, float(t_final), target)
-    return res
+    if e.viscous is None:
+        raise RangeError(
+            "Effects.viscous = None (the arms' damping-matched default): give the modulated "
+            "pendulum's viscous friction as a number [N m s]"
+        )
+    fric = {"viscous": e.viscous, "coulomb": e.coulomb, "stiction": e.stiction}
+    fric.update(hose_stiffness=e.hose_stiffness, hose_damping=e.hose_damping)
+    given = {
+        k: v for k, v in fric.items() if (v if not isinstance(v, Mapping) else any(v.values()))
+    }
+    if given and arm.unit_inertia:
+        k, v = next(iter(given.items()))
+        unit = "N m s" if k in ("viscous", "hose_damping") else "N m"
+        raise RangeError(
+            f"{k} friction {v} {unit} needs the pendulum's inertia [kg m^2]: "
+            "ModulatedPendulum(A, alpha, inertia=...)"
+        )
 
 
 def _arm_free_locked(model, free, locked) -> tuple[Arm, tuple[str, ...], dict[str, float]]:
@@ -173,9 +171,12 @@ def _arm_free_locked(model, free, locked) -> tuple[Arm, tuple[str, ...], dict[st
         return model.arm, model.free_joints, {**model.locked, **(locked or {})}
     if isinstance(model, Arm):
         return model, tuple(free or ()), dict(locked or {})
-    raise RangeError(
-        f"simulate() takes a Subsystem, an Arm or a ModulatedPendulum, got {type(model).__name__}"
-    )
+    arm = pendulum_arm(model)  # the modulated pendulum as an arm (or a RangeError)
+    if free is not None and tuple(free) != arm.passive_joints:
+        raise RangeError(f"free={list(free)}: the modulated pendulum's free joint is 'theta'")
+    if locked:
+        raise RangeError(f"locked={locked}: the modulated pendulum has no joint to lock")
+    return arm, arm.passive_joints, {}
 
 
 def _number(name: str, value, unit: str, positive: bool = False) -> float:

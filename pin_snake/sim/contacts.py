@@ -80,7 +80,7 @@ class ContactMixin:
         qm = self.q[ph.idx]
         vm = self.v[ph.idx].copy()
         nt = ph.nt
-        ideal = self.sim.servo_mode == "ideal"
+        ideal = self.sim.servo_mode != "digital"
         if ideal:
             # the ideal servo holds the tilt's motion: the impulse acts on the free joints only
             hfull = pin.crba(ph.plant, ph.pdata, qm).copy()

@@ -136,7 +136,7 @@ def tilt_drive(arm: Arm, effort: np.ndarray, velocity: np.ndarray) -> TiltDrive:
     Returns:
         The :class:`TiltDrive`.
     """
-    if arm.tilt_joints == ("tilt",):
+    if len(arm.tilt_joints) == 1:  # a fixed axis (fixed3, or the pendulum's)
         n2j = np.array([GEAR_RATIO**2 * ROTOR_INERTIA])
         return TiltDrive(n2j, effort, velocity, "AC servo, harmonic drive 100:1 (6.1)")
     mass = sum(arm.model.inertias[j].mass for j in range(1, arm.model.njoints))

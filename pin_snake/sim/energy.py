@@ -58,7 +58,7 @@ class EnergyMixin:
             return
         nt = ph.nt
         (qa, va, aa), (qb, vb, ab) = a, b
-        if self.sim.servo_mode == "ideal":
+        if self.sim.servo_mode != "digital":
             self.w_tilt += self._ideal_tilt_work(ph, t0, h, a, b)
         else:
             self.w_tilt += float(np.dot(tau_t, qb[:nt] - qa[:nt]))

@@ -115,7 +115,10 @@ class Simulator:
             drive servo at 1 kHz).
         substeps: RK4 steps per control period.
         servo: ``"digital"`` (computed torque on the nominal model from measurements, held
-            over each period, saturated) or ``"ideal"`` (the tilt follows (D.1) exactly).
+            over each period, saturated), ``"ideal"`` (the tilt follows (D.1) exactly) or
+            ``"pseudo"`` (the tilt is a pseudo-input: it follows a trajectory exactly, or
+            steps to a controller's command at each tick and holds it; no tilt torque is
+            recorded, and ``lam`` does not apply).
     """
 
     def __init__(
@@ -127,8 +130,8 @@ class Simulator:
         substeps: int = 1,
         servo: str = "digital",
     ):
-        if servo not in ("digital", "ideal"):
-            raise RangeError(f"servo = {servo!r}: 'digital' or 'ideal'")
+        if servo not in ("digital", "ideal", "pseudo"):
+            raise RangeError(f"servo = {servo!r}: 'digital', 'ideal' or 'pseudo'")
         self.servo_mode = servo
         if not (dt > 0 and math.isfinite(dt)):
             raise RangeError(f"dt = {dt!r} s must be > 0")
@@ -237,6 +240,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         npas = len(passive)
         self.brake = np.array([n not in released for n in passive])
         self.stuck = np.ones(npas, bool)
+        if sim.servo_mode == "pseudo":  # the approximate model's links: free from the start,
+            self.stuck = self.brake | (sim.stiction > 0)  # unless stiction holds them
         self.direction = np.zeros(npas)
         self.at_stop = np.zeros(npas)
         self.events: list[dict] = []
@@ -245,6 +250,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         self.fault: tuple[float, np.ndarray] | None = None  # (time, tilt then) once faulted
         self.at_tilt_limit = False
         self.record_every = int(record_every)
+        self.pseudo = sim.servo_mode == "pseudo"
         e = sim.effects
         self.n_ticks = int(math.ceil(self.t_final / sim.dt - 1e-9))
         self.res = np.zeros(len(names))
@@ -277,6 +283,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         self.sat = False
         self.last_cmd = None
         self.active = None
+        self.bad_tilt = None  # (t, phi) of a non-finite tilt met within a step (pseudo_tilt)
         self.cmd = (np.zeros(sim.n_tilt),) * 3
         self.tau_rec = np.zeros(len(names))
         self.fdata = sim.plant_model.createData()
@@ -317,15 +324,21 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             tau[:nt] = tau_t
         aba = pin.aba
         bias, cv, kh = ph.bias, ph.cv, ph.kh
-        if self.sim.servo_mode == "ideal":
+        if self.sim.servo_mode != "digital":
             n = len(ph.moving)
             acc = np.zeros(n)
             rnea, crba = pin.rnea, pin.crba
             lower = np.tril_indices(n - nt, -1)
             tilt_acc = self.tilt_acceleration
+            pseudo = self.pseudo_tilt if self.sim.servo_mode == "pseudo" else None
 
             def rhs(qm, vm, stage=0, t=0.0):
-                a_t = tilt_acc(t, qm[:nt], vm[:nt])
+                if pseudo is None:
+                    a_t = tilt_acc(t, qm[:nt], vm[:nt])
+                else:  # the tilt is prescribed: its state is the command's, not integrated
+                    p, dp, a_t = pseudo(t)
+                    qm, vm = qm.copy(), vm.copy()
+                    qm[:nt], vm[:nt] = p, dp
                 out = np.empty(n)
                 out[:nt] = a_t
                 if n == nt:
@@ -334,6 +347,9 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                 acc[nt:] = 0.0
                 d = datas[stage]
                 r = rnea(model, d, qm, vm, acc)[nt:] - (bias - cv * vm[nt:] - kh * qm[nt:])
+                if pseudo is not None and n == nt + 1:  # one free link (the pendulum): a ratio
+                    out[nt] = -r[0] / crba(model, d, qm)[nt, nt]
+                    return out
                 m = crba(model, d, qm)[nt:, nt:].copy()
                 m[lower] = m.T[lower]
                 out[nt:] = -np.linalg.solve(m, r)
@@ -356,9 +372,18 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
 
     def tilt_acceleration(self, t, phi, dphi):
         """Ideal servo: (D.1) evaluated continuously against the active command."""
+        p, dp, ddp = self.pseudo_tilt(t)
         lam = self.sim.lam
+        return ddp - 2 * lam * (dphi - dp) - lam * lam * (phi - p)
+
+    def pseudo_tilt(self, t):
+        """The commanded tilt at ``t`` [s]: (phi, dphi, ddphi) of the active trajectory, or the
+        tick's command (a controller's, held, with zero rates under ``servo="pseudo"``).
+
+        A non-finite tilt of a trajectory is noted in ``self.bad_tilt`` (time, value) for
+        the fault it causes (engine ``advance``)."""
         drv = self.active
-        if drv is not None and drv[1] == "trajectory":
+        if drv is not None and drv[1] == "trajectory" and self.fault is None:
             obj, _, t0 = drv
             dur = getattr(obj, "duration", math.inf)
             tl = min(t - t0, dur)
@@ -370,9 +395,13 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                 )
             if t - t0 > dur:
                 dp, ddp = np.zeros_like(dp), np.zeros_like(ddp)
-        else:
-            p, dp, ddp = self.cmd
-        return ddp - 2 * lam * (dphi - dp) - lam * lam * (phi - p)
+            if self.bad_tilt is None and not math.isfinite(float(p.sum())):
+                self.bad_tilt = (t, float(p.sum()))
+            return p, dp, ddp
+        if self.sim.servo_mode == "pseudo":
+            zero = np.zeros(self.sim.n_tilt)
+            return self.cmd[0], zero, zero
+        return self.cmd
 
     @staticmethod
     def rk4(rhs, qm, vm, h, a1=None, t=0.0):
@@ -447,6 +476,8 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             for i_s in range(sim.substeps):
                 qb, vb = self.rk4(rhs, qb, vb, h, a1, t_cur + i_s * h)
                 a1 = None
+            if self.pseudo and self.prescribe(qb, vb, t_cur, t_stop):
+                continue  # a non-finite tilt within the step: dropped, the safe state from t_cur
             cache = []
 
             def ab_fn(qb=qb, vb=vb, rhs=rhs, cache=cache, t1=t_stop):
@@ -479,11 +510,28 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                 for i_s in range(sim.substeps):
                     qe, ve = self.rk4(rhs, qe, ve, h, a1, t_cur + i_s * h)
                     a1 = None
+                if self.pseudo:
+                    self.prescribe(qe, ve, t_cur, t_ev)
                 self.q[ph.idx], self.v[ph.idx] = qe, ve
                 ae = rhs(qe, ve, 0, t_ev).copy()
                 self.account(ph, t_cur, t_ev, (qa, va, aa), (qe, ve, ae), tau_t)
             t_cur = t_ev
             self.apply_event(ev, tau_t)
+
+    def prescribe(self, qb, vb, t0: float, t1: float) -> bool:
+        """``servo="pseudo"``: set the tilt of the step's end state (``qb``, ``vb``, changed in
+        place) to the command's at ``t1`` (RK4 integrated its acceleration).  A non-finite tilt
+        met within [t0, t1] instead puts the arm in its safe state at t0 (the step is
+        dropped); returns whether it did."""
+        nt = self.sim.n_tilt
+        p, dp, _ = self.pseudo_tilt(t1)
+        if self.bad_tilt is None and np.isfinite(qb).all() and np.isfinite(vb).all():
+            qb[:nt], vb[:nt] = p, dp
+            return False
+        tb, val = self.bad_tilt if self.bad_tilt is not None else (t1, math.nan)
+        self.bad_tilt = None
+        self.enter_safe_state(t0, f"the trajectory gave phi = {val!r} at t = {tb:.6g} s")
+        return True
 
     def record_torques(self, tau_t) -> None:
         """tau of the record: servo torque, passive torques of moving joints, holding torques."""
@@ -515,11 +563,16 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             be = self.pending.pop(0)
             self.brake_action(be.joint, be.action, 0.0, "scheduled", initial=True)
         self.hold_end = None
+        nt = sim.n_tilt
         for k_tick in range(self.n_ticks + 1):
             t = k_tick * sim.dt
             meas = self.measure(t, k_tick)
             cmd = self.command(t, meas)
-            if sim.servo_mode == "ideal":
+            if self.pseudo:  # the tilt is the command's (prescribe); no torque drives it
+                p, dp, _ = self.pseudo_tilt(t)
+                self.q[:nt], self.v[:nt] = p, dp
+                tau_t = np.zeros(nt)
+            elif sim.servo_mode == "ideal":
                 tau_t = self.ideal_torque(t)
             else:
                 tau_t = self.servo(meas, cmd, t)
