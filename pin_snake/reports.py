@@ -139,9 +139,12 @@ class DoublePendulumError(Record):
 
 
 def _sampled_fit(approx, exact, bounds: PseudoInputBounds, n: int) -> dict:
-    """The fields both error reports end with: the model's free-link accelerations ``approx``
-    against the exact ones (arrays of one shape [rad/s^2]), max and RMS, relative to the
-    largest exact one; the bounds sampled and the number of samples."""
+    """The fields both error reports end with.
+
+    The model's free-link accelerations ``approx`` against the exact ones (arrays of one shape
+    [rad/s^2]), max and RMS, relative to the largest exact one; the bounds sampled and the
+    number of samples.
+    """
     err = np.asarray(approx) - np.asarray(exact)
     peak = np.max(np.abs(exact))
     return {
