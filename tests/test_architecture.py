@@ -12,6 +12,7 @@ LAYERS = {
     "errors": 0,
     "_json": 0,
     "_record": 0,
+    "integrate": 0,  # the RK4 kernels, the Hermite interpolant, event location (numpy, scipy)
     "models": 1,
     "approximate": 1,
     "trajectory": 1,

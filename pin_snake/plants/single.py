@@ -13,6 +13,7 @@ import pinocchio as pin
 
 from ..approximate import ModulatedPendulum
 from ..errors import RangeError
+from ..integrate import rk4_step, shoot_sine
 from ..model import Subsystem
 from .base import Plant, check_friction
 
@@ -77,29 +78,13 @@ class PendulumPlant(_OneLink):
         """RK4 of (3.9) from (q0, dq0) under the tilt rows (:meth:`Plant.shoot`).
 
         ``tilt`` holds rows (phi, phi', phi'') at the grid points and step midpoints.  The model
-        is inlined: this is the planner's inner loop.  Returns (theta, theta_dot), each of
-        shape (N, 1).
+        is inlined (:func:`~pin_snake.integrate.shoot_sine`): this is the planner's inner loop.
+        Returns (theta, theta_dot), each of shape (N, 1).
         """
-        big_a, off, c = self.A, self.offset, self.c
         sin = math.sin
         sp = [sin(row[0]) for row in tilt]
         th, dth = float(np.ravel(q0)[0]), 0.0 if dq0 is None else float(np.ravel(dq0)[0])
-        ths, dths = [th], [dth]
-        for i in range(1, len(grid)):
-            h = grid[i] - grid[i - 1]
-            hh = 0.5 * h
-            s0, sm, s1 = sp[2 * i - 2], sp[2 * i - 1], sp[2 * i]
-            k1 = big_a * sin(th + off) * s0 - c * dth
-            v2 = dth + hh * k1
-            k2 = big_a * sin(th + hh * dth + off) * sm - c * v2
-            v3 = dth + hh * k2
-            k3 = big_a * sin(th + hh * v2 + off) * sm - c * v3
-            v4 = dth + h * k3
-            k4 = big_a * sin(th + h * v3 + off) * s1 - c * v4
-            th = th + h / 6.0 * (dth + 2 * v2 + 2 * v3 + v4)
-            dth = dth + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            ths.append(th)
-            dths.append(dth)
+        ths, dths = shoot_sine(self.A, self.offset, self.c, sp, grid, th, dth)
         return np.array(ths)[:, None], np.array(dths)[:, None]
 
     def swing_acceleration(self, phi_xy, phi: float, gamma: float):
@@ -234,20 +219,12 @@ def shoot_with_stops(acc, stops, tilt, grid, theta0: float, dtheta0: float = 0.0
         t1 = grid[i]
         h = t1 - t0
         f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
-        hh = 0.5 * h
         k1 = acc(th, dth, f0[0], f0[1], f0[2])
         side = -1.0 if th <= lo else (1.0 if th >= hi else 0.0)
         if side and dth * side >= 0.0 and k1 * side >= 0.0:
             th, dth = _held_step(acc, th, f0, fm, f1, k1 * side, side, h)
         else:
-            v2 = dth + hh * k1
-            k2 = acc(th + hh * dth, v2, fm[0], fm[1], fm[2])
-            v3 = dth + hh * k2
-            k3 = acc(th + hh * v2, v3, fm[0], fm[1], fm[2])
-            v4 = dth + h * k3
-            k4 = acc(th + h * v3, v4, f1[0], f1[1], f1[2])
-            th = th + h / 6.0 * (dth + 2 * v2 + 2 * v3 + v4)
-            dth = dth + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            th, dth = rk4_step(acc, th, dth, h, f0, fm, f1, a1=k1)
             if th < lo or th > hi:  # reached a stop: stopped there
                 th, dth = (lo if th < lo else hi), 0.0
         t0 = t1
@@ -296,18 +273,7 @@ def _release(acc, th, f0, fm, f1, a0, am, a1, h):
     g0 = interpolate_row(f0, fm, f1, s0)
     gm = interpolate_row(f0, fm, f1, 0.5 * (1.0 + s0))
     g1 = interpolate_row(f0, fm, f1, 1.0)
-    hh = 0.5 * hr
-    k1 = acc(th, 0.0, *g0)
-    v2 = hh * k1
-    k2 = acc(th, v2, *gm)
-    v3 = hh * k2
-    k3 = acc(th + hh * v2, v3, *gm)
-    v4 = hr * k3
-    k4 = acc(th + hr * v3, v4, *g1)
-    return (
-        th + hr / 6.0 * (2 * v2 + 2 * v3 + v4),
-        hr / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4),
-    )
+    return rk4_step(acc, th, 0.0, hr, g0, gm, g1)
 
 
 def interpolate_row(f0, fm, f1, s):
