@@ -29,6 +29,7 @@ __all__ = [
     "hermite_midpoint_derivative",
     "hermite_root",
     "locate",
+    "rk4_pair",
     "rk4_step",
     "rk4_system",
     "rk4_vector",
@@ -104,6 +105,43 @@ def shoot_sine(big_a, offset, c, sin_phi, grid, x, v):
         xs.append(x)
         vs.append(v)
     return xs, vs
+
+
+def rk4_pair(acc, q2, q3, d2, d3, h, r0=(), rm=(), r1=()):
+    """:func:`rk4_step` of two coordinates on floats, ``acc(q2, q3, d2, d3, *row)`` -> (a2, a3).
+
+    The two-link planner's step (4.2), unrolled: through :func:`rk4_system` a concurrent plan
+    on (3.22) takes a tenth longer.
+
+    Args:
+        acc: the accelerations ``acc(q2, q3, d2, d3, *row)``, a pair.
+        q2: the first coordinate at the step's start.
+        q3: the second.
+        d2: the rate of the first.
+        d3: the rate of the second.
+        h: the step [s].
+        r0: the extra arguments of ``acc`` (a tilt row) at the step's start.
+        rm: those at its midpoint.
+        r1: those at its end.
+
+    Returns:
+        (q2, q3, d2, d3) at the step's end.
+    """
+    hh = 0.5 * h
+    k1 = acc(q2, q3, d2, d3, *r0)
+    v2 = (d2 + hh * k1[0], d3 + hh * k1[1])
+    k2 = acc(q2 + hh * d2, q3 + hh * d3, v2[0], v2[1], *rm)
+    v3 = (d2 + hh * k2[0], d3 + hh * k2[1])
+    k3 = acc(q2 + hh * v2[0], q3 + hh * v2[1], v3[0], v3[1], *rm)
+    v4 = (d2 + h * k3[0], d3 + h * k3[1])
+    k4 = acc(q2 + h * v3[0], q3 + h * v3[1], v4[0], v4[1], *r1)
+    h6 = h / 6.0
+    return (
+        q2 + h6 * (d2 + 2 * (v2[0] + v3[0]) + v4[0]),
+        q3 + h6 * (d3 + 2 * (v2[1] + v3[1]) + v4[1]),
+        d2 + h6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0]),
+        d3 + h6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1]),
+    )
 
 
 def rk4_system(f, y, h, r0=(), rm=(), r1=()):

@@ -13,6 +13,7 @@ import pinocchio as pin
 
 from ..approximate import ModulatedDoublePendulum
 from ..errors import RangeError
+from ..integrate import rk4_pair, rk4_system
 from ..model import Subsystem
 from .base import Plant, check_friction
 from .single import bind_exact, interpolate_row
@@ -148,26 +149,11 @@ def shoot_two(acc, tilt, grid, q0, dq0=(0.0, 0.0)):
     Returns:
         (q, dq), each of shape (N, 2).
     """
-    q2, q3 = float(q0[0]), float(q0[1])
-    d2, d3 = float(dq0[0]), float(dq0[1])
-    out = [(q2, q3, d2, d3)]
+    y = (float(q0[0]), float(q0[1]), float(dq0[0]), float(dq0[1]))
+    out = [y]
     for i in range(1, len(grid)):
-        h = grid[i] - grid[i - 1]
-        hh = 0.5 * h
-        f0, fm, f1 = tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i]
-        k1 = acc(q2, q3, d2, d3, *f0)
-        v2 = (d2 + hh * k1[0], d3 + hh * k1[1])
-        k2 = acc(q2 + hh * d2, q3 + hh * d3, v2[0], v2[1], *fm)
-        v3 = (d2 + hh * k2[0], d3 + hh * k2[1])
-        k3 = acc(q2 + hh * v2[0], q3 + hh * v2[1], v3[0], v3[1], *fm)
-        v4 = (d2 + h * k3[0], d3 + h * k3[1])
-        k4 = acc(q2 + h * v3[0], q3 + h * v3[1], v4[0], v4[1], *f1)
-        h6 = h / 6.0
-        q2 += h6 * (d2 + 2 * (v2[0] + v3[0]) + v4[0])
-        q3 += h6 * (d3 + 2 * (v2[1] + v3[1]) + v4[1])
-        d2 += h6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0])
-        d3 += h6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1])
-        out.append((q2, q3, d2, d3))
+        y = rk4_pair(acc, *y, grid[i] - grid[i - 1], tilt[2 * i - 2], tilt[2 * i - 1], tilt[2 * i])
+        out.append(y)
     arr = np.array(out)
     return arr[:, :2], arr[:, 2:]
 
@@ -179,15 +165,7 @@ def _rk4_held(plant, held, y, f0, fm, f1, h):
         a, _ = held_dynamics(plant, held, *yy, *ff)
         return (0.0 if 0 in held else yy[2], 0.0 if 1 in held else yy[3], a[0], a[1])
 
-    hh = 0.5 * h
-    k1 = f(y, f0)
-    k2 = f([x + hh * k for x, k in zip(y, k1, strict=True)], fm)
-    k3 = f([x + hh * k for x, k in zip(y, k2, strict=True)], fm)
-    k4 = f([x + h * k for x, k in zip(y, k3, strict=True)], f1)
-    h6 = h / 6.0
-    return [
-        x + h6 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(y, k1, k2, k3, k4, strict=True)
-    ]
+    return rk4_system(f, y, h, f0, fm, f1)
 
 
 def _settle(plant, lims, held, y, f):
