@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from ..integrate import hermite_midpoint, hermite_midpoint_derivative, simpson
+
 if TYPE_CHECKING:
     from .engine import _Phase
 
@@ -76,19 +78,19 @@ class EnergyMixin:
         (3e-8 J against 2e-10 J over a 0.3 s ramp at 1 ms)."""
         nt = ph.nt
         (qa, va, aa), (qb, vb, ab) = a, b
-        qm = 0.5 * (qa + qb) + 0.125 * h * (va - vb)  # the Hermite interpolant at mid-step
-        vm = 0.5 * (va + vb) + 0.125 * h * (aa - ab)
+        qm = hermite_midpoint(h, qa, qb, va, vb)  # the Hermite interpolant at mid-step
+        vm = hermite_midpoint(h, va, vb, aa, ab)
         rnea, m, d = pin.rnea, ph.plant, ph.pdata
         last = self.last_power
         if last is not None and last[0] is ph and last[1] == t0 and np.array_equal(last[2], aa):
             pa = last[3]  # the previous stretch ended in this state
         else:
             pa = float(rnea(m, d, qa, va, aa)[:nt] @ va[:nt])
-        am = 1.5 * (vb - va) / h - 0.25 * (aa + ab)  # the derivative of the interpolant
+        am = hermite_midpoint_derivative(h, va, vb, aa, ab)  # the derivative of the interpolant
         pm = float(rnea(m, d, qm, vm, am)[:nt] @ vm[:nt])
         pb = float(rnea(m, d, qb, vb, ab)[:nt] @ vb[:nt])
         self.last_power = (ph, t0 + h, ab, pb)
-        return h / 6.0 * (pa + 4.0 * pm + pb)
+        return simpson(h, pa, pm, pb)
 
     def _passive_work(self, ph: _Phase, h: float, qa, va, aa, qb, vb, ab) -> None:
         """Simpson's rule on the passive torques' power over a stretch of length h [s], the
@@ -115,8 +117,8 @@ class EnergyMixin:
         for j in range(len(bias)):
             i = nt + j
             q0, q1, v0, v1 = qa[i], qb[i], va[i], vb[i]
-            qm = 0.5 * (q0 + q1) + 0.125 * h * (v0 - v1)
-            vm = 0.5 * (v0 + v1) + 0.125 * h * (aa[i] - ab[i])
+            qm = hermite_midpoint(h, q0, q1, v0, v1)
+            vm = hermite_midpoint(h, v0, v1, aa[i], ab[i])
             work += (
                 bias[j] * (v0 + 4.0 * vm + v1)
                 - cv[j] * (v0 * v0 + 4.0 * vm * vm + v1 * v1)
@@ -126,7 +128,7 @@ class EnergyMixin:
             if braking[j] is not None:  # an applied brake slides: its own friction work
                 k, r_dir = braking[j]
                 self.brake_work[k] += r_dir * (q1 - q0)
-        self.w_passive += h / 6.0 * work
+        self.w_passive += h / 6.0 * work  # Simpson's rule, its weights 1, 4, 1 applied above
         self.w_hose += hose
 
     def energy_report(self) -> dict:

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import JointNameError, PinSnakeError, RangeError
+from ..integrate import rk4_vector
 from ..model import Arm
 from .config import DT_RANGE, TWO_PI, BrakeEvent, Effects, _check_ticks
 from .contacts import ContactMixin
@@ -374,45 +375,9 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             p, dp, ddp = self.cmd
         return ddp - 2 * lam * (dphi - dp) - lam * lam * (phi - p)
 
-    @staticmethod
-    def rk4(rhs, qm, vm, h, a1=None, t=0.0):
-        """One classical Runge-Kutta step of (q, v) with accelerations rhs(q, v, stage).
-
-        Written on Python floats: for the 2 to 5 coordinates of a phase that is twice as fast
-        as numpy on tiny arrays, and gives the same numbers.
-        """
-        if a1 is None:
-            a1 = rhs(qm, vm, 0, t)
-        arr = np.array
-        hh = 0.5 * h
-        h6 = h / 6.0
-        tm, te = t + hh, t + h
-        if len(qm) == 2:
-            q0, q1 = qm.tolist()
-            v0, v1 = vm.tolist()
-            k0, k1 = a1.tolist()
-            b0, b1 = v0 + hh * k0, v1 + hh * k1
-            c0, c1 = rhs(arr((q0 + hh * v0, q1 + hh * v1)), arr((b0, b1)), 1, tm).tolist()
-            d0, d1 = v0 + hh * c0, v1 + hh * c1
-            e0, e1 = rhs(arr((q0 + hh * b0, q1 + hh * b1)), arr((d0, d1)), 2, tm).tolist()
-            f0, f1 = v0 + h * e0, v1 + h * e1
-            g0, g1 = rhs(arr((q0 + h * d0, q1 + h * d1)), arr((f0, f1)), 3, te).tolist()
-            return (
-                arr((q0 + h6 * (v0 + 2 * (b0 + d0) + f0), q1 + h6 * (v1 + 2 * (b1 + d1) + f1))),
-                arr((v0 + h6 * (k0 + 2 * (c0 + e0) + g0), v1 + h6 * (k1 + 2 * (c1 + e1) + g1))),
-            )
-        q, v, k1 = qm.tolist(), vm.tolist(), a1.tolist()
-        r = range(len(q))
-        v2 = [v[i] + hh * k1[i] for i in r]
-        a2 = rhs(arr([q[i] + hh * v[i] for i in r]), arr(v2), 1, tm).tolist()
-        v3 = [v[i] + hh * a2[i] for i in r]
-        a3 = rhs(arr([q[i] + hh * v2[i] for i in r]), arr(v3), 2, tm).tolist()
-        v4 = [v[i] + h * a3[i] for i in r]
-        a4 = rhs(arr([q[i] + h * v3[i] for i in r]), arr(v4), 3, te).tolist()
-        return (
-            arr([q[i] + h6 * (v[i] + 2 * (v2[i] + v3[i]) + v4[i]) for i in r]),
-            arr([v[i] + h6 * (k1[i] + 2 * (a2[i] + a3[i]) + a4[i]) for i in r]),
-        )
+    #: one classical Runge-Kutta step of (q, v) with accelerations rhs(q, v, stage, t)
+    #: (:func:`pin_snake.integrate.rk4_vector`)
+    rk4 = staticmethod(rk4_vector)
 
     def advance(self, t_cur: float, t_end: float, tau_t) -> None:
         """Integrate [t_cur, t_end] with the held torque, stopping at every event.

@@ -6,19 +6,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
+from ..integrate import hermite, hermite_root, locate
 
-def _hermite(t0, t1, x0, x1, d0, d1, tt):
-    h = t1 - t0
-    s = (tt - t0) / h
-    s2, s3 = s * s, s * s * s
-    return (
-        (2 * s3 - 3 * s2 + 1) * x0
-        + (s3 - 2 * s2 + s) * h * d0
-        + (-2 * s3 + 3 * s2) * x1
-        + (s3 - s2) * h * d1
-    )
+#: the old address of :func:`pin_snake.integrate.hermite` (sim/pendulum.py imports it)
+_hermite = hermite
 
 
 class EventMixin:
@@ -84,29 +76,32 @@ class EventMixin:
         ab = ab_fn()
 
         def vel(tt):
-            return _hermite(t0, t1, va[j], vb[j], aa[j], ab[j], tt)
+            return hermite(t0, t1, va[j], vb[j], aa[j], ab[j], tt)
 
-        def pos(tt):
-            return _hermite(t0, t1, qa[j], qb[j], va[j], vb[j], tt)
+        def vel_root(lo, hi):  # where the joint's velocity crosses zero in [lo, hi]
+            return hermite_root(t0, t1, va[j], vb[j], aa[j], ab[j], 0.0, lo, hi)
+
+        def pos_root(stop):  # where the joint reaches the stop
+            return hermite_root(t0, t1, qa[j], qb[j], va[j], vb[j], stop)
 
         for c in cond:
             be = c[0]
             lo_t = max(t0, be.after)
             hi_t = t1 if be.until is None else min(t1, be.until)
             if hi_t > lo_t and vel(lo_t) * vel(hi_t) < 0:
-                found.append((brentq(vel, lo_t, hi_t, xtol=1e-13), "conditional", k, c))
+                found.append((vel_root(lo_t, hi_t), "conditional", k, c))
         if s != 0 and vb[j] * s < 0:
             if va[j] * s > 0:
-                found.append((brentq(vel, t0, t1, xtol=1e-13), "zero_velocity", k, None))
+                found.append((vel_root(t0, t1), "zero_velocity", k, None))
             else:  # slipping began at t0 with zero speed: the crossing comes after it
                 grid = np.linspace(t0, t1, 17)[1:]
                 ahead = [g for g in grid if vel(g) * s > 0]
                 if ahead:
-                    found.append((brentq(vel, ahead[0], t1, xtol=1e-13), "zero_velocity", k, None))
+                    found.append((vel_root(ahead[0], t1), "zero_velocity", k, None))
         if qb[j] < lo_l <= qa[j]:
-            found.append((brentq(lambda x: pos(x) - lo_l, t0, t1, xtol=1e-13), "end_stop", k, -1.0))
+            found.append((pos_root(lo_l), "end_stop", k, -1.0))
         elif qb[j] > hi_l >= qa[j]:
-            found.append((brentq(lambda x: pos(x) - hi_l, t0, t1, xtol=1e-13), "end_stop", k, 1.0))
+            found.append((pos_root(hi_l), "end_stop", k, 1.0))
 
     def _breakaway_event(self, found, rhs, step, ab_fn, ht1) -> None:
         """Append the first breakaway of a stuck joint in the step (if any) to ``found``.
@@ -133,15 +128,15 @@ class EventMixin:
         ab = ab_fn()
 
         def excess(tt):
-            qm = _hermite(t0, t1, qa, qb, va, vb, tt)
-            vm = _hermite(t0, t1, va, vb, aa, ab, tt)
+            qm = hermite(t0, t1, qa, qb, va, vb, tt)
+            vm = hermite(t0, t1, va, vb, aa, ab, tt)
             return worst(self.hold_torques(ph, qm, vm, rhs(qm, vm, 1, tt)))
 
         ex0, k0 = worst(self.hold_torques(ph, qa, va, aa))
         if ex0 > 0:
             found.append((t0, "breakaway", k0, None))
         else:
-            tt = brentq(lambda x: excess(x)[0], t0, t1, xtol=1e-13)
+            tt = locate(lambda x: excess(x)[0], t0, t1)
             found.append((tt, "breakaway", excess(min(t1, tt + 1e-12))[1], None))
 
     def apply_event(self, ev, tau_t) -> None:
