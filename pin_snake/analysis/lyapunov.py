@@ -30,6 +30,7 @@ from scipy.optimize import brentq
 
 from .._record import OMIT_NONE, Record
 from ..errors import RangeError
+from ..integrate import rk4_step
 
 __all__ = [
     "VdotCheck",
@@ -412,15 +413,7 @@ def simulate_closed_loop(
         return np.sin(k1 * (tf - x) - k2 * v) * np.sin(x) ** 2
 
     for _ in range(n):
-        a1 = acc(x, v)
-        x2, v2 = x + 0.5 * h * v, v + 0.5 * h * a1
-        a2 = acc(x2, v2)
-        x3, v3 = x + 0.5 * h * v2, v + 0.5 * h * a2
-        a3 = acc(x3, v3)
-        x4, v4 = x + h * v3, v + h * a3
-        a4 = acc(x4, v4)
-        x = x + h / 6 * (v + 2 * v2 + 2 * v3 + v4)
-        v = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        x, v = rk4_step(acc, x, v, h)
     return x, v
 
 
