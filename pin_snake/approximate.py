@@ -33,6 +33,7 @@ __all__ = [
     "ModulatedPendulum",
     "ModulatedDoublePendulum",
     "concurrent_controllability_matrix",
+    "small_angle_tilt",
 ]
 
 #: Standard gravity [m/s^2] (DESIGN.md section 2).
@@ -66,6 +67,16 @@ def concurrent_controllability_matrix(b: np.ndarray) -> np.ndarray:
     for _ in range(3):
         cols.append(big_a @ cols[-1])
     return np.hstack(cols)
+
+
+def small_angle_tilt(phi_x: float, phi_y: float) -> tuple[float, float]:
+    """The tilt (phi, gamma) [rad] of the table tilted by phi_x, phi_y [rad], to small angles.
+
+    gamma = atan2(phi_y, phi_x) (4.17), the axis of tilt, and phi = sqrt(phi_x^2 + phi_y^2)
+    (4.18), its amplitude: how the hexapod's two tilts act on the approximate models (3.9),
+    (3.22) and the concurrent planner (4.2).
+    """
+    return math.hypot(phi_x, phi_y), math.atan2(phi_y, phi_x)
 
 
 @dataclass(frozen=True)
@@ -391,8 +402,7 @@ class ModulatedDoublePendulum:
         Returns:
             qdd [rad/s^2], shape (2,).
         """
-        phi = math.hypot(phi_x, phi_y)
-        gamma = math.atan2(phi_y, phi_x)
+        phi, gamma = small_angle_tilt(phi_x, phi_y)
         return self.acceleration(q, dq, phi, gamma)
 
     def gravity_input_matrix(self, q) -> np.ndarray:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._record import Record
-from .approximate import ModulatedDoublePendulum
+from .approximate import ModulatedDoublePendulum, small_angle_tilt
 from .errors import RangeError
 from .model import Subsystem
 
@@ -220,9 +220,9 @@ def pendulum_error(
     )
 
 
-def tilt_small_angle(phi_x: float, phi_y: float) -> tuple[float, float]:
-    """(phi, gamma) from the table tilts by (4.17)-(4.18)."""
-    return math.hypot(phi_x, phi_y), math.atan2(phi_y, phi_x)
+#: (phi, gamma) from the table tilts by (4.17)-(4.18): the old address of
+#: :func:`pin_snake.approximate.small_angle_tilt`
+tilt_small_angle = small_angle_tilt
 
 
 def tilt_exact(sub: Subsystem, phi_x: float, phi_y: float) -> tuple[float, float]:

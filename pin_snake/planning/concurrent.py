@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..approximate import small_angle_tilt
 from ..errors import RangeError
 from ..plants import plant_of
 from ..trajectory import PatchedSigmoidTilt, SigmoidTilt, TiltTrajectory
@@ -289,7 +290,7 @@ def _small_angle_error(plant, traj, qf, tf: float) -> float:
         phi_xy = traj.phi(t)
         qq = np.r_[phi_xy, qf]
         ph, ga = sub.tilt_state(qq)
-        ps_, gs_ = math.hypot(*phi_xy), math.atan2(phi_xy[1], phi_xy[0])
+        ps_, gs_ = small_angle_tilt(*phi_xy)
         ux = np.array([ph * math.cos(ga), ph * math.sin(ga)])
         us = np.array([ps_ * math.cos(gs_), ps_ * math.sin(gs_)])
         small_err = max(small_err, float(np.abs(ux - us).max()))

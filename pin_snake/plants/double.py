@@ -6,12 +6,10 @@ hexapod subsystem with two free joints (3.14), with its end stops.  Floats in, f
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
-from ..approximate import ModulatedDoublePendulum
+from ..approximate import ModulatedDoublePendulum, small_angle_tilt
 from ..errors import RangeError
 from ..integrate import rk4_pair, rk4_system
 from ..model import Subsystem
@@ -84,7 +82,7 @@ class DoublePendulumPlant(_TwoLinks):
     def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
         """(M, r) of (3.22), M ddq = r = -(C + G) - b dq, the tilt (4.17)-(4.18)."""
         dp = self.dp
-        phi, gamma = math.hypot(px, py), math.atan2(py, px)
+        phi, gamma = small_angle_tilt(px, py)
         h = dp.mass_matrix((q2, q3))
         c = dp.coriolis((q2, q3), (d2, d3))
         g = dp.gravity((q2, q3), phi, gamma)
