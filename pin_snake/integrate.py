@@ -3,15 +3,18 @@
 Every RK4 of the package is here: the planners' shooting (:mod:`pin_snake.plants`), the
 simulator's step between events (:mod:`pin_snake.sim.engine`) and the closed loop of 5.1
 (:mod:`pin_snake.analysis.lyapunov`).  The kernels are one classical Runge-Kutta step written
-for what each caller integrates (floats, a short sequence, numpy arrays), all with the same
-order of floating-point operations, so they give the same numbers as each other:
+for what each caller integrates (floats, a short sequence, numpy arrays):
 
     x_{n+1} = x_n + h/6 (v_1 + 2 v_2 + 2 v_3 + v_4)
     v_{n+1} = v_n + h/6 (a_1 + 2 a_2 + 2 a_3 + a_4)
 
 for x'' = a(x, x') (v_i the stage rates, a_i the stage accelerations; the first-order
-:func:`rk4_system` is the same step on y' = f(y)).  Pure Python and numpy: nothing of
-Pinocchio, nothing of pin_snake.
+:func:`rk4_system` is the same step on y' = f(y)).  Each keeps the order of floating-point
+operations of the code it replaced, so every result is unchanged to the bit.  There are two:
+:func:`rk4_step` and :func:`shoot_sine` sum k_1 + 2 k_2 + 2 k_3 + k_4 from the left, and
+:func:`rk4_system`, :func:`rk4_pair` and :func:`rk4_vector` sum k_1 + 2 (k_2 + k_3) + k_4 (the
+two differ in the last bit); within each group the kernels give the same numbers.  Pure
+Python and numpy: nothing of Pinocchio, nothing of pin_snake.
 """
 
 from __future__ import annotations
@@ -108,7 +111,7 @@ def shoot_sine(big_a, offset, c, sin_phi, grid, x, v):
 
 
 def rk4_pair(acc, q2, q3, d2, d3, h, r0=(), rm=(), r1=()):
-    """:func:`rk4_step` of two coordinates on floats, ``acc(q2, q3, d2, d3, *row)`` -> (a2, a3).
+    """:func:`rk4_system` on two coordinates, floats, ``acc(q2, q3, d2, d3, *row)`` -> (a2, a3).
 
     The two-link planner's step (4.2), unrolled: through :func:`rk4_system` a concurrent plan
     on (3.22) takes a tenth longer.
@@ -147,7 +150,8 @@ def rk4_pair(acc, q2, q3, d2, d3, h, r0=(), rm=(), r1=()):
 def rk4_system(f, y, h, r0=(), rm=(), r1=()):
     """One classical RK4 step of the first-order system y' = f(y, row) over h.
 
-    With y = (x, x') and f = (x', a) this is :func:`rk4_step`, operation for operation.
+    With y = (x, x') and f = (x', a) this is :func:`rk4_step` but for the order of the sums:
+    k1 + 2 (k2 + k3) + k4.
 
     Args:
         f: ``f(y, row)`` -> the rates, a sequence as long as y.
