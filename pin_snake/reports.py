@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._record import Record
-from .approximate import ModulatedDoublePendulum
+from .approximate import ModulatedDoublePendulum, small_angle_tilt
 from .errors import RangeError
 from .model import Subsystem
 
@@ -243,17 +243,9 @@ def pendulum_error(
     )
 
 
-def tilt_small_angle(phi_x: float, phi_y: float) -> tuple[float, float]:
-    """The tilt (phi, gamma) of link 1 from the table tilts by (4.17)-(4.18).
-
-    Args:
-        phi_x: the table's tilt about world x [rad].
-        phi_y: the table's tilt about world y [rad].
-
-    Returns:
-        (phi = hypot(phi_x, phi_y) [rad], gamma = atan2(phi_y, phi_x) [rad]).
-    """
-    return math.hypot(phi_x, phi_y), math.atan2(phi_y, phi_x)
+#: (phi, gamma) from the table tilts by (4.17)-(4.18): the old address of
+#: :func:`pin_snake.approximate.small_angle_tilt`
+tilt_small_angle = small_angle_tilt
 
 
 def tilt_exact(sub: Subsystem, phi_x: float, phi_y: float) -> tuple[float, float]:

@@ -13,6 +13,7 @@ LAYERS = {
     "_json": 0,
     "_record": 0,
     "_checks": 0.5,  # argument checks: above errors, below everything that checks arguments
+    "integrate": 0,  # the RK4 kernels, the Hermite interpolant, event location (numpy, scipy)
     "models": 1,
     "approximate": 1,
     "trajectory": 1,
