@@ -191,13 +191,15 @@ def test_the_default_engagement_time_is_a_catalogue_value():
         with pytest.raises(RangeError, match="brake_engage_time"):
             Effects(brake_engage_time=bad)
     # the pendulum runs on the arms' engine (issue 13): its lock applies 20 ms after the
-    # command too, and the link moves on meanwhile
+    # command too, and the link moves on meanwhile (it swings back from its turning point at
+    # 169 deg under a held 2 deg tilt: travel < 0)
     pend = ModulatedPendulum(A=32.8, alpha=D(86.78))
-    fx = replace(IDEAL, brake_engage_time=0.02)
-    res = simulate(pend, Bump(D(1.0), 0.5), 1.0, theta0=0.3, effects=fx, lock_at_rest=True)
-    eng = [e for e in res.events if e["kind"] == "brake_engage"]
-    assert len(eng) == 1 and eng[0]["t_applied"] == pytest.approx(eng[0]["t"] + 0.02)
-    assert eng[0]["travel"] != 0.0
+    for delay in (0.0, 0.02):
+        fx = replace(IDEAL, brake_engage_time=delay)
+        res = simulate(pend, Hold(D(2.0)), 5.0, theta0=0.3, effects=fx, lock_at_rest=True)
+        eng = [e for e in res.events if e["kind"] == "brake_engage"]
+        assert len(eng) == 1 and eng[0]["t_applied"] == pytest.approx(eng[0]["t"] + delay)
+        assert (eng[0]["travel"] < -1e-5) if delay else (eng[0]["travel"] == 0.0)
 
 
 # --- the energy balance ------------------------------------------------------------------
