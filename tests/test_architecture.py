@@ -140,3 +140,42 @@ def test_no_pyplot_or_backend_switch_in_the_package():
         or "from matplotlib import pyplot" in line
     ]
     assert not bad, bad
+
+
+#: the size limits of issue 13: a module a maintainer can read, a function that fits a screen
+MODULE_MAX_LINES = 600
+FUNCTION_MAX_LINES = 80
+
+
+def _code_lines(node) -> int:
+    """Lines of a function without its docstring (documentation is not counted against it)."""
+    n = node.end_lineno - node.lineno + 1
+    first = node.body[0] if node.body else None
+    if (
+        isinstance(first, ast.Expr)
+        and isinstance(first.value, ast.Constant)
+        and isinstance(first.value.value, str)
+    ):
+        n -= first.end_lineno - first.lineno + 1
+    return n
+
+
+def test_no_module_over_600_lines_and_no_function_over_80():
+    big, long = [], []
+    for path in sorted((REPO / "pin_snake").rglob("*.py")):
+        text = path.read_text()
+        rel = path.relative_to(REPO)
+        if text.count("\n") > MODULE_MAX_LINES:
+            big.append(f"{rel}: {text.count(chr(10))} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                if _code_lines(node) > FUNCTION_MAX_LINES:
+                    long.append(f"{rel}:{node.lineno} {node.name}: {_code_lines(node)} lines")
+    assert not big and not long, "\n".join(big + long)
+
+
+def test_the_size_rule_counts_code_not_docstrings():
+    """Guards against a vacuous check: a long body counts, a long docstring does not."""
+    long_body = ast.parse("def f():\n" + "    x = 1\n" * 90).body[0]
+    long_doc = ast.parse('def g():\n    """' + "d\n" * 90 + '"""\n    return 1\n').body[0]
+    assert _code_lines(long_body) == 91 and _code_lines(long_doc) == 2

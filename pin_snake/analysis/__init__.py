@@ -9,15 +9,8 @@ from .controllability import (
     linear_controllability,
     singular_free_angles,
 )
-from .lyapunov import (
-    ClosedLoop,
-    RegionEstimate,
-    appendix_c,
-    appendix_e_level,
-    region_of_attraction,
-    simulate_closed_loop,
-    verify_vdot,
-)
+from .lyapunov import ClosedLoop, appendix_c, appendix_e_level, verify_vdot
+from .regions import RegionEstimate, region_of_attraction, simulate_closed_loop
 
 __all__ = [
     "BracketReport",
