@@ -451,4 +451,3 @@ def __getattr__(name: str):
 
         return getattr(regions, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
