@@ -12,7 +12,11 @@ from .common import check_writable, finish, model_from_args
 
 
 def add_parser(sp) -> None:
-    """Add the ``simulate`` subcommand to the subparsers ``sp``."""
+    """Add the ``simulate`` subcommand to the subparsers ``sp``.
+
+    Args:
+        sp: the ``argparse`` subparsers action of the ``pin-snake`` parser.
+    """
     p = sp.add_parser(
         "simulate",
         help="one move on the actual system: tilt to --tilt along --gamma, hold, return",
@@ -197,8 +201,11 @@ def _summary(res, free: list[str], target, t_final: float) -> dict:
 
 
 def _controller_report(args, ctrl, res, joint: str, target: float) -> dict:
-    """The law, its gains, the first tilt and the tilt bound's report; theta at tf1 and the
-    time to settle within 1 deg."""
+    """The Lyapunov law's part of the summary.
+
+    The law, its gains, the first tilt and the tilt bound's report; theta at tf1 and the
+    time to settle within 1 deg.
+    """
     out = {
         "controller": {
             "law": "(5.16) sigmoid reference" if args.tf1 else "(5.1) fixed reference",
@@ -221,11 +228,19 @@ def _controller_report(args, ctrl, res, joint: str, target: float) -> dict:
 def run(args) -> dict:
     """One move on the actual system (open loop or the Lyapunov law), summarised.
 
+    Args:
+        args: the parsed command line (:func:`add_parser`'s flags; angles in degrees).
+
     Returns:
         The summary (degrees in ``_deg``, seconds in ``_s``), with ``controller`` and its
         numbers under ``--controller``, ``out``/``csv`` for the files written and ``fault``
         (the first fault event) if the arm went to its safe state; ``_has_target`` and
         ``_max_tilt`` (the flag's value [deg] or None) are for the text.
+
+    Raises:
+        RangeError: flags that do not go together or are out of range (and the checks of
+            :func:`~pin_snake.sim.simulate`).
+        DataError: ``--out`` or ``--csv`` cannot be written.
     """
     from ..model import PendulumArm, pendulum_arm
 
@@ -299,7 +314,14 @@ def _stop_line(b: dict) -> str:
 
 
 def render(out: dict) -> str:
-    """The run in a few lines: final angles and settling, tilt, events, controller, files."""
+    """The run in a few lines: final angles and settling, tilt, events, controller, files.
+
+    Args:
+        out: the summary of :func:`run`.
+
+    Returns:
+        The text, one line per item, each ending in a newline.
+    """
     free, settle = out["free"], out["settle_time_s"]
     lines = [
         f"{out['model']}: {out['t_final_s']:g} s simulated in {out['wall_time_s']:.2f} s, "
@@ -349,7 +371,13 @@ def render(out: dict) -> str:
 
 
 def cmd_simulate(args) -> int:
-    """``pin-snake simulate``: :func:`run`, printed as JSON or :func:`render`; exit 1 after a
-    fault."""
+    """``pin-snake simulate``: :func:`run`, printed as JSON or :func:`render`.
+
+    Args:
+        args: the parsed command line (:func:`add_parser`'s flags).
+
+    Returns:
+        The exit status: 1 after a fault (the arm went to its safe state), else 0.
+    """
     out = run(args)
     return finish(out, args, render, 1 if "fault" in out else 0)

@@ -1,5 +1,6 @@
-"""The "actual system" of Fig. 5-6: the exact arm plus brakes, friction, cables, sensors and
-actuator limits, on which every plan and controller is judged.
+"""The "actual system" of Fig. 5-6, on which every plan and controller is judged.
+
+The exact arm plus brakes, friction, cables, sensors and actuator limits.
 
 What it simulates
 -----------------

@@ -44,11 +44,19 @@ def simulate(
             ``phi`` and ``theta``, the tilt a pseudo-input, effects ideal by default).
         driver: a tilt trajectory (``phi``, ``dphi``, ``ddphi``, ``duration``) or a controller
             ``f(t, Measurement) -> phi_d`` (or ``(phi_d, dphi_d, ddphi_d)``).
-        t_final: simulated time [s].
+        t_final: simulated time [s] (> 0, at most ``MAX_TICKS`` control periods).
         theta0: initial angle(s) of the free joint(s) [rad] (a number, a sequence in the order
-            of the free joints, or a dict).
+            of the free joints, or a dict); joints not given start at 0 (folded).
+        free: the passive joints an :class:`~pin_snake.model.Arm` releases (default none);
+            on a Subsystem or the pendulum it may only repeat their own free joints.
+        locked: lock angles {joint: angle [rad]} of the braked joints of an Arm (joints not
+            named: 0, folded); on a Subsystem they add to or replace its lock angles; the
+            pendulum has none.
         effects: unmodelled effects; default ``Effects()`` for arms, ideal for the pendulum.
-        dt: control period [s]; lam: servo gain [1/s]; substeps: RK4 steps per period;
+        dt: control period [s] (in ``DT_RANGE``): servo, controller and sensors run at 1/dt.
+        lam: servo gain lambda of (D.1) [1/s] (error dynamics (D.2)); the digital servo needs
+            lam * dt <= 0.5.
+        substeps: RK4 steps per control period (a positive integer).
         servo: ``"digital"`` (the default on arms), ``"ideal"`` or ``"pseudo"`` (see
             :class:`Simulator`).  On the pendulum the tilt is a pseudo-input (``"pseudo"``:
             it follows a trajectory exactly, a controller's command is held over each
@@ -61,9 +69,25 @@ def simulate(
             a controller reused for another run starts fresh.
         lock_at_rest: engage each free joint's brake when its velocity crosses zero after
             ``lock_after`` seconds (the lock of 4.1.4).
+        lock_after: the time from which ``lock_at_rest`` watches for the zero velocity [s]
+            (>= 0).
         brake_events: further scheduled or conditional brake events.
-        target: target angle(s) of the free joint(s) [rad]; ``result.phases`` then holds the
-            move with its final error.
+        record_every: record one control period in this many (a positive integer; the last
+            one is always recorded).
+        target: target angle(s) of the free joint(s) [rad] (as ``theta0``); ``result.phases``
+            then holds the move with its final error.
+
+    Returns:
+        The :class:`SimulationResult`: its ``phases`` hold one phase ``"move"`` over
+        [0, t_final], its ``meta["free"]`` the free joints.
+
+    Raises:
+        RangeError: ``t_final``, ``dt`` or ``lock_after`` not a finite number in its range
+            (``dt`` in ``DT_RANGE``, too many ticks), ``effects`` not an :class:`Effects`, a
+            plan that did not succeed, ``free`` or ``locked`` conflicting with the model, a
+            ``servo``, ``lam`` or effect the pendulum refuses, a trajectory that tilts beyond
+            the tilt joints' range, or an angle outside its joint's limits.
+        JointNameError: a joint name that is not one of the arm's (passive) joints.
     """
     t_final, dt, lock_after = _checked(driver, t_final, dt, lock_after, effects)
     arm, free, lock = _arm_free_locked(model, free, locked)
@@ -112,9 +136,12 @@ def _checked(driver, t_final, dt, lock_after, effects) -> tuple[float, float, fl
 
 
 def _servo_effects(arm: Arm, servo, lam, effects) -> tuple[str, Effects | None]:
-    """The servo and effects of a run: an arm's as given (servo default ``"digital"``); on
-    the modulated pendulum the tilt is a pseudo-input (``servo="pseudo"``), its effects
-    default ideal and are checked (:func:`_check_pendulum_effects`)."""
+    """The servo and effects of a run.
+
+    An arm's are as given (servo default ``"digital"``); on the modulated pendulum the tilt is
+    a pseudo-input (``servo="pseudo"``), its effects default ideal and are checked
+    (:func:`_check_pendulum_effects`).
+    """
     if not isinstance(arm, PendulumArm):
         return ("digital" if servo is None else servo), effects
     unused = [
@@ -131,8 +158,11 @@ def _servo_effects(arm: Arm, servo, lam, effects) -> tuple[str, Effects | None]:
 
 
 def _check_pendulum_effects(arm: PendulumArm, e: Effects) -> None:
-    """The effects the modulated pendulum takes: no plant error (its plant is (3.9) itself),
-    the viscous friction as a number or a mapping, and friction only with its inertia."""
+    """Check the effects the modulated pendulum takes.
+
+    No plant error (its plant is (3.9) itself), the viscous friction as a number or a mapping,
+    and friction only with its inertia.
+    """
     if e.mass_error or e.com_error:
         raise RangeError(
             f"Effects.mass_error = {e.mass_error!r}, com_error = {e.com_error!r}: the modulated "
@@ -192,8 +222,10 @@ def _number(name: str, value, unit: str, positive: bool = False) -> float:
 
 
 def _check_tilt_range(arm: Arm, driver, t_final: float) -> None:
-    """A tilt trajectory that asks for more than the tilt joints' range fails before the run
-    (a controller's commands are clipped at run time, and the clipping is an event)."""
+    """Refuse, before the run, a tilt trajectory that asks for more than the tilt joints' range.
+
+    A controller's commands are clipped at run time instead, and the clipping is an event.
+    """
     traj = getattr(driver, "trajectory", driver)
     if not all(hasattr(traj, k) for k in ("phi", "dphi", "ddphi")):
         return

@@ -1,5 +1,8 @@
-"""Configuration of a simulation: the unmodelled effects, brake events, moves, the
-measurement a controller sees, and the bounds on a run's size."""
+"""Configuration of a simulation.
+
+The unmodelled effects, brake events, moves, the measurement a controller sees, and the
+bounds on a run's size.
+"""
 
 from __future__ import annotations
 
@@ -33,8 +36,11 @@ def _check_engage_time(v) -> None:
 
 @dataclass(frozen=True)
 class Effects:
-    """Unmodelled effects of the actual system.  ``Effects()`` has plausible values;
-    ``Effects.ideal()`` switches every one off (the nominal model, exact sensors).
+    """Unmodelled effects of the actual system.
+
+    ``Effects()`` has plausible values; ``Effects.ideal()`` switches every one off (the
+    nominal model, exact sensors).  Every field is checked on construction: a value out of
+    its range raises :class:`~pin_snake.errors.RangeError`.
 
     Attributes:
         viscous: viscous friction b_v of the passive joints [N m s]: a number (every joint),
@@ -182,8 +188,10 @@ def _is_number(v) -> bool:
 
 
 def _check_friction(name: str, value, none_ok: bool) -> None:
-    """A friction field: a number >= 0, a mapping {joint name: number >= 0}, or (if
-    ``none_ok``) None; else a RangeError naming the field and the value."""
+    """Check a friction field: a number >= 0, a mapping {joint name: number >= 0} or None.
+
+    None only if ``none_ok``; anything else is a RangeError naming the field and the value.
+    """
     if value is None and none_ok:
         return
     items = value.items() if isinstance(value, Mapping) else [(None, value)]
@@ -217,6 +225,9 @@ def _check_ticks(t_final: float, dt: float) -> None:
 class BrakeEvent:
     """Engage or release a passive joint's brake at a time or on a condition.
 
+    The fields are checked on construction (:class:`~pin_snake.errors.RangeError`): an
+    unknown ``action`` or ``when``, not exactly one of ``at`` and ``when``, or ``at < 0``.
+
     Attributes:
         joint: passive joint name.
         action: ``"engage"`` or ``"release"``.
@@ -248,10 +259,22 @@ class BrakeEvent:
 
 @dataclass
 class Measurement:
-    """What a controller sees at time ``t``.  Arrays are over the arm's joints in model order
-    (``names``): ``q`` the encoder angles (quantized), ``dq`` the estimated velocities,
-    ``tilt_sensor`` the tilt joints' angles read by the (noisy) MEMS tilt sensor.  The tilt
-    servo closes its loop on the motor encoders, not on the MEMS sensor."""
+    """What a controller sees at time ``t``.
+
+    The tilt servo closes its loop on the motor encoders, not on the MEMS sensor.
+
+    Attributes:
+        t: time [s].
+        q: the encoder angles (quantized) [rad], shape (n_joints,), model order ``names``.
+        dq: the estimated velocities [rad/s], shape (n_joints,) (exact with
+            ``Effects.velocity_bandwidth=None``).
+        names: the arm's joint names, tilt joints first.
+        tilt_joints: the tilt joints' names.
+        released: the passive joints whose brakes are off (one commanded to engage counts as
+            off until it applies).
+        tilt_sensor: the tilt joints' angles read by the (noisy) MEMS tilt sensor [rad],
+            shape (n_tilt,).
+    """
 
     t: float
     q: np.ndarray
@@ -262,24 +285,31 @@ class Measurement:
     tilt_sensor: np.ndarray | None = None
 
     def angle(self, name: str) -> float:
+        """The encoder angle of joint ``name`` [rad] (ValueError if it is not in ``names``)."""
         return float(self.q[self.names.index(name)])
 
     def velocity(self, name: str) -> float:
+        """The estimated velocity of joint ``name`` [rad/s] (ValueError if not in ``names``)."""
         return float(self.dq[self.names.index(name)])
 
     @property
     def phi(self) -> np.ndarray:
+        """The tilt joints' encoder angles [rad], shape (n_tilt,)."""
         return self.q[: len(self.tilt_joints)]
 
     @property
     def dphi(self) -> np.ndarray:
+        """The tilt joints' estimated velocities [rad/s], shape (n_tilt,)."""
         return self.dq[: len(self.tilt_joints)]
 
 
 @dataclass(frozen=True)
 class Move:
-    """One move of a deployment sequence (2.4, 2.5): release the brake of ``joint``, drive the
-    tilt with ``driver`` for ``duration`` seconds, engage the brake.
+    """One move of a deployment sequence (2.4, 2.5).
+
+    Release the brake of ``joint``, drive the tilt with ``driver`` for ``duration`` seconds,
+    engage the brake.  ``duration``, ``lock`` and ``target`` are checked on construction
+    (:class:`~pin_snake.errors.RangeError`).
 
     Attributes:
         joint: the passive joint to move (or a tuple of joints for a concurrent move).
@@ -305,6 +335,7 @@ class Move:
 
     @property
     def joints(self) -> tuple[str, ...]:
+        """The joint(s) of the move as a tuple."""
         return (self.joint,) if isinstance(self.joint, str) else tuple(self.joint)
 
     def __post_init__(self) -> None:

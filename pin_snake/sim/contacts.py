@@ -1,5 +1,6 @@
-"""Contacts of the passive joints: brakes (engagement delay, a stop at the rated torque, release,
-slip), stiction and end stops.
+"""Contacts of the passive joints: brakes, stiction and end stops.
+
+The brakes have an engagement delay, stop a moving link at the rated torque, release, and slip.
 
 A brake commanded to engage applies its torque ``Effects.brake_engage_time`` later.  On a link at
 rest it then holds up to its rating.  On a moving link it is the kinetic friction of the link at
@@ -41,7 +42,20 @@ class ContactMixin:
         self.brake_work = np.zeros(npas)  # the applied brake's friction work so far [J]
 
     def hold_torques(self, ph: _Phase, qm, vm, am) -> np.ndarray:
-        """Torque each locked passive joint's brake, stop or stiction must supply [N m]."""
+        """Torque each locked passive joint's brake, stop or stiction must supply [N m].
+
+        Pinocchio's RNEA on the plant at the phase's state (the locked joints at rest), plus
+        the hose spring's torque.
+
+        Args:
+            ph: the current phase.
+            qm: angles of the phase's moving joints [rad], shape (n_moving,).
+            vm: their velocities [rad/s], shape (n_moving,).
+            am: their accelerations [rad/s^2], shape (n_moving,).
+
+        Returns:
+            The holding torques [N m], shape (n_passive,), over every passive joint.
+        """
         sim = self.sim
         qf, vf, af = self.hq, self.hv, self.ha
         qf[:] = self.q
@@ -56,6 +70,18 @@ class ContactMixin:
         return tau[pidx] + e.hose_stiffness * (qf[pidx] - e.hose_rest)
 
     def capacity(self, k: int) -> tuple[float, float]:
+        """The range of holding torque passive joint k's contact can supply while it is stuck.
+
+        Its brake's rating if the brake is applied, else its stiction (at least 1e-9 N m); on
+        an end stop the torque the stop supplies is unbounded (``hi = inf`` on the lower stop,
+        ``lo = -inf`` on the upper).
+
+        Args:
+            k: index of the joint in the passive joints.
+
+        Returns:
+            ``(lo, hi)`` [N m], the bounds of the holding torque of :meth:`hold_torques`.
+        """
         static = self.sim.rating[k] if self.brake[k] else self.sim.stiction[k]
         # a floor of 1e-9 N m: without stiction, a link at rest (or at an end stop) whose
         # holding torque is round-off would break away and stop again forever at one instant
@@ -68,11 +94,18 @@ class ContactMixin:
         return lo, hi
 
     def impulsive_stop(self, k: int) -> float:
-        """Plastic stop of moving passive joint k (an end stop, or a brake applied at a located
-        zero of the velocity); the energy it dissipates [J].
+        """Plastic stop of moving passive joint k; the energy it dissipates [J].
+
+        The stop is an end stop, or a brake applied at a located zero of the velocity.
 
         With the ideal servo the tilt's motion is held through the impulse: the tilt drive's
         impulse then does work on the links (``self.add_impulse`` records both).
+
+        Args:
+            k: index of the joint in the passive joints.
+
+        Returns:
+            The kinetic energy the impulse removes [J]: 1/2 v^2 / (M^-1)_jj of the joint.
         """
         ph = self.phase
         name = self.sim.passive[k]
@@ -108,9 +141,19 @@ class ContactMixin:
     def brake_action(
         self, be_joint: str, action: str, t: float, cause: str, initial: bool = False
     ) -> None:
-        """Command a brake (``action`` "engage" or "release") at time t [s]; ``cause`` is
-        recorded.  An engage command on a brake whose engagement is due applies it; one that
-        sets the ``initial`` state (at t = 0, before the run) applies at once."""
+        """Command a brake to engage or release at time t.
+
+        An engage command on a brake whose engagement is due applies it; one that sets the
+        ``initial`` state (at t = 0, before the run) applies at once.
+
+        Args:
+            be_joint: the passive joint whose brake is commanded.
+            action: ``"engage"`` or ``"release"``.
+            t: time [s].
+            cause: why, recorded in the event (e.g. ``"scheduled"``, ``"zero_velocity"``,
+                ``"fault"``).
+            initial: the command sets the state before the run (no engagement time).
+        """
         k = self.sim.passive.index(be_joint)
         if action == "engage":
             self._engage(k, t, cause, initial)
@@ -118,8 +161,11 @@ class ContactMixin:
             self._release(k, t, cause)
 
     def _engage(self, k: int, t: float, cause: str, initial: bool = False) -> None:
-        """Command passive joint k's brake at t [s]: record the command, and apply the brake
-        now (no engagement time, or the initial state) or schedule it."""
+        """Command passive joint k's brake to engage at t [s].
+
+        Record the command, and apply the brake now (no engagement time, or the initial
+        state) or schedule it.
+        """
         sim = self.sim
         if self.brake[k]:
             return
@@ -171,6 +217,8 @@ class ContactMixin:
         """Complete the record of passive joint k's brake stop (if one is under way) at t [s].
 
         Args:
+            k: index of the joint in the passive joints.
+            t: time [s].
             lost: energy dissipated by an impulse that ended it [J] (added to the brake's
                 friction work).
             locked: whether the link came to rest (False: released, or still slipping at the

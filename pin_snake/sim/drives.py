@@ -1,5 +1,7 @@
-"""The tilt drives of the actual system: their reflected inertia (Pinocchio ``armature`` on the
-simulator's models) and, for the hexapod, the tilt torque and speed its legs can give.
+"""The tilt drives of the actual system.
+
+Their reflected inertia (Pinocchio ``armature`` on the simulator's models) and, for the
+hexapod, the tilt torque and speed its legs can give.
 
 * Fixed axis (fixed3): the thesis's AC servo (0.64 N m, 3000 rpm) through a 100:1 harmonic
   drive (6.1).  Its rotor's inertia is not given; we take a catalogue value for a 200 W servo
@@ -75,8 +77,11 @@ class LegDrive:
 
 
 def _leg_wrench_matrix(hexapod: Hexapod) -> tuple[np.ndarray, np.ndarray]:
-    """A (6 x 6): the wrench at the tilt pivot [force; moment] of unit leg forces, level table;
-    and the legs' Jacobian dL/d(phi_x, phi_y) [m/rad] (6 x 2)."""
+    """The legs' wrench matrix and tilt Jacobian on a level table.
+
+    A (6 x 6): the wrench at the tilt pivot [force; moment] of unit leg forces; and the legs'
+    Jacobian dL/d(phi_x, phi_y) [m/rad] (6 x 2).
+    """
     b, p = hexapod.anchors()
     d = p - b
     u = d / np.linalg.norm(d, axis=1)[:, None]
@@ -111,9 +116,10 @@ def hexapod_drive(hexapod: Hexapod, leg: LegDrive, supported_mass: float) -> Til
             pivot (the arm's moment is part of the tilt torque).
 
     Returns:
-        The armature m_r sum_i (dL_i/dphi)^2, and each axis' torque limit: the largest |tau|
+        The :class:`TiltDrive` about (phi_x, phi_y), arrays of shape (2,): the armature
+        m_r sum_i (dL_i/dphi)^2 [kg m^2], and each axis' torque limit [N m]: the largest |tau|
         about it for which every leg's force, with the weight's share, stays within the leg's
-        limit; the speed limit at which the fastest leg reaches its own.
+        limit; the speed limit [rad/s] at which the fastest leg reaches its own.
     """
     a, jac = _leg_wrench_matrix(hexapod)
     f_weight = np.linalg.solve(a, [0.0, 0.0, supported_mass * G, 0.0, 0.0, 0.0])
@@ -131,10 +137,14 @@ def tilt_drive(arm: Arm, effort: np.ndarray, velocity: np.ndarray) -> TiltDrive:
 
     Args:
         arm: the loaded arm.
-        effort, velocity: the URDF's tilt limits [N m], [rad/s] (kept on a fixed axis).
+        effort: the URDF's tilt torque limits [N m], shape (n_tilt,) (kept on a fixed axis).
+        velocity: the URDF's tilt speed limits [rad/s], shape (n_tilt,) (kept on a fixed
+            axis).
 
     Returns:
-        The :class:`TiltDrive`.
+        The :class:`TiltDrive`: on a fixed axis the armature N^2 J_r = 0.14 kg m^2 and the
+        URDF's limits; on a table :func:`hexapod_drive` of the default :class:`LegDrive`,
+        the legs carrying the mass of every body of the arm's model.
     """
     if len(arm.tilt_joints) == 1:  # a fixed axis (fixed3, or the pendulum's)
         n2j = np.array([GEAR_RATIO**2 * ROTOR_INERTIA])

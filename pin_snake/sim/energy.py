@@ -1,5 +1,7 @@
-"""Energy bookkeeping of a run: the work of the tilt drive and of the passive torques, and the
-energy dissipated by friction, brakes and plastic stops.
+"""Energy bookkeeping of a run.
+
+The work of the tilt drive and of the passive torques, and the energy dissipated by friction,
+brakes and plastic stops.
 
 With E = T + V (kinetic and gravitational potential energy of the plant, the perturbed
 masses of ``Effects.mass_error``, with the tilt rotor's 1/2 J_r dphi^2 in T: Pinocchio's
@@ -52,8 +54,14 @@ class EnergyMixin:
         """Add the work done over a smooth stretch [t0, t1] of phase ``ph``.
 
         Args:
-            a, b: (q [rad], v [rad/s], accelerations [rad/s^2]) of the moving joints at t0, t1.
-            tau_t: the servo torque held over the stretch [N m] (digital servo).
+            ph: the phase the stretch belongs to.
+            t0: start of the stretch [s].
+            t1: its end [s] (nothing is added if t1 <= t0).
+            a: (q [rad], v [rad/s], accelerations [rad/s^2]) of the phase's moving joints at
+                t0, each shape (n_moving,).
+            b: the same at t1.
+            tau_t: the servo torque held over the stretch [N m], shape (n_tilt,) (digital
+                servo; the ideal servo's is computed here).
         """
         h = t1 - t0
         if h <= 0.0:
@@ -70,12 +78,13 @@ class EnergyMixin:
             )
 
     def _ideal_tilt_work(self, ph: _Phase, t0: float, h: float, a: tuple, b: tuple) -> float:
-        """Simpson's rule on tau_tilt . dphi/dt over [t0, t0 + h], tau_tilt the plant's RNEA
-        on the step's Hermite interpolant [J].
+        """Simpson's rule on tau_tilt . dphi/dt over [t0, t0 + h] [J].
 
-        At mid-step the accelerations are the interpolant's derivative: the servo law's lam^2
-        would turn the interpolant's O(h^4) angle error into a torque error 10^4 times larger
-        (3e-8 J against 2e-10 J over a 0.3 s ramp at 1 ms)."""
+        tau_tilt is the plant's RNEA on the step's Hermite interpolant.  At mid-step the
+        accelerations are the interpolant's derivative: the servo law's lam^2 would turn the
+        interpolant's O(h^4) angle error into a torque error 10^4 times larger (3e-8 J against
+        2e-10 J over a 0.3 s ramp at 1 ms).
+        """
         nt = ph.nt
         (qa, va, aa), (qb, vb, ab) = a, b
         qm = hermite_midpoint(h, qa, qb, va, vb)  # the Hermite interpolant at mid-step
@@ -93,9 +102,11 @@ class EnergyMixin:
         return simpson(h, pa, pm, pb)
 
     def _passive_work(self, ph: _Phase, h: float, qa, va, aa, qb, vb, ab) -> None:
-        """Simpson's rule on the passive torques' power over a stretch of length h [s], the
-        hose spring's work, and the applied brakes' friction work (lists over the moving
-        joints: angles [rad], velocities [rad/s], accelerations [rad/s^2])."""
+        """Add the passive torques' work over a stretch of length h [s] (Simpson's rule).
+
+        Also the hose spring's work and the applied brakes' friction work (lists over the
+        moving joints: angles [rad], velocities [rad/s], accelerations [rad/s^2]).
+        """
         coef = getattr(ph, "energy_coef", None)
         if coef is None:  # constant over a phase: brakes and slip directions change phases
             n = len(ph.pas)
@@ -132,7 +143,12 @@ class EnergyMixin:
         self.w_hose += hose
 
     def energy_report(self) -> dict:
-        """The run's energy flows [J] (see the module docstring)."""
+        """The run's energy flows [J] (see the module docstring).
+
+        Returns:
+            ``tilt_work_J``, ``tilt_impulse_work_J``, ``hose_spring_work_J``,
+            ``dissipated_J`` = ``friction_J`` + ``impulsive_J``.
+        """
         friction = self.w_hose - self.w_passive
         return {
             "tilt_work_J": self.w_tilt,

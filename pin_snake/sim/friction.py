@@ -1,5 +1,7 @@
-"""Friction of each passive joint: :class:`~pin_snake.sim.Effects`' numbers and mappings
-resolved on an arm, and the default viscous friction, matched to link 2's damping ratio.
+"""Friction of each passive joint, resolved on an arm.
+
+:class:`~pin_snake.sim.Effects`' numbers and mappings resolved on an arm, and the default
+viscous friction, matched to link 2's damping ratio.
 
 The damping ratio of a passive link at rest in the tilted gravity field: with the links
 beyond it locked, the link is a pendulum of inertia H [kg m^2] about its joint whose gravity
@@ -34,15 +36,18 @@ REFERENCE_LOCK = math.radians(30.0)
 
 
 def pendulum_constants(arm: Arm, joint: str) -> tuple[float, float]:
-    """H [kg m^2] and tau_g = H A [N m] of ``joint`` free, the joints beyond it locked at
-    :data:`REFERENCE_LOCK` (those before it and the azimuth change neither).
+    """The pendulum constants H and tau_g = H A (3.9) of one passive joint.
+
+    ``joint`` free, the joints beyond it locked at :data:`REFERENCE_LOCK` (those before it and
+    the azimuth change neither).
 
     Args:
         arm: the loaded arm (its nominal model).
         joint: a passive joint of ``arm``.
 
     Returns:
-        ``(H, tau_g)``.
+        ``(H, tau_g)``: the link's inertia about its joint [kg m^2] and its gravity torque
+        scale [N m].
     """
     k = arm.passive_joints.index(joint)
     locked = {n: REFERENCE_LOCK for n in arm.passive_joints[k + 1 :]}
@@ -51,9 +56,11 @@ def pendulum_constants(arm: Arm, joint: str) -> tuple[float, float]:
 
 
 def damping_matched_viscous(arm: Arm) -> dict[str, float]:
-    """The default viscous friction of every passive joint [N m s]: the b that gives the joint
-    the damping number :data:`DAMPING_NUMBER` of fixed3's link 2 with b_v = 0.2 N m s, so
-    every link is as damped as the thesis's link 2, b = 2 D sqrt(H tau_g).
+    """The default viscous friction of every passive joint [N m s].
+
+    The b that gives the joint the damping number :data:`DAMPING_NUMBER` of fixed3's link 2
+    with b_v = 0.2 N m s, so every link is as damped as the thesis's link 2,
+    b = 2 D sqrt(H tau_g).
 
     One b_v for every joint made fixed3's light link 3 ten times overdamped (zeta = 10 at a
     1 deg tilt) and hexapod4's heavy link 2 underdamped (0.31).  Defaults: fixed3 0.200 and
@@ -73,8 +80,10 @@ def damping_matched_viscous(arm: Arm) -> dict[str, float]:
 
 
 def _per_joint(arm: Arm, name: str, value, default) -> np.ndarray:
-    """``value`` (a number, a mapping joint -> number, or None) over the passive joints;
-    joints a mapping does not name take ``default(joint)``."""
+    """``value`` (a number, a mapping joint -> number, or None) over the passive joints.
+
+    Joints a mapping does not name, and every joint for None, take ``default(joint)``.
+    """
     passive = arm.passive_joints
     if value is None:
         return np.array([default(j) for j in passive], float)
@@ -97,7 +106,7 @@ def resolve_friction(effects, arm: Arm) -> tuple[np.ndarray, np.ndarray, np.ndar
         arm: the loaded arm.
 
     Returns:
-        Three arrays over ``arm.passive_joints``.
+        Three arrays over ``arm.passive_joints``, each shape (n_passive,).
 
     Raises:
         JointNameError: a mapping names a joint that is not a passive joint of the arm.

@@ -1,5 +1,7 @@
-"""The result of a simulation: the recorded motion, torques, brakes and events, saved as
-``.npz`` and exported as CSV."""
+"""The result of a simulation.
+
+The recorded motion, torques, brakes and events, saved as ``.npz`` and exported as CSV.
+"""
 
 from __future__ import annotations
 
@@ -18,8 +20,11 @@ from .config import _angles
 
 
 def _columns(series: str, joints: str, doc: str) -> property:
-    """A read-only property: the columns of the time series ``series`` (shape (N, n_joints))
-    of the joints named in the field ``joints``, shape (N, len(joints))."""
+    """A read-only property: some columns of the time series ``series``.
+
+    The columns of ``series`` (shape (N, n_joints)) of the joints named in the field
+    ``joints``, shape (N, len(joints)).
+    """
 
     def get(self) -> np.ndarray:
         cols = [self.names.index(j) for j in getattr(self, joints)]
@@ -77,6 +82,17 @@ class SimulationResult:
     tau_tilt = _columns("tau", "tilt_joints", "Applied tilt torque(s) [N m], shape (N, n_tilt).")
 
     def joint(self, name: str) -> np.ndarray:
+        """The angle of one joint over time.
+
+        Args:
+            name: a joint of ``names``.
+
+        Returns:
+            Its angle [rad], shape (N,).
+
+        Raises:
+            JointNameError: ``name`` is not a joint of the result.
+        """
         if name not in self.names:
             raise JointNameError(f"no joint {name!r} in this result; joints are {self.names}")
         return self.q[:, self.names.index(name)]
@@ -88,17 +104,33 @@ class SimulationResult:
 
     @property
     def max_tilt(self) -> float:
+        """The largest :attr:`tilt_magnitude` of the run [rad]."""
         return float(self.tilt_magnitude.max())
 
     @property
     def saturated(self) -> bool:
+        """Whether the tilt drive saturated (a ``saturation_start`` event) during the run."""
         return any(e["kind"] == "saturation_start" for e in self.events)
 
     def final_theta(self) -> dict[str, float]:
+        """The passive joints' angles at the last sample {joint: angle [rad]}."""
         return {j: float(self.q[-1, self.names.index(j)]) for j in self.passive_joints}
 
     def settle_time(self, joint: str, target: float, tol: float = math.radians(0.5)) -> float:
-        """First time after which ``joint`` stays within ``tol`` of ``target`` (nan if never)."""
+        """First time after which ``joint`` stays within ``tol`` of ``target`` (nan if never).
+
+        Args:
+            joint: a joint of ``names``.
+            target: the angle it settles at [rad].
+            tol: the band about ``target`` [rad] (default 0.5 deg).
+
+        Returns:
+            The time [s] of the first sample from which every sample is within ``tol``
+            (the first sample's time if all are; nan if the last one is not).
+
+        Raises:
+            JointNameError: ``joint`` is not a joint of the result.
+        """
         x = self.joint(joint)
         bad = np.abs(x - target) > tol
         if bad[-1]:
@@ -107,28 +139,52 @@ class SimulationResult:
         return float(self.t[0] if idx.size == 0 else self.t[min(idx[-1] + 1, len(self.t) - 1)])
 
     def joint_at(self, name: str, t: float) -> float:
-        """``name``'s angle [rad] at the first sample at or after ``t`` [s] (1e-9 s slack; the
-        last sample for a ``t`` after the end)."""
+        """``name``'s angle [rad] at the first sample at or after ``t`` [s].
+
+        A sample within 1e-9 s before ``t`` counts; a ``t`` after the end gives the last
+        sample.
+        """
         x = self.joint(name)
         k = int(np.searchsorted(self.t, t - 1e-9))
         return float(x[min(k, len(x) - 1)])
 
     def settle_times(self, joints, targets=None, tol: float = math.radians(0.5)) -> dict:
-        """:meth:`settle_time` of each of ``joints`` [s] against ``targets`` [rad] (one per
-        joint; None: each joint's final angle), keyed by joint."""
+        """:meth:`settle_time` of each of ``joints``, keyed by joint.
+
+        Args:
+            joints: joint names.
+            targets: one target angle per joint [rad]; None: each joint's final angle.
+            tol: the band about each target [rad] (default 0.5 deg).
+
+        Returns:
+            {joint: settle time [s] (nan if never)}.
+        """
         if targets is None:
             return {j: self.settle_time(j, float(self.joint(j)[-1]), tol) for j in joints}
         return {j: self.settle_time(j, g, tol) for j, g in zip(joints, targets, strict=True)}
 
     def kinetic_energy_lost(self) -> float:
-        """Energy dissipated at events [J]: the brakes' friction work while they stop moving
-        links, and the plastic stops' loss (the sum of the events' ``energy_lost``; the whole
-        dissipation, friction of the free links included, is ``energy["dissipated_J"]``)."""
+        """Energy dissipated at events [J].
+
+        The brakes' friction work while they stop moving links, and the plastic stops' loss
+        (the sum of the events' ``energy_lost``; the whole dissipation, friction of the free
+        links included, is ``energy["dissipated_J"]``).
+        """
         return float(sum(e.get("energy_lost") or 0.0 for e in self.events))
 
     # --- files ---------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Save as ``.npz`` (arrays plus JSON for names, events, phases and meta)."""
+        """Save as ``.npz`` (arrays plus JSON for names, events, phases, meta and energy).
+
+        Args:
+            path: the file, ending in ``.npz`` (its folder is created).
+
+        Returns:
+            The path written.
+
+        Raises:
+            RangeError: ``path`` does not end in ``.npz``.
+        """
         path = Path(path)
         if path.suffix != ".npz":
             raise RangeError(f"result files end in .npz, got {path.name!r}")
@@ -156,7 +212,18 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
-        """A result saved by :meth:`save`; any other file raises :class:`DataError`."""
+        """A result saved by :meth:`save`.
+
+        Args:
+            path: the ``.npz`` file.
+
+        Returns:
+            The :class:`SimulationResult`.
+
+        Raises:
+            DataError: the file cannot be read, or is not a result written by :meth:`save`
+                (missing arrays, wrong shapes, joint roles not among its names).
+        """
         path = Path(path)
         try:
             return cls._load(path)
@@ -215,7 +282,17 @@ class SimulationResult:
         return res
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write one row per sample: t, each joint's angle, velocity, torque, brake flags."""
+        """Write one row per sample: t, each joint's angle, velocity, torque, brake flags.
+
+        The header names the units (``t_s``, ``<joint>_rad``, ``<joint>_rad_s``,
+        ``<joint>_Nm``, ``<passive joint>_brake`` as 0 or 1).
+
+        Args:
+            path: the CSV file (its folder is created).
+
+        Returns:
+            The path written.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("w", newline="") as fh:
@@ -247,7 +324,14 @@ class SimulationResult:
         ``events`` lists every event but the ``reverse`` ones (a free link's velocity changing
         sign under friction: hundreds a second while the tilt servo's dither shakes a resting
         link), which ``event_counts`` counts with the others; ``events`` on the result keeps
-        them all."""
+        them all.
+
+        Returns:
+            A dict with ``final_theta_deg``, ``max_tilt_deg``, ``max_tilt_torque_Nm``,
+            ``saturated``, ``kinetic_energy_lost_J``, ``energy_J``, ``brake_stops``,
+            ``events``, ``event_counts``, ``phases``, ``duration_s`` and ``settle_time_s``
+            (0.5 deg bands about the phases' targets).
+        """
         counts: dict[str, int] = {}
         for e in self.events:
             counts[e["kind"]] = counts.get(e["kind"], 0) + 1
@@ -284,8 +368,10 @@ def _event_deg(e: dict) -> dict:
 
 
 def _stop_deg(e: dict) -> dict:
-    """A brake_engage event as a stop: the link's speed at the command, its travel and time to
-    rest, the brake's friction work."""
+    """A brake_engage event as a stop, in degrees.
+
+    The link's speed at the command, its travel and time to rest, the brake's friction work.
+    """
     travel = e.get("travel")
     return {
         "t": e["t"],

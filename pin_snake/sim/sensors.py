@@ -46,9 +46,9 @@ class SensorMixin:
         return Measurement(t, qm, dqm, sim.names, sim.tilt, self.phase.released, sensor)
 
     def observe_tilt(self, m: np.ndarray) -> None:
-        """The servo drive's state observer of the tilt, from its motor encoder reading ``m``
-        [rad]: ``self.tilt_pos`` [rad] and ``self.tilt_vel`` [rad/s].
+        """Update the servo drive's state observer of the tilt from its motor encoder reading.
 
+        The observer's state is ``self.tilt_pos`` [rad] and ``self.tilt_vel`` [rad/s].
         It predicts with the acceleration the servo held over the last period (the
         computed-torque loop makes the tilt a double integrator on the servo's model) and
         corrects with the encoder, its error poles a double pole at -3 lam [1/s].  Without the

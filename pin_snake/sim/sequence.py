@@ -32,10 +32,24 @@ class _Reversed:
 
 
 def contraction(moves: Sequence[Move], start: dict[str, float] | None = None) -> list[Move]:
-    """The reverse of a deployment sequence (2.4): moves in reverse order, each trajectory run
-    backwards in time (phi'(t) = phi(T - t)), each target the joint's angle before its move
-    (``start``, default 0: folded).  Controllers cannot be reversed: give their moves
-    explicitly."""
+    """The reverse of a deployment sequence (2.4): the retraction of the arm.
+
+    The moves come in reverse order, each trajectory run backwards in time
+    (phi'(t) = phi(T - t), 4.1.2), each target the joint's angle before its move.
+    Controllers cannot be reversed: give their moves explicitly.
+
+    Args:
+        moves: the deployment's moves, in the order they run.
+        start: the joints' angles before the deployment {joint: angle [rad]} (default: 0,
+            folded), the targets of the reversed moves.
+
+    Returns:
+        The contraction's moves, in the order they run (lock, settle and durations as in
+        ``moves``).
+
+    Raises:
+        RangeError: a move is driven by a controller.
+    """
     out = []
     start = start or {}
     for m in reversed(list(moves)):
@@ -68,10 +82,31 @@ def simulate_sequence(
 ) -> SimulationResult:
     """Run moves one after another on one continuous simulation (2.4, 2.5).
 
-    Each move releases its joints' brakes at its start, drives the tilt for its duration,
-    engages the brakes (at the end, or at zero velocity with the end as backstop), then waits
-    ``settle`` seconds.  ``result.phases`` has one entry per move: joints, times, target,
-    reached, error, max tilt, brake events.
+    Every brake is engaged at the start.  Each move releases its joints' brakes at its start,
+    drives the tilt for its duration, engages the brakes (at the end, or at zero velocity
+    with the end as backstop), then waits ``settle`` seconds.  ``result.phases`` has one
+    entry per move: joints, times, target, reached, error, max tilt, brake events.
+
+    Args:
+        arm: the loaded arm.
+        moves: the moves (:class:`Move`), in the order they run.
+        q0: the initial configuration {joint: angle [rad]} (joints not named: 0, folded).
+        effects: unmodelled effects (default ``Effects()``).
+        dt: control period [s] (in ``DT_RANGE``).
+        lam: servo gain lambda of (D.1) [1/s].
+        substeps: RK4 steps per control period.
+        servo: ``"digital"``, ``"ideal"`` or ``"pseudo"`` (see :class:`Simulator`).
+        record_every: record one control period in this many.
+        names: the phases' names, one per move (default ``"move 1"``, ``"move 2"``, ...).
+
+    Returns:
+        The :class:`SimulationResult` of the whole sequence, one phase per move from its
+        start to the end of its settle time.
+
+    Raises:
+        RangeError: no moves, ``names`` not one per move, or a run parameter out of its
+            range (as in :class:`Simulator`).
+        JointNameError: a move's joint that is not a passive joint of ``arm``.
     """
     if not moves:
         raise RangeError("a sequence needs at least one move")

@@ -1,6 +1,9 @@
-"""The tilt's command path: the controller's call (with the safe state on a fault), and
-the servo of Appendix D (digital computed torque (3.7) with the error feedback (D.1) on
-the nominal model from measurements, or the ideal servo) that turns it into a torque."""
+"""The tilt's command path, from the controller's call to the servo's torque.
+
+The controller's call (with the safe state on a fault), and the servo of Appendix D
+(digital computed torque (3.7) with the error feedback (D.1) on the nominal model from
+measurements, or the ideal servo) that turns it into a torque.
+"""
 
 from __future__ import annotations
 
@@ -23,6 +26,26 @@ class ServoMixin:
     SAFE_RAMP = SAFE_RAMP
 
     def command(self, t: float, meas: Measurement):
+        """The tilt command of this tick, held within the tilt joints' range.
+
+        The active segment's driver gives it (a trajectory, its feedforward the period's mean
+        acceleration; a controller called with ``meas``); outside every segment the last
+        commanded angle (or, before any, the current tilt) is held.  A non-finite command or
+        a controller's error enters the safe state, whose ramp is then followed.  A command
+        beyond the tilt joints' range (URDF) is clipped to it with zero rate and acceleration,
+        and ``tilt_limit_start`` / ``tilt_limit_end`` events record it.
+
+        Args:
+            t: time [s].
+            meas: the measurement of this tick (given to a controller).
+
+        Returns:
+            ``(phi_d, dphi_d, ddphi_d)`` [rad, rad/s, rad/s^2], each shape (n_tilt,); also
+            kept as ``self.cmd``.
+
+        Raises:
+            RangeError: the driver returned an array of the wrong shape.
+        """
         c = self._command(t, meas)
         # the tilt joints' range (URDF) is hardware: a command beyond it is held at the limit
         nt = self.sim.n_tilt
@@ -61,7 +84,15 @@ class ServoMixin:
         return (phi0 * (1.0 - p), -phi0 * dp / r, -phi0 * ddp / (r * r))
 
     def enter_safe_state(self, t: float, reason: str) -> None:
-        """A non-finite or failed command: engage every brake, level the tilt, record it."""
+        """A non-finite or failed command: engage every brake, level the tilt, record it.
+
+        Pending release events are dropped and later commands ignored; the tilt follows a
+        quintic to level over ``SAFE_RAMP`` seconds.  A second fault changes nothing.
+
+        Args:
+            t: time of the fault [s].
+            reason: what went wrong, recorded in the ``fault`` event.
+        """
         if self.fault is not None:
             return
         nt = self.sim.n_tilt
@@ -136,7 +167,17 @@ class ServoMixin:
         return (self.last_cmd[0], zero, zero)
 
     def ideal_torque(self, t: float) -> np.ndarray:
-        """Ideal servo: the tilt torque (3.7) that realises (D.1) on the plant, for the record."""
+        """Ideal servo: the tilt torque (3.7) that realises (D.1) on the plant, for the record.
+
+        A torque or speed beyond the drive's rating is recorded as a saturation event (with
+        ``enforced=False``), not enforced.
+
+        Args:
+            t: time [s].
+
+        Returns:
+            The tilt torque [N m], shape (n_tilt,).
+        """
         sim, ph = self.sim, self.phase
         nt = ph.nt
         qm, vm = self.q[ph.idx], self.v[ph.idx]
@@ -147,8 +188,10 @@ class ServoMixin:
         return tau
 
     def _saturation(self, t: float, now: bool, tau, speed, **extra) -> None:
-        """Record a saturation_start (with the peak torque [N m] and speed [rad/s], and
-        ``extra``) or a saturation_end event where the servo's saturation changes."""
+        """Record a saturation_start or a saturation_end event where the saturation changes.
+
+        A saturation_start holds the peak torque [N m] and speed [rad/s], and ``extra``.
+        """
         joint = ",".join(self.sim.tilt)
         if now and not self.sat:
             peaks = {
@@ -163,12 +206,14 @@ class ServoMixin:
         self.sat = now
 
     def tilt_model(self, qc: np.ndarray, vc: np.ndarray):
-        """The servo's model of the tilt, tau = m_eff a + bias (3.7), on the phase's reduced
-        nominal model at the measured state: the joints the plant moves are free (no torque),
-        the others locked.
+        """The servo's model of the tilt, tau = m_eff a + bias (3.7).
+
+        On the phase's reduced nominal model at the measured state: the joints the plant moves
+        are free (no torque), the others locked.
 
         Args:
-            qc, vc: the servo's model coordinates [rad] and velocities [rad/s].
+            qc: the servo's model coordinates [rad], shape (nc,), the tilt joints first.
+            vc: the servo's model velocities [rad/s], shape (nc,).
 
         Returns:
             ``(m_eff, bias)``: the tilt's effective inertia [kg m^2] and the torque at zero
@@ -198,10 +243,10 @@ class ServoMixin:
         return m_eff, bias
 
     def servo(self, meas: Measurement, cmd, t: float) -> np.ndarray:
-        """Computed torque (3.7) with the feedback of (D.1), nominal model, measured state,
-        and a slow integral of the encoder's tilt error kept as a torque.
+        """The digital servo's tilt torque: computed torque (3.7) with the feedback of (D.1).
 
-        The integral, k_i = lam^3 / 10, takes up the nominal model's
+        On the nominal model from the measured state, with a slow integral of the encoder's
+        tilt error kept as a torque.  The integral, k_i = lam^3 / 10, takes up the nominal model's
         error (a 5 % mass error is a bias of 0.1-1 N m in the tilt's gravity torque) as a
         torque, not as the steady tilt error and fictitious acceleration lam^2 e of (D.1)
         alone; that acceleration times the change of m_eff when a link sticks or slips made
