@@ -337,12 +337,19 @@ def lie_bracket_report(sub: Subsystem, theta_star: float, tol: float = 1e-6) -> 
 # --------------------------------------------------------------------------------------
 # concurrent deployment (3.33)-(3.41)
 # --------------------------------------------------------------------------------------
-def _two_free(sub: Subsystem) -> None:
+def _two_free(sub: Subsystem, q_free):
+    """The configuration (tilts 0, free joints ``q_free``) and a fresh data of a concurrent pair.
+
+    Raises RangeError unless the subsystem has two tilts and two free joints.
+    """
     if sub.n_tilt != 2 or len(sub.free_joints) != 2:
         raise RangeError(
             "concurrent analysis needs the hexapod's two tilts and two free joints; got tilts "
             f"{list(sub.tilt_joints)} and free {list(sub.free_joints)}"
         )
+    q = np.zeros(sub.nq)
+    q[2:] = q_free
+    return q, sub.new_data()
 
 
 def concurrent_input_matrix(sub: Subsystem, q_free) -> np.ndarray:
@@ -360,10 +367,7 @@ def concurrent_input_matrix(sub: Subsystem, q_free) -> np.ndarray:
     Raises:
         RangeError: the subsystem lacks the two tilts or the two free joints.
     """
-    _two_free(sub)
-    q = np.zeros(sub.nq)
-    q[2:] = q_free
-    data = sub.new_data()
+    q, data = _two_free(sub, q_free)
     h = pin.crba(sub.model, data, q)
     h = np.triu(h) + np.triu(h, 1).T
     dg = pin.computeGeneralizedGravityDerivatives(sub.model, data, q)
@@ -399,10 +403,7 @@ def com_cross(sub: Subsystem, q_free) -> float:
     Raises:
         RangeError: the subsystem lacks the two tilts or the two free joints.
     """
-    _two_free(sub)
-    q = np.zeros(sub.nq)
-    q[2:] = q_free
-    data = sub.new_data()
+    q, data = _two_free(sub, q_free)
     pin.forwardKinematics(sub.model, data, q)
     pin.centerOfMass(sub.model, data, q, True)
     j2, j3 = 3, 4

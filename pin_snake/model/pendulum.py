@@ -75,20 +75,21 @@ def _urdf(pend: ModulatedPendulum, gamma: float, inertia: float, name: str) -> s
       <inertia ixx="{i_a!r}" ixy="0" ixz="0" iyy="{i_b!r}" iyz="0" izz="{i_n!r}"/>
     </inertial>
   </link>
-  <joint name="{TILT}" type="revolute">
-    <parent link="base"/>
-    <child link="link1"/>
-    <axis xyz="{math.cos(ax)!r} {math.sin(ax)!r} 0"/>
-    <limit lower="{-TILT_RANGE!r}" upper="{TILT_RANGE!r}" effort="1e12" velocity="1e12"/>
-  </joint>
-  <joint name="{PASSIVE}" type="revolute">
-    <parent link="link1"/>
-    <child link="body"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="0" upper="{math.pi!r}" effort="{big!r}" velocity="1e12"/>
-  </joint>
+{_joint(TILT, "base", "link1", (math.cos(ax), math.sin(ax)), -TILT_RANGE, TILT_RANGE, 1e12)}
+{_joint(PASSIVE, "link1", "body", (0.0, 0.0), 0.0, math.pi, big)}
 </robot>
 """
+
+
+def _joint(name: str, parent: str, child: str, axis_xy, lower: float, upper: float, effort):
+    """A revolute joint's URDF element, its axis (x, y, 0) or, for (0, 0), the normal z."""
+    ax = f"{axis_xy[0]!r} {axis_xy[1]!r} 0" if any(axis_xy) else "0 0 1"
+    return f"""  <joint name="{name}" type="revolute">
+    <parent link="{parent}"/>
+    <child link="{child}"/>
+    <axis xyz="{ax}"/>
+    <limit lower="{lower!r}" upper="{upper!r}" effort="{effort!r}" velocity="1e12"/>
+  </joint>"""
 
 
 def pendulum_arm(pend: ModulatedPendulum, gamma: float | None = None) -> PendulumArm:

@@ -26,19 +26,16 @@ def _viewer_js() -> str:
 
 
 @dataclass(frozen=True, kw_only=True)
-class HtmlExport(Record):
-    """What :func:`export_html` wrote; the animation's fields only with a result.
+class _Playback(Record):
+    """The animation's fields of a playback report (absent for a static scene).
 
     Attributes:
-        frames: animation frames (absent for a static scene).
-        duration_s: simulated time shown [s] (absent for a static scene).
-        fps: frames per second of simulated time (absent for a static scene).
+        frames: animation frames.
+        duration_s: simulated time shown [s].
+        fps: frames per second of simulated time.
         legs_out_of_stroke_s: hexapod playback only: frame times [s] with a leg beyond its
             stroke.
         stroke_m: hexapod playback only: the legs' stroke [m].
-        html: the file written.
-        bytes: its size [bytes].
-        commands: the number of meshcat commands in it.
     """
 
     frames: int | None = field(default=None, metadata=OMIT_NONE)
@@ -46,25 +43,31 @@ class HtmlExport(Record):
     fps: float | None = field(default=None, metadata=OMIT_NONE)
     legs_out_of_stroke_s: list[float] | None = field(default=None, metadata=OMIT_NONE)
     stroke_m: float | None = field(default=None, metadata=OMIT_NONE)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HtmlExport(_Playback):
+    """What :func:`export_html` wrote (the animation's fields only with a result).
+
+    Attributes:
+        html: the file written.
+        bytes: its size [bytes].
+        commands: the number of meshcat commands in it.
+    """
+
     html: str
     bytes: int
     commands: int
 
 
 @dataclass(frozen=True, kw_only=True)
-class LiveView(Record):
-    """What :func:`live` showed; the animation's fields only with a result.
+class LiveView(_Playback):
+    """What :func:`live` showed (the animation's fields only with a result).
 
     Attributes:
-        frames, duration_s, fps, legs_out_of_stroke_s, stroke_m: as :class:`HtmlExport`.
         url: the meshcat server's address to open in a browser.
     """
 
-    frames: int | None = field(default=None, metadata=OMIT_NONE)
-    duration_s: float | None = field(default=None, metadata=OMIT_NONE)
-    fps: float | None = field(default=None, metadata=OMIT_NONE)
-    legs_out_of_stroke_s: list[float] | None = field(default=None, metadata=OMIT_NONE)
-    stroke_m: float | None = field(default=None, metadata=OMIT_NONE)
     url: str
 
 
