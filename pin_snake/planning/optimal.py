@@ -33,6 +33,7 @@ from ..model import Subsystem
 from ..plants import plant_of
 from ..trajectory import TiltTrajectory
 from .certify import LANDING_TOL, check_tolerance, replay_single, verdict
+from .optimal_model import FixedAxisOCP, PendulumOCP, bc_jacobian
 from .plan import Outcome, Plan, conclude, tilt_bound_message
 from .sigmoid import plan_sigmoid
 
@@ -185,12 +186,23 @@ class _OCP:
         lam_dot = -(dl + jf.T @ lam)
         return np.r_[x[2:], acc, lam_dot], u, acc[0]
 
+    def rhs_mesh(self, y):
+        """solve_bvp's fun: y' (8, m) at y (8, m), node by node."""
+        out = np.empty_like(y)
+        for k in range(y.shape[1]):
+            out[:, k] = self.rhs(y[:4, k], y[4:, k])[0]
+        return out
 
-class _PendulumOCP:
+    jac_mesh = None  # solve_bvp's finite differences (the hexapod's reduced dynamics)
+
+
+class _PendulumOCP(PendulumOCP):
     """J0 = int phi_ddot^2 on the modulated pendulum (3.9), the tilt as pseudo-input.
 
     x = (phi, theta, phi_dot, theta_dot), u = phi_ddot, theta_ddot = A sin(theta + alpha)
-    sin(phi) - (b / I) theta_dot.  H = u^2 + lambda^T f gives u = -lambda_3 / 2.
+    sin(phi) - (b / I) theta_dot.  H = u^2 + lambda^T f gives u = -lambda_3 / 2
+    (:class:`~pin_snake.planning.optimal_model.PendulumOCP`, vectorised, its Jacobian in
+    closed form).
     """
 
     def __init__(self, pend: ModulatedPendulum, cost: str, friction: float):
@@ -201,23 +213,8 @@ class _PendulumOCP:
             )
         if friction and pend.inertia is None:
             raise RangeError(f"friction {friction} N m s needs the pendulum's inertia")
-        self.A = float(pend.A)
-        self.off = float(pend.alpha - pend.axis_sign * pend.gamma)
-        self.c = float(friction / pend.inertia) if friction else 0.0
-
-    def rhs(self, x, lam):
-        phi, th, dphi, dth = x
-        u = -0.5 * lam[2]
-        sth, cth = math.sin(th + self.off), math.cos(th + self.off)
-        sp, cp = math.sin(phi), math.cos(phi)
-        acc = np.array([u, self.A * sth * sp - self.c * dth])
-        jf = np.zeros((4, 4))
-        jf[0, 2] = jf[1, 3] = 1.0
-        jf[3, 0] = self.A * sth * cp
-        jf[3, 1] = self.A * cth * sp
-        jf[3, 3] = -self.c
-        lam_dot = -(jf.T @ lam)
-        return np.r_[x[2:], acc, lam_dot], u, u
+        c = float(friction / pend.inertia) if friction else 0.0
+        super().__init__(float(pend.A), float(pend.alpha - pend.axis_sign * pend.gamma), c)
 
 
 def _ocp_of(plant, cost: str):
@@ -227,7 +224,10 @@ def _ocp_of(plant, cost: str):
     itself, J0 only, about its own axis.
     """
     if plant.exact:
-        return _OCP(plant.subsystem, cost, plant.friction, plant.gamma)
+        ocp = _OCP(plant.subsystem, cost, plant.friction, plant.gamma)  # checks the arguments
+        if ocp.nt == 1:  # the fixed axis: in closed form over the mesh, if the fit holds
+            return FixedAxisOCP.of(ocp.m, cost, plant.friction) or ocp
+        return ocp
     pend = plant.approximation
     if abs(math.remainder(plant.gamma - pend.gamma, 2 * math.pi)) > 1e-12:
         raise RangeError(
@@ -237,19 +237,23 @@ def _ocp_of(plant, cost: str):
     return _PendulumOCP(pend, cost, plant.friction)
 
 
-def _initial_guess(plant, theta0, thetaf, tf, nodes):
+def _initial_guess(plant, theta0, thetaf, tf, nodes, cheap=False):
     """The initial guess: (mesh, y (8, nodes), whether the sigmoid plan converged).
 
     The converged sigmoid plan of 4.1.2 (its tilt and the link's motion, costates zero) or the
-    quintic (4.8) without tilt.
+    quintic (4.8) without tilt.  ``cheap``: the sigmoid plan of the plant's pendulum (3.9)
+    instead of its own (a few ms instead of tens on the exact model).
     """
     t = np.linspace(0.0, tf, nodes)
-    guess = plan_sigmoid(plant, theta0, thetaf, tf, _certify=False)
+    src = plant
+    if cheap:
+        src = plant_of(plant.approximation, plant.friction, None, n_free=1, user="plan_optimal")
+    guess = plan_sigmoid(src, theta0, thetaf, tf, _certify=False)
     y = np.zeros((8, nodes))
     ok = guess.status in (0, 4)  # converged on its grid (a guess needs no certificate)
     if ok:
         tr = guess.trajectory
-        u = plant.tilt_vector
+        u = src.tilt_vector
         y[0] = [float(np.asarray(tr.phi(x)) @ u) for x in t]
         y[2] = [float(np.asarray(tr.dphi(x)) @ u) for x in t]
         y[1] = np.interp(t, guess.t, guess.theta)
@@ -298,10 +302,9 @@ def _collocate(plant, ocp, theta0, thetaf, tf, guess, bvp, max_tilt, landing_tol
     """
 
     def fun(ts, ys):
-        out = np.empty_like(ys)
-        for k in range(ys.shape[1]):
-            out[:, k] = ocp.rhs(ys[:4, k], ys[4:, k])[0]
-        return out
+        return ocp.rhs_mesh(ys)
+
+    fun_jac = None if ocp.jac_mesh is None else (lambda ts, ys: ocp.jac_mesh(ys))
 
     def bc(ya, yb):
         return np.array([ya[0], ya[1] - theta0, ya[2], ya[3], yb[0], yb[1] - thetaf, yb[2], yb[3]])
@@ -313,7 +316,16 @@ def _collocate(plant, ocp, theta0, thetaf, tf, guess, bvp, max_tilt, landing_tol
     replay_time, rep = 0.0, None
     (mesh, guess_y), (sol_tol, max_nodes) = guess, bvp
     for refine in range(3):
-        sol = solve_bvp(fun, bc, mesh, guess_y, tol=sol_tol, max_nodes=max_nodes)
+        sol = solve_bvp(
+            fun,
+            bc,
+            mesh,
+            guess_y,
+            tol=sol_tol,
+            max_nodes=max_nodes,
+            fun_jac=fun_jac,
+            bc_jac=bc_jacobian,
+        )
         traj = BVPTilt(sol, ddphi_of, tf, plant.direction)
         ys = sol.sol(tt)
         res = np.array([ys[1, -1] - thetaf, ys[3, -1]])
@@ -400,12 +412,24 @@ def plan_optimal(
     t_start = time.perf_counter()
     plant = _one_link_plant(sub, theta0, thetaf, tf, friction, gamma)
     ocp = _ocp_of(plant, cost)
-    mesh, y, sigmoid_ok = _initial_guess(plant, theta0, thetaf, tf, nodes)
-    c = _collocate(
-        plant, ocp, theta0, thetaf, tf, (mesh, y), (tol, max_nodes), max_tilt, landing_tol
-    )
+    bvp, spent = (tol, max_nodes), 0.0
+    c = None
+    if isinstance(ocp, FixedAxisOCP) and plant.approximation is not None:
+        # warm start from the pendulum's sigmoid plan; anything short of a certified plan
+        # solves again from the exact sigmoid plan's guess below
+        mesh, y, sigmoid_ok = _initial_guess(plant, theta0, thetaf, tf, nodes, cheap=True)
+        c = _collocate(plant, ocp, theta0, thetaf, tf, (mesh, y), bvp, max_tilt, landing_tol)
+        if c.status != 0:
+            c, spent = None, c.replay_time
+    if c is None:
+        mesh, y, sigmoid_ok = _initial_guess(plant, theta0, thetaf, tf, nodes)
+        c = _collocate(plant, ocp, theta0, thetaf, tf, (mesh, y), bvp, max_tilt, landing_tol)
+        c = c._replace(replay_time=c.replay_time + spent)
     ys, tt = c.ys, np.linspace(0.0, tf, 201)
-    torques = np.array([ocp.rhs(ys[:4, k], ys[4:, k])[1] for k in range(tt.size)])
+    if isinstance(ocp, _OCP):
+        torques = np.array([ocp.rhs(ys[:4, k], ys[4:, k])[1] for k in range(tt.size)], float)
+    else:  # vectorised over the output grid
+        torques = np.asarray(ocp.rhs(ys[:4], ys[4:])[1], float) * np.ones(tt.size)
     params = _params(plant, cost, theta0, thetaf, tf, c, torques, sigmoid_ok)
     outcome = Outcome(c.status, c.message, c.res, int(c.sol.niter), tt, ys[1], ys[3])
     certificate = (c.rep, landing_tol, c.replay_time)
