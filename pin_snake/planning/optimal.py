@@ -12,8 +12,11 @@ Pinocchio's ABA.  With the Hamiltonian H = L + lambda^T (f + g u):
 
 The costate equations lambda_dot = -(dL/dx + (dF/dx)^T lambda) (4.5) use Pinocchio's ABA
 derivatives at the current torque (which include dN/dq (tau - nle) and the viscous friction).
-The initial guess is the converged sigmoid plan of 4.1.2 (its tilt and the free link's motion,
-costates zero) or, failing that, the quintic (4.8) for the free link with no tilt.
+On the fixed axis the problem is evaluated over the whole mesh at once, with analytic Jacobians
+for solve_bvp (:mod:`.optimal_model`); on the hexapod node by node, solve_bvp differencing.
+The initial guess is the pendulum's sigmoid plan of 4.1.2 (fixed axis; its tilt and the free
+link's motion, costates zero), and if that does not end in a certified plan, the plant's own
+sigmoid plan or, failing that, the quintic (4.8) for the free link with no tilt.
 """
 
 from __future__ import annotations
