@@ -30,6 +30,7 @@ LAYERS = {
     "sim": 5,
     "simulate": 6,  # the old address of sim, re-exported
     "deploy": 6,
+    "sweeps": 6,  # runs planners, controllers and the simulator over many tasks (on Dask)
     "viz": 6,
     "visualize": 7,  # the old address of viz, re-exported
     "comparisons": 6,  # the thesis's numbers as a table (imports nothing of pin_snake)

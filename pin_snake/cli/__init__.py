@@ -13,6 +13,8 @@
     pin-snake show [MODEL] [--lock J=DEG ...] [--html OUT.html] [--png OUT.png] [--open]
     pin-snake plan {sigmoid,sinusoid,optimal,axis,concurrent} (MODEL --free J ... | --A S-2
                    --alpha DEG) --theta0 DEG ... --thetaf DEG ... --tf S [--eta E1 E2] [--json]
+    pin-snake sweep {robustness,convergence,roa} [--runs N] [--scheduler local|serial|ADDRESS]
+                    [--workers N] [--store DIR] [--seed S] [--out DIR] [--json]   (on Dask)
 
 Angles on the command line and in reports are in degrees (fields end in ``_deg``); ``--json``
 prints one JSON object on stdout and nothing else there.
@@ -25,7 +27,19 @@ import sys
 
 from .. import __version__
 from ..errors import PinSnakeError
-from . import demo, export, generate, inspect, models, plan, play, reproduce, show, simulate
+from . import (
+    demo,
+    export,
+    generate,
+    inspect,
+    models,
+    plan,
+    play,
+    reproduce,
+    show,
+    simulate,
+    sweep,
+)
 
 __all__ = ["main", "build_parser"]
 
@@ -38,7 +52,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pin-snake {__version__}")
     sp = parser.add_subparsers(dest="command", required=True)
-    for mod in (models, inspect, simulate, plan, demo, reproduce, play, generate, show, export):
+    for mod in (
+        models,
+        inspect,
+        simulate,
+        plan,
+        demo,
+        reproduce,
+        play,
+        generate,
+        show,
+        export,
+        sweep,
+    ):
         mod.add_parser(sp)
     return parser
 
