@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 import pin_snake as ps
-from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
 from pin_snake.studies import _common
+from pin_snake.sweeps import CONVERGENCE_PLANNERS, convergence_plan
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -50,24 +50,14 @@ def main(argv: list[str] | None = None) -> dict:
     r = math.radians
     n = 7 if args.quick else 19
     n_oc = 4 if args.quick else 10
-    planners = {
-        "pendulum": (pend, lambda m, a, b: plan_sigmoid(m, r(a), r(b), 4.0, max_tilt=bound), n),
-        "exact": (sub, lambda m, a, b: plan_sigmoid(m, r(a), r(b), 4.0, max_tilt=bound), n),
-        "sinusoid_pendulum": (
-            pend,
-            lambda m, a, b: plan_sinusoid(m, r(a), r(b), 2.0, 4.0, max_tilt=bound),
-            n,
-        ),
-        "sinusoid_exact": (
-            sub,
-            lambda m, a, b: plan_sinusoid(m, r(a), r(b), 2.0, 4.0, max_tilt=bound),
-            n,
-        ),
-        "optimal_exact": (
-            sub,
-            lambda m, a, b: plan_optimal(m, r(a), r(b), 4.0, max_tilt=bound),
-            n_oc,
-        ),
+    models = {"pendulum": pend, "exact": sub}
+    planners = {  # each cell's plan is the sweep's (pin_snake.sweeps.convergence_plan)
+        name: (
+            models[kind],
+            lambda m, a, b, name=name: convergence_plan(name, m, r(a), r(b), bound),
+            n_oc if name == "optimal_exact" else n,
+        )
+        for name, (kind, _) in CONVERGENCE_PLANNERS.items()
     }
     maps, tilts, grids = _map(planners)
     fig = _plot(plt, maps, tilts, grids, sub, args.max_tilt)
