@@ -104,7 +104,7 @@ def test_bad_friction_is_refused_with_the_value_and_the_limit(fixed3):
         Simulator(fixed3, Effects(stiction={"joint2": 0.0005}))
     with pytest.raises(ps.RangeError, match="must be >= coulomb"):
         Effects(stiction=0.001, coulomb=0.002)
-    with pytest.raises(ps.RangeError, match="the modulated pendulum has one joint"):
+    with pytest.raises(ps.RangeError, match=r"Effects.viscous = None .*give the modulated pendulum.s viscous friction as a number"):
         ps.simulate(
             ps.ModulatedPendulum(A=32.8, alpha=1.5, inertia=0.13),
             lambda t, m: 0.0,

@@ -33,7 +33,7 @@ def _meas(t, names, q, dq):
 
 
 def test_lyapunov_history_and_bound_report_are_the_old_dicts():
-    c = LyapunovController(PEND, D(70), k=5, k1=1, k2=0.2, max_tilt=D(2.0), filter_omega=None)
+    c = LyapunovController(PEND, D(70), k=5, k1=1, k2bar=0.2, max_tilt=D(2.0), filter_omega=None)
     ts = [0.0, 0.01, 0.02, 0.03]
     states = [(D(10), 0.0), (D(10.5), 0.1), (D(69.9), 0.0), (D(11), 0.2)]
     for t, (x, v) in zip(ts, states, strict=True):
@@ -70,7 +70,7 @@ def test_lyapunov_history_and_bound_report_are_the_old_dicts():
     assert rep["active_s"] == rep.active_s
     c.reset()
     assert math.isnan(c.history().initial_tilt) and c.history()["t"].size == 0
-    free = LyapunovController(PEND, D(70), k=5, k1=1, k2=0.2).bound_report()
+    free = LyapunovController(PEND, D(70), k=5, k1=1, k2bar=0.2).bound_report()
     assert dict(free) == {"max_tilt_deg": None, "active_s": 0.0, "first_s": None, "last_s": None}
 
 
