@@ -14,6 +14,7 @@ LAYERS = {
     "_record": 0,
     "_checks": 0.5,  # argument checks: above errors, below everything that checks arguments
     "integrate": 0,  # the RK4 kernels, the Hermite interpolant, event location (numpy, scipy)
+    "_kernels": 0,  # the compiled (numba) one-link shoots and Newton: numpy and numba only
     "models": 1,
     "approximate": 1,
     "trajectory": 1,
