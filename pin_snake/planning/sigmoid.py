@@ -24,6 +24,7 @@ from ..errors import RangeError
 from ..plants import plant_of
 from ..trajectory import SigmoidTilt, SinusoidTilt
 from .certify import LANDING_TOL, STRIKE_SPEED, check_tolerance, replay_single, verdict
+from .compiled import guess_basis, newton_attempt
 from .plan import Outcome, Plan, check_eta, conclude, tilt_bound_message
 
 __all__ = ["plan_sigmoid", "plan_sinusoid", "shoot"]
@@ -50,6 +51,28 @@ def _tabulate(traj_of, grid):
     times[0::2] = grid
     times[1::2] = 0.5 * (grid[:-1] + grid[1:])
     return unit.basis_array(times).T.tolist()
+
+
+_TABLES: dict = {}
+
+
+def _grid_table(prob, n: int):
+    """(grid, basis table, guess basis) of ``prob``'s family on ``n`` steps, cached.
+
+    The table as an array (:func:`_tabulate`), the guess basis that of
+    :func:`pin_snake.planning.compiled.guess_basis`; all read-only.
+    """
+    key = (tuple(sorted(prob.family.items())), n)
+    got = _TABLES.get(key)
+    if got is None:
+        if len(_TABLES) > 256:
+            _TABLES.clear()
+        grid = _grid(prob.knots, n)
+        got = (grid, np.array(_tabulate(prob.traj_of, grid)), *guess_basis(prob.traj_of, grid[-1]))
+        for a in got:
+            a.flags.writeable = False
+        _TABLES[key] = got
+    return got
 
 
 def shoot(plant, params, grid, table, theta0, keep=False):
@@ -239,11 +262,20 @@ class _Attempt(NamedTuple):
 
 
 def _attempt(prob: _Problem, n_steps: int, tol: float, x0) -> _Attempt:
-    """One shooting solve on an ``n_steps`` grid (Broyden, then MINPACK's hybrid method)."""
+    """One shooting solve on an ``n_steps`` grid.
+
+    Compiled Newton with the exact Jacobian where the kernels cover the move
+    (:mod:`pin_snake.planning.compiled`), else Broyden, then MINPACK's hybrid method.
+    """
     plant, traj_of, knots = prob.plant, prob.traj_of, prob.knots
     theta0, thetaf = prob.theta0, prob.thetaf
-    grid = _grid(knots, int(n_steps))
-    table = _tabulate(traj_of, grid)
+    grid, basis, *guess = _grid_table(prob, int(n_steps))
+    fast = newton_attempt(prob, grid, basis, guess, tol, x0)
+    table = basis.tolist()
+    if fast is not None:
+        x, ths, dths, solver_msg, count = fast
+        res = np.array([ths[-1] - thetaf, dths[-1]])
+        return _Attempt(x, grid, ths, dths, res, solver_msg, count)
     scale = np.array([1.0, 1.0 / max(1.0, knots[-1])])
     count = [0]
     last = {}
