@@ -9,6 +9,7 @@ or an exact ``Subsystem``, or a plant, through one interface (:mod:`pin_snake.pl
 from ..plants import ExactPlant, PendulumPlant
 from ..plants import plant_of as planning_plant  # the old name of pin_snake.plants.plant_of
 from .axis import AxisPlan, plan_axis
+from .batch import BatchPlan, plan_sigmoid_batch, plan_sinusoid_batch
 from .concurrent import XYSigmoidTilt, plan_concurrent
 from .optimal import BVPTilt, plan_optimal
 from .plan import Plan, PlanningError
@@ -27,5 +28,8 @@ __all__ = [
     "PendulumPlant",
     "planning_plant",
     "plan_sigmoid",
+    "plan_sigmoid_batch",
+    "plan_sinusoid_batch",
+    "BatchPlan",
     "plan_sinusoid",
 ]

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 import pin_snake as ps
-from pin_snake.planning import plan_optimal, plan_sigmoid, plan_sinusoid
+from pin_snake.planning import plan_optimal, plan_sigmoid_batch, plan_sinusoid
 from pin_snake.studies import _common
 
 
@@ -50,9 +50,15 @@ def main(argv: list[str] | None = None) -> dict:
     r = math.radians
     n = 7 if args.quick else 19
     n_oc = 4 if args.quick else 10
+
+    def batch(m, a, b):
+        return plan_sigmoid_batch(
+            m, np.radians(a), np.radians(b), 4.0, max_tilt=bound, fallback=True
+        )
+
     planners = {
-        "pendulum": (pend, lambda m, a, b: plan_sigmoid(m, r(a), r(b), 4.0, max_tilt=bound), n),
-        "exact": (sub, lambda m, a, b: plan_sigmoid(m, r(a), r(b), 4.0, max_tilt=bound), n),
+        "pendulum": (pend, batch, n),
+        "exact": (sub, batch, n),
         "sinusoid_pendulum": (
             pend,
             lambda m, a, b: plan_sinusoid(m, r(a), r(b), 2.0, 4.0, max_tilt=bound),
@@ -86,21 +92,33 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 def _map(planners):
-    """Plan every off-diagonal move of each planner's grid: solved, max tilt [deg], grid."""
+    """Plan every off-diagonal move of each planner's grid: solved, max tilt [deg], grid.
+
+    The sigmoid maps plan all their moves in one compiled call (:func:`plan_sigmoid_batch`,
+    every move it does not certify planned again one at a time: the same cells as a loop of
+    :func:`plan_sigmoid`); the others one move at a time.
+    """
     maps, tilts, grids = {}, {}, {}
     for name, (model, plan, k) in planners.items():
         grid = np.linspace(0.0, 180.0, k)
         ok = np.zeros((k, k), bool)
         tilt = np.full((k, k), np.nan)
-        for i, th0 in enumerate(grid):
-            for j, thf in enumerate(grid):
-                if i == j:
-                    continue
-                p = plan(model, th0, thf)
-                ok[i, j] = p.success
-                if p.status in (0, 2):
-                    tilt[i, j] = math.degrees(p.max_tilt)
         off = ~np.eye(k, dtype=bool)
+        if plan.__name__ == "batch":
+            th0, thf = (x[off] for x in np.meshgrid(grid, grid, indexing="ij"))
+            out = plan(model, th0, thf)
+            ok[off] = out.success
+            shown = out.converged & (out.status % 10 != 3)  # planned plans (status 0 or 2)
+            tilt[off] = np.where(shown, np.degrees(np.max(np.abs(out.params), axis=1)), np.nan)
+        else:
+            for i, th0 in enumerate(grid):
+                for j, thf in enumerate(grid):
+                    if i == j:
+                        continue
+                    p = plan(model, th0, thf)
+                    ok[i, j] = p.success
+                    if p.status in (0, 2):
+                        tilt[i, j] = math.degrees(p.max_tilt)
         maps[name], tilts[name], grids[name] = ok, tilt, grid
         print(f"{name}: solved {ok[off].mean():.1%} of {off.sum()} moves")
     return maps, tilts, grids
