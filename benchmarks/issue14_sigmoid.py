@@ -12,9 +12,12 @@ residuals).
 
 Timed: ``ps.plan_sigmoid`` on the same pendulum and move (its ``solve_time``, which excludes the
 certificate) against the floor (target of issue 14: within 5x) and against the compiled plan;
-and the plan's certificate (``replay_time``: the independent DOP853 replay) against 10 plans
-(target: at most 10 plans' cost), 10 of today's ``plan_sigmoid`` and, without a target, 10
-compiled plans (the budget once plans are compiled).
+the plan's certificate (``replay_time``: the independent DOP853 replay) against 10 plans
+(target: at most 10 plans' cost); the exact single-link plan (the Fig. 4-1 subsystem, its
+coefficients tabulated for the compiled kernels) against the pendulum's (target: at most 3x);
+and a 10,000-move convergence map (``plan_sigmoid_batch``, random moves in [0, 180] deg^2,
+planning only, no certificate) per 1,000 moves against the issue's budget of 1 s and against
+1,000 one-move ``plan_sigmoid`` solves of the same run.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from issue14_common import fmt_time as fmt
 from numba import njit
 
 import pin_snake as ps
+from pin_snake.planning import plan_sigmoid_batch
 
 ETA = (0.33, 0.67)
 STEPS = 20  # PendulumPlant.default_steps
@@ -211,6 +215,34 @@ def _samples(pend, big_a, off, quick: bool) -> dict:
     return out
 
 
+def _exact_samples(sub, pend, quick: bool) -> dict:
+    """Interleaved solve times [s] of the exact and the pendulum plan of the same move."""
+    rep = 5 if quick else 25
+    ps.plan_sigmoid(sub, THETA0, THETAF, TF, ETA)  # warm-up (the table is built once)
+    out = {"exact": [], "pend": []}
+    for _ in range(rep):
+        out["exact"].append(ps.plan_sigmoid(sub, THETA0, THETAF, TF, ETA).solve_time)
+        out["pend"].append(ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA).solve_time)
+    return out
+
+
+def _map_samples(sub, pend, quick: bool) -> dict:
+    """Batched maps: planning time [s] per 1,000 moves of a 10,000-move map, each model."""
+    n = 1000 if quick else 10_000
+    rng = np.random.default_rng(14)
+    th0, thf = rng.uniform(0.0, math.pi, (2, n))
+    out = {}
+    for name, model in (("pendulum", pend), ("exact", sub)):
+        plan_sigmoid_batch(model, th0[:10], thf[:10], TF, ETA, certify="none")  # compile/table
+        times, conv = [], 0.0
+        for _ in range(1 if quick else 3):
+            got = plan_sigmoid_batch(model, th0, thf, TF, ETA, certify="none")
+            times.append(got.solve_time * 1000 / n)
+            conv = float(got.converged.mean())
+        out[name] = (times, conv, n)
+    return out
+
+
 def sensitivity_error(big_a, off, pa, pb) -> float:
     """Largest relative difference of the shoot's sensitivities from central differences."""
     grid, ta, tb = grid_table(TF, *ETA, STEPS)
@@ -278,7 +310,48 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
             "the same budget once plans are compiled",
         ),
     ]
+    sub = fig41_subsystem()
+    ex = _exact_samples(sub, pend, quick)
+    rows.append(
+        Row(
+            "sigmoid plan, exact single link (3.6) vs pendulum (3.9)",
+            "plan_sigmoid solve, exact (tabulated)",
+            float(np.median(ex["exact"])),
+            "plan_sigmoid solve, pendulum",
+            float(np.median(ex["pend"])),
+            3.0,
+            f"min {fmt(min(ex['exact']))} / {fmt(min(ex['pend']))}",
+        )
+    )
+    maps = _map_samples(sub, pend, quick)
+    for name, (times, conv, n) in maps.items():
+        work = f"convergence map, {n} moves, {name}: per 1,000 moves"
+        rows.append(
+            Row(
+                work,
+                "plan_sigmoid_batch (planning)",
+                float(np.median(times)),
+                "the issue's budget, 1 s",
+                1.0,
+                1.0,
+                f"{conv:.0%} converged on the grid; no certificate",
+            )
+        )
+        single = med["solve"] if name == "pendulum" else float(np.median(ex["exact"]))
+        rows.append(
+            Row(
+                work,
+                "plan_sigmoid_batch (planning)",
+                float(np.median(times)),
+                "1,000 x plan_sigmoid solve",
+                1000 * single,
+                None,
+                "the one-move planner's solve of this run, x 1,000",
+            )
+        )
     details = {"A": big_a, "offset": off, "grid_steps": int(grid.size - 1)}
+    details.update(exact_solve_s=ex["exact"], pendulum_solve_s=ex["pend"])
+    details.update({f"map_{k}_per_1000_s": v[0] for k, v in maps.items()})
     details.update(newton_shoots=int(shoots), newton_ok=bool(ok), max_param_deviation_rad=dev)
     details["sensitivity_vs_central_differences"] = sensitivity_error(big_a, off, pa, pb)
     details.update(numba_first_call_s=compile_s, numba_cache_loaded=cached)
