@@ -29,6 +29,9 @@ from .servo import ServoMixin
 #: 20 ms), so half of that keeps a margin
 LAM_DT_MAX = 0.5
 
+#: the reduced models kept per simulator (:meth:`Simulator.phase_models`), oldest dropped first
+PHASE_CACHE_SIZE = 64
+
 
 def _perturbed(model: pin.Model, mass_error: float, com_error: float, rng) -> pin.Model:
     m = pin.Model(model)
@@ -72,22 +75,12 @@ class _Phase:
         released: tuple[str, ...],
     ):
         self.moving = moving
-        commanded = moving
-        self.commanded = commanded
-        full = sim.arm.model
-        lock_ids = [full.getJointId(n) for n in sim.names if n not in moving]
-        self.plant = pin.buildReducedModel(sim.plant_model, lock_ids, q_full)
-        self.pdata = self.plant.createData()
-        lock_c = [full.getJointId(n) for n in sim.names if n not in commanded]
-        self.ctrl = pin.buildReducedModel(sim.nominal_model, lock_c, q_full)
-        self.cdata = self.ctrl.createData()
-        self.idx = np.array([sim.names.index(n) for n in moving], int)
-        self.cidx = np.array([sim.names.index(n) for n in commanded], int)
+        self.commanded = moving
+        shared = sim.phase_models(q_full, moving)
+        (self.plant, self.pdata, self.ctrl, self.cdata, self.stage) = shared[:5]
+        self.idx, self.cidx, self.pas, self.clower = shared[5:]
         self.nt = sim.n_tilt
-        self.pas = np.array([sim.passive.index(n) for n in moving[self.nt :]], int)
-        self.clower = np.tril_indices(len(commanded), -1)
         self.released = released  # passive joints whose brakes are off (the controller's view)
-        self.stage = [self.plant.createData() for _ in range(4)]
         self.tau = np.zeros(len(moving))
 
     def set_friction(self, sim: Simulator, brake: np.ndarray, direction: np.ndarray) -> None:
@@ -191,6 +184,54 @@ class Simulator:
         # friction of each passive joint: viscous [N m s], Coulomb and stiction [N m]
         self.viscous, self.coulomb, self.stiction = resolve_friction(self.effects, arm)
         self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
+        self._phase_cache: dict = {}  # (moving joints, locked angles) -> models (phase_models)
+
+    def phase_models(self, q_full: np.ndarray, moving: tuple[str, ...]) -> tuple:
+        """The reduced models of one set of moving joints, built once and then reused.
+
+        ``pin.buildReducedModel`` bakes the locked joints' angles into the placements, so
+        the key is the moving joints and the locked joints' angles, bit for bit: a phase
+        met again (a link that sticks and slips at one angle, a brake applied to a link at
+        rest) reuses its models and data, with the same numbers as a rebuild.  The data
+        are work buffers that every Pinocchio call overwrites before it reads.
+
+        Args:
+            q_full: the full configuration [rad] (only the locked joints' entries matter).
+            moving: the moving joints' names, tilt first.
+
+        Returns:
+            ``(plant, pdata, ctrl, cdata, stage, idx, cidx, pas, clower)``: the plant's
+            reduced model and data, the servo's nominal one and data, four work data of the
+            plant (one per RK4 stage), the moving joints' indices among the joints, those of
+            the servo's model, among the passive joints, and the servo's lower triangle.
+        """
+        names = self.names
+        locked = tuple(float(q_full[k]) for k, n in enumerate(names) if n not in moving)
+        key = (moving, locked)
+        hit = self._phase_cache.get(key)
+        if hit is not None:
+            return hit
+        full = self.arm.model
+        lock_ids = [full.getJointId(n) for n in names if n not in moving]
+        plant = pin.buildReducedModel(self.plant_model, lock_ids, q_full)
+        ctrl = pin.buildReducedModel(self.nominal_model, lock_ids, q_full)
+        idx = np.array([names.index(n) for n in moving], int)
+        pas = np.array([self.passive.index(n) for n in moving[self.n_tilt :]], int)
+        out = (
+            plant,
+            plant.createData(),
+            ctrl,
+            ctrl.createData(),
+            [plant.createData() for _ in range(4)],
+            idx,
+            idx.copy(),
+            pas,
+            np.tril_indices(len(moving), -1),
+        )
+        if len(self._phase_cache) >= PHASE_CACHE_SIZE:  # a run that locks at ever new angles
+            self._phase_cache.pop(next(iter(self._phase_cache)))
+        self._phase_cache[key] = out
+        return out
 
     def run(
         self,
@@ -285,6 +326,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         self.last_cmd = None
         self.active = None
         self.bad_tilt = None  # (t, phi) of a non-finite tilt met within a step (pseudo_tilt)
+        self._tilt_memo: dict = {}  # (t, t0, id(trajectory)) -> pseudo_tilt's answer
         self.cmd = (np.zeros(sim.n_tilt),) * 3
         self.tau_rec = np.zeros(len(names))
         self.fdata = sim.plant_model.createData()
@@ -333,6 +375,9 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             tilt_acc = self.tilt_acceleration
             pseudo = self.pseudo_tilt if self.sim.servo_mode == "pseudo" else None
 
+            if pseudo is not None and n == nt + 1:  # one free link (the pendulum)
+                return self._pseudo_rhs1(ph, pseudo)
+
             def rhs(qm, vm, stage=0, t=0.0):
                 if pseudo is None:
                     a_t = tilt_acc(t, qm[:nt], vm[:nt])
@@ -371,6 +416,40 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
 
         return rhs
 
+    def _pseudo_rhs1(self, ph: _Phase, pseudo):
+        """The ``servo="pseudo"`` accelerations of a phase with one free link (the pendulum).
+
+        The general pseudo-input rhs on scalars: the free link's acceleration is a ratio,
+        -(RNEA at zero link acceleration - passive torque) / H_ll, with the same floating-point
+        operations as the general path (the same numbers).
+
+        Args:
+            ph: the phase (tilt joints and one moving passive joint).
+            pseudo: the commanded tilt ``pseudo(t)`` -> (phi, dphi, ddphi).
+
+        Returns:
+            ``rhs(q, v, stage, t)`` -> accelerations [rad/s^2], shape (nt + 1,).
+        """
+        nt = ph.nt
+        model, datas = ph.plant, ph.stage
+        b0, cv0, kh = float(ph.bias[0]), float(ph.cv[0]), ph.kh
+        rnea, crba, empty = pin.rnea, pin.crba, np.empty
+        acc = np.zeros(nt + 1)
+
+        def rhs(qm, vm, stage=0, t=0.0):
+            p, dp, a_t = pseudo(t)
+            qm, vm = qm.copy(), vm.copy()  # the tilt is prescribed: the command's state
+            qm[:nt], vm[:nt] = p, dp
+            out = empty(nt + 1)
+            out[:nt] = a_t
+            acc[:nt] = a_t
+            d = datas[stage]
+            r = rnea(model, d, qm, vm, acc)[nt] - (b0 - cv0 * vm[nt] - kh * qm[nt])
+            out[nt] = -r / crba(model, d, qm)[nt, nt]
+            return out
+
+        return rhs
+
     def tilt_acceleration(self, t, phi, dphi):
         """Ideal servo: (D.1) evaluated continuously against the active command."""
         p, dp, ddp = self.pseudo_tilt(t)
@@ -386,23 +465,46 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         drv = self.active
         if drv is not None and drv[1] == "trajectory" and self.fault is None:
             obj, _, t0 = drv
-            dur = getattr(obj, "duration", math.inf)
-            tl = min(t - t0, dur)
-            if hasattr(obj, "evaluate"):
-                p, dp, ddp = obj.evaluate(tl)
-            else:
-                p, dp, ddp = (
-                    np.atleast_1d(np.asarray(f(tl), float)) for f in (obj.phi, obj.dphi, obj.ddphi)
-                )
-            if t - t0 > dur:
-                dp, ddp = np.zeros_like(dp), np.zeros_like(ddp)
-            if self.bad_tilt is None and not math.isfinite(float(p.sum())):
-                self.bad_tilt = (t, float(p.sum()))
-            return p, dp, ddp
+            key = (t, t0, id(obj))
+            hit = self._tilt_memo.get(key)
+            if hit is not None:  # a pure function of t: RK4 asks at each instant 2-4 times
+                return hit
+            out = self._trajectory_tilt(obj, t, t0)
+            if self.bad_tilt is None:  # finite: kept (a bad value is noted at every call)
+                if len(self._tilt_memo) >= 8:
+                    self._tilt_memo.clear()
+                self._tilt_memo[key] = out
+            return out
         if self.sim.servo_mode == "pseudo":
             zero = np.zeros(self.sim.n_tilt)
             return self.cmd[0], zero, zero
         return self.cmd
+
+    def _trajectory_tilt(self, obj, t: float, t0: float):
+        """(phi, dphi, ddphi) of trajectory ``obj`` started at ``t0`` [s], at ``t`` [s] (held
+        after its duration); a non-finite tilt is noted in ``self.bad_tilt``.
+
+        Args:
+            obj: the trajectory (``evaluate``, or ``phi``/``dphi``/``ddphi``).
+            t: time [s].
+            t0: its segment's start [s].
+
+        Returns:
+            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (nt,).
+        """
+        dur = getattr(obj, "duration", math.inf)
+        tl = min(t - t0, dur)
+        if hasattr(obj, "evaluate"):
+            p, dp, ddp = obj.evaluate(tl)
+        else:
+            p, dp, ddp = (
+                np.atleast_1d(np.asarray(f(tl), float)) for f in (obj.phi, obj.dphi, obj.ddphi)
+            )
+        if t - t0 > dur:
+            dp, ddp = np.zeros_like(dp), np.zeros_like(ddp)
+        if self.bad_tilt is None and not math.isfinite(float(p.sum())):
+            self.bad_tilt = (t, float(p.sum()))
+        return p, dp, ddp
 
     #: one classical Runge-Kutta step of (q, v) with accelerations rhs(q, v, stage, t)
     #: (:func:`pin_snake.integrate.rk4_vector`)
