@@ -20,6 +20,7 @@ from .drives import tilt_drive
 from .energy import EnergyMixin
 from .events import EventMixin
 from .friction import resolve_friction
+from .hotpath import HotPathMixin, reduced_models
 from .result import SimulationResult
 from .sensors import SensorMixin
 from .servo import ServoMixin
@@ -28,9 +29,6 @@ from .servo import ServoMixin
 #: and the integral) is unstable from 1 (|z| = 1.000 at lam = 100 1/s, dt = 10 ms; 4.2 at
 #: 20 ms), so half of that keeps a margin
 LAM_DT_MAX = 0.5
-
-#: the reduced models kept per simulator (:meth:`Simulator.phase_models`), oldest dropped first
-PHASE_CACHE_SIZE = 64
 
 
 def _perturbed(model: pin.Model, mass_error: float, com_error: float, rng) -> pin.Model:
@@ -76,7 +74,7 @@ class _Phase:
     ):
         self.moving = moving
         self.commanded = moving
-        shared = sim.phase_models(q_full, moving)
+        shared = reduced_models(sim, q_full, moving)
         (self.plant, self.pdata, self.ctrl, self.cdata, self.stage) = shared[:5]
         self.idx, self.cidx, self.pas, self.clower = shared[5:]
         self.nt = sim.n_tilt
@@ -184,54 +182,7 @@ class Simulator:
         # friction of each passive joint: viscous [N m s], Coulomb and stiction [N m]
         self.viscous, self.coulomb, self.stiction = resolve_friction(self.effects, arm)
         self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
-        self._phase_cache: dict = {}  # (moving joints, locked angles) -> models (phase_models)
-
-    def phase_models(self, q_full: np.ndarray, moving: tuple[str, ...]) -> tuple:
-        """The reduced models of one set of moving joints, built once and then reused.
-
-        ``pin.buildReducedModel`` bakes the locked joints' angles into the placements, so
-        the key is the moving joints and the locked joints' angles, bit for bit: a phase
-        met again (a link that sticks and slips at one angle, a brake applied to a link at
-        rest) reuses its models and data, with the same numbers as a rebuild.  The data
-        are work buffers that every Pinocchio call overwrites before it reads.
-
-        Args:
-            q_full: the full configuration [rad] (only the locked joints' entries matter).
-            moving: the moving joints' names, tilt first.
-
-        Returns:
-            ``(plant, pdata, ctrl, cdata, stage, idx, cidx, pas, clower)``: the plant's
-            reduced model and data, the servo's nominal one and data, four work data of the
-            plant (one per RK4 stage), the moving joints' indices among the joints, those of
-            the servo's model, among the passive joints, and the servo's lower triangle.
-        """
-        names = self.names
-        locked = tuple(float(q_full[k]) for k, n in enumerate(names) if n not in moving)
-        key = (moving, locked)
-        hit = self._phase_cache.get(key)
-        if hit is not None:
-            return hit
-        full = self.arm.model
-        lock_ids = [full.getJointId(n) for n in names if n not in moving]
-        plant = pin.buildReducedModel(self.plant_model, lock_ids, q_full)
-        ctrl = pin.buildReducedModel(self.nominal_model, lock_ids, q_full)
-        idx = np.array([names.index(n) for n in moving], int)
-        pas = np.array([self.passive.index(n) for n in moving[self.n_tilt :]], int)
-        out = (
-            plant,
-            plant.createData(),
-            ctrl,
-            ctrl.createData(),
-            [plant.createData() for _ in range(4)],
-            idx,
-            idx.copy(),
-            pas,
-            np.tril_indices(len(moving), -1),
-        )
-        if len(self._phase_cache) >= PHASE_CACHE_SIZE:  # a run that locks at ever new angles
-            self._phase_cache.pop(next(iter(self._phase_cache)))
-        self._phase_cache[key] = out
-        return out
+        self._phase_cache: dict = {}  # (moving joints, locked angles) -> reduced models (hotpath)
 
     def run(
         self,
@@ -254,7 +205,7 @@ class Simulator:
         return _Run(self, q0, segments, t_final, released, brake_events, record_every).go()
 
 
-class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
+class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
     """State and steps of one simulation run."""
 
     def __init__(self, sim: Simulator, q0, segments, t_final, released, brake_events, record_every):
@@ -344,6 +295,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         ph.stuck_k = np.nonzero(self.stuck)[0]
         caps = np.array([self.capacity(int(k)) for k in ph.stuck_k]).reshape(-1, 2)
         ph.cap_lo, ph.cap_hi = caps[:, 0], caps[:, 1]
+        ph.cap_lo_l, ph.cap_hi_l = ph.cap_lo.tolist(), ph.cap_hi.tolist()
         ph.any_stuck = bool(ph.stuck_k.size)
         ph.rhs = self.make_rhs(ph)
         ph.events = []
@@ -416,95 +368,11 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
 
         return rhs
 
-    def _pseudo_rhs1(self, ph: _Phase, pseudo):
-        """The ``servo="pseudo"`` accelerations of a phase with one free link (the pendulum).
-
-        The general pseudo-input rhs on scalars: the free link's acceleration is a ratio,
-        -(RNEA at zero link acceleration - passive torque) / H_ll, with the same floating-point
-        operations as the general path (the same numbers).
-
-        Args:
-            ph: the phase (tilt joints and one moving passive joint).
-            pseudo: the commanded tilt ``pseudo(t)`` -> (phi, dphi, ddphi).
-
-        Returns:
-            ``rhs(q, v, stage, t)`` -> accelerations [rad/s^2], shape (nt + 1,).
-        """
-        nt = ph.nt
-        model, datas = ph.plant, ph.stage
-        b0, cv0, kh = float(ph.bias[0]), float(ph.cv[0]), ph.kh
-        rnea, crba, empty = pin.rnea, pin.crba, np.empty
-        acc = np.zeros(nt + 1)
-
-        def rhs(qm, vm, stage=0, t=0.0):
-            p, dp, a_t = pseudo(t)
-            qm, vm = qm.copy(), vm.copy()  # the tilt is prescribed: the command's state
-            qm[:nt], vm[:nt] = p, dp
-            out = empty(nt + 1)
-            out[:nt] = a_t
-            acc[:nt] = a_t
-            d = datas[stage]
-            r = rnea(model, d, qm, vm, acc)[nt] - (b0 - cv0 * vm[nt] - kh * qm[nt])
-            out[nt] = -r / crba(model, d, qm)[nt, nt]
-            return out
-
-        return rhs
-
     def tilt_acceleration(self, t, phi, dphi):
         """Ideal servo: (D.1) evaluated continuously against the active command."""
         p, dp, ddp = self.pseudo_tilt(t)
         lam = self.sim.lam
         return ddp - 2 * lam * (dphi - dp) - lam * lam * (phi - p)
-
-    def pseudo_tilt(self, t):
-        """The commanded tilt at ``t`` [s]: (phi, dphi, ddphi) of the active trajectory, or the
-        tick's command (a controller's, held, with zero rates under ``servo="pseudo"``).
-
-        A non-finite tilt of a trajectory is noted in ``self.bad_tilt`` (time, value) for
-        the fault it causes (engine ``advance``)."""
-        drv = self.active
-        if drv is not None and drv[1] == "trajectory" and self.fault is None:
-            obj, _, t0 = drv
-            key = (t, t0, id(obj))
-            hit = self._tilt_memo.get(key)
-            if hit is not None:  # a pure function of t: RK4 asks at each instant 2-4 times
-                return hit
-            out = self._trajectory_tilt(obj, t, t0)
-            if self.bad_tilt is None:  # finite: kept (a bad value is noted at every call)
-                if len(self._tilt_memo) >= 8:
-                    self._tilt_memo.clear()
-                self._tilt_memo[key] = out
-            return out
-        if self.sim.servo_mode == "pseudo":
-            zero = np.zeros(self.sim.n_tilt)
-            return self.cmd[0], zero, zero
-        return self.cmd
-
-    def _trajectory_tilt(self, obj, t: float, t0: float):
-        """(phi, dphi, ddphi) of trajectory ``obj`` started at ``t0`` [s], at ``t`` [s] (held
-        after its duration); a non-finite tilt is noted in ``self.bad_tilt``.
-
-        Args:
-            obj: the trajectory (``evaluate``, or ``phi``/``dphi``/``ddphi``).
-            t: time [s].
-            t0: its segment's start [s].
-
-        Returns:
-            (phi [rad], dphi [rad/s], ddphi [rad/s^2]), each of shape (nt,).
-        """
-        dur = getattr(obj, "duration", math.inf)
-        tl = min(t - t0, dur)
-        if hasattr(obj, "evaluate"):
-            p, dp, ddp = obj.evaluate(tl)
-        else:
-            p, dp, ddp = (
-                np.atleast_1d(np.asarray(f(tl), float)) for f in (obj.phi, obj.dphi, obj.ddphi)
-            )
-        if t - t0 > dur:
-            dp, ddp = np.zeros_like(dp), np.zeros_like(ddp)
-        if self.bad_tilt is None and not math.isfinite(float(p.sum())):
-            self.bad_tilt = (t, float(p.sum()))
-        return p, dp, ddp
 
     #: one classical Runge-Kutta step of (q, v) with accelerations rhs(q, v, stage, t)
     #: (:func:`pin_snake.integrate.rk4_vector`)
@@ -545,18 +413,12 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                 a1 = None
             if self.pseudo and self.prescribe(qb, vb, t_cur, t_stop):
                 continue  # a non-finite tilt within the step: dropped, the safe state from t_cur
-            cache = []
-
-            def ab_fn(qb=qb, vb=vb, rhs=rhs, cache=cache, t1=t_stop):
-                if not cache:
-                    cache.append(rhs(qb, vb, 0, t1).copy())
-                return cache[0]
-
-            ht1 = self.hold_torques(ph, qb, vb, ab_fn()) if ph.any_stuck else None
-            ev = self.find_event(rhs, t_cur, t_stop, qa, va, aa, qb, vb, ab_fn, ht1)
+            ab = rhs(qb, vb, 0, t_stop).copy()
+            ht1 = self.hold_torques(ph, qb, vb, ab) if ph.any_stuck else None
+            ev = self.find_event(rhs, t_cur, t_stop, qa, va, aa, qb, vb, ab, ht1)
             if ev is None:
                 self.q[ph.idx], self.v[ph.idx] = qb, vb
-                self.account(ph, t_cur, t_stop, (qa, va, aa), (qb, vb, ab_fn()), tau_t)
+                self.account(ph, t_cur, t_stop, (qa, va, aa), (qb, vb, ab), tau_t)
                 t_cur = t_stop
                 if t_stop < t_end - 1e-15 or (
                     self.pending
@@ -567,7 +429,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                         be = self.pending.pop(0)
                         self.brake_action(be.joint, be.action, t_cur, "scheduled")
                     continue
-                self.acc_end = ab_fn()
+                self.acc_end = ab
                 self.hold_end = ht1
                 return
             t_ev = ev[0]
@@ -631,6 +493,9 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             self.brake_action(be.joint, be.action, 0.0, "scheduled", initial=True)
         self.hold_end = None
         nt = sim.n_tilt
+        servo = self.servo1 if nt == 1 else self.servo  # one tilt joint: on floats
+        if nt == 1:
+            self._vmax0, self._effort0 = float(sim.vmax[0]), float(sim.effort[0])
         for k_tick in range(self.n_ticks + 1):
             t = k_tick * sim.dt
             meas = self.measure(t, k_tick)
@@ -642,7 +507,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             elif sim.servo_mode == "ideal":
                 tau_t = self.ideal_torque(t)
             else:
-                tau_t = self.servo(meas, cmd, t)
+                tau_t = servo(meas, cmd, t)
             if k_tick == 0 and self.phase.any_stuck:
                 ph = self.phase
                 qa, va = self.q[ph.idx], self.v[ph.idx]

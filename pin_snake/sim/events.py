@@ -13,42 +13,74 @@ from ..integrate import hermite, hermite_root, locate
 class EventMixin:
     """Event location and application of a run (mixed into the engine's ``_Run``)."""
 
-    def find_event(self, rhs, t0, t1, qa, va, aa, qb, vb, ab_fn, ht1):
+    def find_event(self, rhs, t0, t1, qa, va, aa, qb, vb, ab, ht1):
         """Earliest event in (t0, t1] as (time, kind, passive index, extra), or None.
 
-        Cheap sign tests at the step's ends come first; the Hermite interpolant of the step and
-        brentq locate an event only where a test fires.  ``ab_fn()`` gives the accelerations at
-        t1 (computed once), ``ht1`` the holding torques at t1 (None if nothing is stuck).
-        Candidates are taken in a fixed order (per moving joint: conditional brake, zero
-        velocity, end stop; then a breakaway); the first of equal times wins.
+        Cheap sign tests of the guards at the step's ends come first (a joint's velocity and
+        slip direction, its end stops, the stuck joints' holding torques against their
+        capacity), on Python floats; the Hermite interpolant of the step and brentq locate an
+        event only in a step where a guard changes sign.  Candidates are taken in a fixed
+        order (per moving joint: conditional brake, zero velocity, end stop; then a
+        breakaway); the first of equal times wins.
 
         Args:
             rhs: the phase's accelerations f(q, v, stage, t).
-            t0, t1: the step [s].
-            qa, va, aa: moving joints' angles [rad], velocities [rad/s], accelerations
-                [rad/s^2] at t0; qb, vb: angles and velocities at t1.
+            t0: the step's start [s].
+            t1: its end [s].
+            qa: moving joints' angles at t0 [rad].
+            va: their velocities at t0 [rad/s].
+            aa: their accelerations at t0 [rad/s^2].
+            qb: angles at t1 [rad].
+            vb: velocities at t1 [rad/s].
+            ab: accelerations at t1 [rad/s^2].
+            ht1: the passive joints' holding torques at t1 [N m] (None if nothing is stuck).
 
         Returns:
             The earliest event, or None.
         """
         found: list[tuple] = []
         step = (t0, t1, qa, va, aa, qb, vb)
-        for j, k, name, lo_l, hi_l in self.phase.events:
-            self._joint_events(found, step, ab_fn, j, k, name, lo_l, hi_l)
-        if ht1 is not None:
-            self._breakaway_event(found, rhs, step, ab_fn, ht1)
+        events = self.phase.events
+        if events:
+            val, vbl, qbl = va.tolist(), vb.tolist(), qb.tolist()
+            direction = self.direction
+            for ev in events:
+                j, k, _, lo_l, hi_l = ev
+                vaj, vbj, qbj = val[j], vbl[j], qbl[j]
+                s = direction[k]
+                # the guards of _joint_events: a velocity sign, a slip's direction, a stop
+                if vaj * vbj <= 0 or (s != 0 and vbj * s < 0) or qbj < lo_l or qbj > hi_l:
+                    self._joint_events(found, step, ab, *ev)
+        if ht1 is not None and self._beyond_capacity(ht1):
+            self._breakaway_event(found, rhs, step, ab, ht1)
         best = None
         for ev in found:
             if best is None or ev[0] < best[0]:
                 best = ev
         return best
 
-    def _joint_events(self, found, step, ab_fn, j, k, name, lo_l, hi_l) -> None:
+    def _beyond_capacity(self, ht) -> bool:
+        """Whether a stuck joint's holding torque is beyond its capacity (or not a number).
+
+        Args:
+            ht: the passive joints' holding torques [N m].
+
+        Returns:
+            True where :meth:`_breakaway_event` has an event to look for.
+        """
+        ph = self.phase
+        for h, lo, hi in zip(ht[ph.stuck_k].tolist(), ph.cap_lo_l, ph.cap_hi_l, strict=True):
+            if h > hi or h < lo or h != h:
+                return True
+        return False
+
+    def _joint_events(self, found, step, ab, j, k, name, lo_l, hi_l) -> None:
         """Append moving joint j's candidate events in the step to ``found``.
 
         Args:
             found: list of (time [s], kind, passive index, extra) to extend.
             step: (t0, t1, qa, va, aa, qb, vb) of the step.
+            ab: the moving joints' accelerations at t1 [rad/s^2].
             j, k, name: the joint's index among the moving joints, among the passive ones,
                 and its name.
             lo_l, hi_l: its end stops [rad].
@@ -70,7 +102,6 @@ class EventMixin:
         ]
         if not (crosses or stop or cond):
             return
-        ab = ab_fn()
 
         def vel(tt):
             return hermite(t0, t1, va[j], vb[j], aa[j], ab[j], tt)
@@ -100,13 +131,14 @@ class EventMixin:
         elif qb[j] > hi_l >= qa[j]:
             found.append((pos_root(hi_l), "end_stop", k, 1.0))
 
-    def _breakaway_event(self, found, rhs, step, ab_fn, ht1) -> None:
+    def _breakaway_event(self, found, rhs, step, ab, ht1) -> None:
         """Append the first breakaway of a stuck joint in the step (if any) to ``found``.
 
         Args:
             found: list of (time [s], kind, passive index, extra) to extend.
             rhs: the phase's accelerations f(q, v, stage, t).
             step: (t0, t1, qa, va, aa, qb, vb) of the step.
+            ab: the moving joints' accelerations at t1 [rad/s^2].
             ht1: holding torques of the passive joints at t1 [N m].
         """
         t0, t1, qa, va, aa, qb, vb = step
@@ -122,7 +154,6 @@ class EventMixin:
         ex1, _ = worst(ht1)
         if ex1 <= 0:
             return
-        ab = ab_fn()
 
         def excess(tt):
             qm = hermite(t0, t1, qa, qb, va, vb, tt)
