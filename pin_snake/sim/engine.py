@@ -20,6 +20,7 @@ from .drives import tilt_drive
 from .energy import EnergyMixin
 from .events import EventMixin
 from .friction import resolve_friction
+from .hotpath import HotPathMixin, reduced_models
 from .result import SimulationResult
 from .sensors import SensorMixin
 from .servo import ServoMixin
@@ -72,22 +73,12 @@ class _Phase:
         released: tuple[str, ...],
     ):
         self.moving = moving
-        commanded = moving
-        self.commanded = commanded
-        full = sim.arm.model
-        lock_ids = [full.getJointId(n) for n in sim.names if n not in moving]
-        self.plant = pin.buildReducedModel(sim.plant_model, lock_ids, q_full)
-        self.pdata = self.plant.createData()
-        lock_c = [full.getJointId(n) for n in sim.names if n not in commanded]
-        self.ctrl = pin.buildReducedModel(sim.nominal_model, lock_c, q_full)
-        self.cdata = self.ctrl.createData()
-        self.idx = np.array([sim.names.index(n) for n in moving], int)
-        self.cidx = np.array([sim.names.index(n) for n in commanded], int)
+        self.commanded = moving
+        shared = reduced_models(sim, q_full, moving)
+        (self.plant, self.pdata, self.ctrl, self.cdata, self.stage) = shared[:5]
+        self.idx, self.cidx, self.pas, self.clower = shared[5:]
         self.nt = sim.n_tilt
-        self.pas = np.array([sim.passive.index(n) for n in moving[self.nt :]], int)
-        self.clower = np.tril_indices(len(commanded), -1)
         self.released = released  # passive joints whose brakes are off (the controller's view)
-        self.stage = [self.plant.createData() for _ in range(4)]
         self.tau = np.zeros(len(moving))
 
     def set_friction(self, sim: Simulator, brake: np.ndarray, direction: np.ndarray) -> None:
@@ -191,6 +182,7 @@ class Simulator:
         # friction of each passive joint: viscous [N m s], Coulomb and stiction [N m]
         self.viscous, self.coulomb, self.stiction = resolve_friction(self.effects, arm)
         self.passive_idx = np.array([self.names.index(n) for n in self.passive], int)
+        self._phase_cache: dict = {}  # (moving joints, locked angles) -> reduced models (hotpath)
 
     def run(
         self,
@@ -213,7 +205,7 @@ class Simulator:
         return _Run(self, q0, segments, t_final, released, brake_events, record_every).go()
 
 
-class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
+class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
     """State and steps of one simulation run."""
 
     def __init__(self, sim: Simulator, q0, segments, t_final, released, brake_events, record_every):
@@ -285,6 +277,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         self.last_cmd = None
         self.active = None
         self.bad_tilt = None  # (t, phi) of a non-finite tilt met within a step (pseudo_tilt)
+        self._tilt_memo: dict = {}  # (t, t0, id(trajectory)) -> pseudo_tilt's answer
         self.cmd = (np.zeros(sim.n_tilt),) * 3
         self.tau_rec = np.zeros(len(names))
         self.fdata = sim.plant_model.createData()
@@ -302,6 +295,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         ph.stuck_k = np.nonzero(self.stuck)[0]
         caps = np.array([self.capacity(int(k)) for k in ph.stuck_k]).reshape(-1, 2)
         ph.cap_lo, ph.cap_hi = caps[:, 0], caps[:, 1]
+        ph.cap_lo_l, ph.cap_hi_l = ph.cap_lo.tolist(), ph.cap_hi.tolist()
         ph.any_stuck = bool(ph.stuck_k.size)
         ph.rhs = self.make_rhs(ph)
         ph.events = []
@@ -332,6 +326,9 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             lower = np.tril_indices(n - nt, -1)
             tilt_acc = self.tilt_acceleration
             pseudo = self.pseudo_tilt if self.sim.servo_mode == "pseudo" else None
+
+            if pseudo is not None and n == nt + 1:  # one free link (the pendulum)
+                return self._pseudo_rhs1(ph, pseudo)
 
             def rhs(qm, vm, stage=0, t=0.0):
                 if pseudo is None:
@@ -377,33 +374,6 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
         lam = self.sim.lam
         return ddp - 2 * lam * (dphi - dp) - lam * lam * (phi - p)
 
-    def pseudo_tilt(self, t):
-        """The commanded tilt at ``t`` [s]: (phi, dphi, ddphi) of the active trajectory, or the
-        tick's command (a controller's, held, with zero rates under ``servo="pseudo"``).
-
-        A non-finite tilt of a trajectory is noted in ``self.bad_tilt`` (time, value) for
-        the fault it causes (engine ``advance``)."""
-        drv = self.active
-        if drv is not None and drv[1] == "trajectory" and self.fault is None:
-            obj, _, t0 = drv
-            dur = getattr(obj, "duration", math.inf)
-            tl = min(t - t0, dur)
-            if hasattr(obj, "evaluate"):
-                p, dp, ddp = obj.evaluate(tl)
-            else:
-                p, dp, ddp = (
-                    np.atleast_1d(np.asarray(f(tl), float)) for f in (obj.phi, obj.dphi, obj.ddphi)
-                )
-            if t - t0 > dur:
-                dp, ddp = np.zeros_like(dp), np.zeros_like(ddp)
-            if self.bad_tilt is None and not math.isfinite(float(p.sum())):
-                self.bad_tilt = (t, float(p.sum()))
-            return p, dp, ddp
-        if self.sim.servo_mode == "pseudo":
-            zero = np.zeros(self.sim.n_tilt)
-            return self.cmd[0], zero, zero
-        return self.cmd
-
     #: one classical Runge-Kutta step of (q, v) with accelerations rhs(q, v, stage, t)
     #: (:func:`pin_snake.integrate.rk4_vector`)
     rk4 = staticmethod(rk4_vector)
@@ -443,18 +413,12 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                 a1 = None
             if self.pseudo and self.prescribe(qb, vb, t_cur, t_stop):
                 continue  # a non-finite tilt within the step: dropped, the safe state from t_cur
-            cache = []
-
-            def ab_fn(qb=qb, vb=vb, rhs=rhs, cache=cache, t1=t_stop):
-                if not cache:
-                    cache.append(rhs(qb, vb, 0, t1).copy())
-                return cache[0]
-
-            ht1 = self.hold_torques(ph, qb, vb, ab_fn()) if ph.any_stuck else None
-            ev = self.find_event(rhs, t_cur, t_stop, qa, va, aa, qb, vb, ab_fn, ht1)
+            ab = rhs(qb, vb, 0, t_stop).copy()
+            ht1 = self.hold_torques(ph, qb, vb, ab) if ph.any_stuck else None
+            ev = self.find_event(rhs, t_cur, t_stop, qa, va, aa, qb, vb, ab, ht1)
             if ev is None:
                 self.q[ph.idx], self.v[ph.idx] = qb, vb
-                self.account(ph, t_cur, t_stop, (qa, va, aa), (qb, vb, ab_fn()), tau_t)
+                self.account(ph, t_cur, t_stop, (qa, va, aa), (qb, vb, ab), tau_t)
                 t_cur = t_stop
                 if t_stop < t_end - 1e-15 or (
                     self.pending
@@ -465,7 +429,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
                         be = self.pending.pop(0)
                         self.brake_action(be.joint, be.action, t_cur, "scheduled")
                     continue
-                self.acc_end = ab_fn()
+                self.acc_end = ab
                 self.hold_end = ht1
                 return
             t_ev = ev[0]
@@ -529,6 +493,9 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             self.brake_action(be.joint, be.action, 0.0, "scheduled", initial=True)
         self.hold_end = None
         nt = sim.n_tilt
+        servo = self.servo1 if nt == 1 else self.servo  # one tilt joint: on floats
+        if nt == 1:
+            self._vmax0, self._effort0 = float(sim.vmax[0]), float(sim.effort[0])
         for k_tick in range(self.n_ticks + 1):
             t = k_tick * sim.dt
             meas = self.measure(t, k_tick)
@@ -540,7 +507,7 @@ class _Run(SensorMixin, ServoMixin, ContactMixin, EventMixin, EnergyMixin):
             elif sim.servo_mode == "ideal":
                 tau_t = self.ideal_torque(t)
             else:
-                tau_t = self.servo(meas, cmd, t)
+                tau_t = servo(meas, cmd, t)
             if k_tick == 0 and self.phase.any_stuck:
                 ph = self.phase
                 qa, va = self.q[ph.idx], self.v[ph.idx]
