@@ -80,7 +80,8 @@ class HotPathMixin:
         tick's command (a controller's, held, with zero rates under ``servo="pseudo"``).
 
         A non-finite tilt of a trajectory is noted in ``self.bad_tilt`` (time, value) for
-        the fault it causes (engine ``advance``)."""
+        the fault it causes (engine ``advance``).
+        """
         drv = self.active
         if drv is not None and drv[1] == "trajectory" and self.fault is None:
             obj, _, t0 = drv
