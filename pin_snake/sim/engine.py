@@ -1,5 +1,7 @@
-"""The simulator: reduced Pinocchio models per phase, the RK4 loop between events, and the
-run that ties the sensors, the servo, the contacts and the events together."""
+"""The simulator: reduced Pinocchio models per phase, and the RK4 loop between events.
+
+The run ties the sensors, the servo, the contacts and the events together.
+"""
 
 from __future__ import annotations
 
@@ -196,11 +198,20 @@ class Simulator:
         """Simulate from ``q0`` (full configuration, at rest) to ``t_final``.
 
         Args:
+            q0: the full Pinocchio configuration at t = 0 [rad], shape (model.nq,), at rest.
             segments: (t_start, t_end, driver) in time order; a driver's clock starts at its
                 t_start; between and after segments the tilt holds its last commanded angle.
             released: passive joints whose brakes are released at t = 0.
             brake_events: scheduled and conditional brake events.
             record_every: record one control period in this many.
+            t_final: simulated time [s], > 0.
+
+        Returns:
+            The run's :class:`SimulationResult`.
+
+        Raises:
+            RangeError: ``t_final`` not a positive finite time, or not a whole number of
+                control periods.
         """
         return _Run(self, q0, segments, t_final, released, brake_events, record_every).go()
 
@@ -306,8 +317,9 @@ class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, Ener
         return ph
 
     def make_rhs(self, ph: _Phase, tau_t=None):
-        """f(q, v, stage) -> accelerations of the moving joints with the servo torque held in
-        ``ph.tau[:nt]`` (set here if ``tau_t`` is given).
+        """The phase's right-hand side f(q, v, stage) -> accelerations of its moving joints.
+
+        The servo torque is held in ``ph.tau[:nt]`` (set here if ``tau_t`` is given).
 
         ``stage`` picks one of four work buffers, so RK4's stage results need no copies; the
         returned array is only valid until that buffer is used again.
@@ -448,10 +460,21 @@ class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, Ener
             self.apply_event(ev, tau_t)
 
     def prescribe(self, qb, vb, t0: float, t1: float) -> bool:
-        """``servo="pseudo"``: set the tilt of the step's end state (``qb``, ``vb``, changed in
-        place) to the command's at ``t1`` (RK4 integrated its acceleration).  A non-finite tilt
-        met within [t0, t1] instead puts the arm in its safe state at t0 (the step is
-        dropped); returns whether it did."""
+        """``servo="pseudo"``: the tilt of the step's end state is the command's at ``t1``.
+
+        Sets the tilt entries of ``qb``, ``vb`` (changed in place; RK4 integrated its
+        acceleration).  A non-finite tilt met within [t0, t1] instead puts the arm in its safe
+        state at t0 (the step is dropped).
+
+        Args:
+            qb: the step's end configuration (reduced), changed in place.
+            vb: the step's end velocities (reduced), changed in place.
+            t0: the step's start [s].
+            t1: its end [s].
+
+        Returns:
+            True if the arm went to its safe state (the step is dropped).
+        """
         nt = self.sim.n_tilt
         p, dp, _ = self.pseudo_tilt(t1)
         if self.bad_tilt is None and np.isfinite(qb).all() and np.isfinite(vb).all():
@@ -463,7 +486,7 @@ class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, Ener
         return True
 
     def record_torques(self, tau_t) -> None:
-        """tau of the record: servo torque, passive torques of moving joints, holding torques."""
+        """The torques recorded: servo, passive torques of moving joints, holding torques."""
         sim, ph = self.sim, self.phase
         nt = ph.nt
         self.tau_rec[:] = 0.0

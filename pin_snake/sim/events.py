@@ -1,5 +1,7 @@
-"""Events inside a step: velocity zero crossings (stick, brake at rest), end stops and
-breakaways, located on the step's cubic Hermite interpolant and applied."""
+"""Events inside a step, located on the step's cubic Hermite interpolant and applied.
+
+The events: velocity zero crossings (stick, brake at rest), end stops and breakaways.
+"""
 
 from __future__ import annotations
 
@@ -81,9 +83,11 @@ class EventMixin:
             found: list of (time [s], kind, passive index, extra) to extend.
             step: (t0, t1, qa, va, aa, qb, vb) of the step.
             ab: the moving joints' accelerations at t1 [rad/s^2].
-            j, k, name: the joint's index among the moving joints, among the passive ones,
-                and its name.
-            lo_l, hi_l: its end stops [rad].
+            j: the joint's index among the moving joints.
+            k: its index among the passive joints.
+            name: its name.
+            lo_l: its lower end stop [rad].
+            hi_l: its upper end stop [rad].
         """
         t0, t1, qa, va, aa, qb, vb = step
         s = self.direction[k]
@@ -168,6 +172,12 @@ class EventMixin:
             found.append((tt, "breakaway", excess(min(t1, tt + 1e-12))[1], None))
 
     def apply_event(self, ev, tau_t) -> None:
+        """Apply an event :meth:`find_event` located: brake, stick, slip, stop or breakaway.
+
+        Args:
+            ev: (time [s], kind, passive index, extra) of the event.
+            tau_t: the servo torque held over the step [N m], shape (n_tilt,).
+        """
         t, kind, k, extra = ev
         sim = self.sim
         name = sim.passive[k]

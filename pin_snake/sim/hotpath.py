@@ -1,5 +1,7 @@
-"""The simulator's hot paths: reduced models cached per phase, the commanded tilt memoized per
-instant, and scalar kernels for one tilt joint and one free link.
+"""The simulator's hot paths: cached reduced models, memoized tilts, scalar kernels.
+
+Reduced models are cached per phase, the commanded tilt is memoized per instant, and there are
+scalar kernels for one tilt joint and one free link.
 
 Each kernel does the floating-point operations of the general code it stands for, in the same
 order, so the numbers are the same to the bit (``scripts/golden.py --check``); it only drops
@@ -76,8 +78,10 @@ class HotPathMixin:
     """The fast paths of a run (mixed into the engine's ``_Run``)."""
 
     def pseudo_tilt(self, t):
-        """The commanded tilt at ``t`` [s]: (phi, dphi, ddphi) of the active trajectory, or the
-        tick's command (a controller's, held, with zero rates under ``servo="pseudo"``).
+        """The commanded tilt (phi, dphi, ddphi) at ``t`` [s].
+
+        That of the active trajectory, or the tick's command (a controller's, held, with zero
+        rates under ``servo="pseudo"``).
 
         A non-finite tilt of a trajectory is noted in ``self.bad_tilt`` (time, value) for
         the fault it causes (engine ``advance``).
@@ -101,8 +105,9 @@ class HotPathMixin:
         return self.cmd
 
     def _trajectory_tilt(self, obj, t: float, t0: float):
-        """(phi, dphi, ddphi) of trajectory ``obj`` started at ``t0`` [s], at ``t`` [s] (held
-        after its duration); a non-finite tilt is noted in ``self.bad_tilt``.
+        """(phi, dphi, ddphi) of trajectory ``obj`` started at ``t0`` [s], at ``t`` [s].
+
+        Held after its duration; a non-finite tilt is noted in ``self.bad_tilt``.
 
         Args:
             obj: the trajectory (``evaluate``, or ``phi``/``dphi``/``ddphi``).
