@@ -139,6 +139,21 @@ def test_seeds_are_spawned_and_shared_across_cells():
     assert sweeps.run_robustness(t) == sweeps.run_robustness(t)
 
 
+def test_intermittent_task_plans_with_the_plants_friction():
+    """The robustness study's intermittent run at 0 % plant error (hexapod4, (90, 60) -> (10,
+    120) deg, one check at 4.77 s).  With the plant's viscous friction at the plan's b_v = 0.2
+    it misses by 3.17 deg, the hose (about 3.4 deg at joint 3 alone) and the encoders' rate
+    noise at the check (README); with hexapod4's damping-matched defaults (0.657, 0.266 N m s)
+    it missed by 19.3 deg.  The run is deterministic; 0.05 deg is under one encoder count
+    (0.09 deg), so a different reading at the check, or another friction, fails it."""
+    from pin_snake.sweeps.tasks import PLAN_BV, RobustnessTask
+
+    row = sweeps.run_robustness(RobustnessTask("i0", "intermittent", 0.0, 0))
+    assert PLAN_BV == 0.2
+    assert row["final_error_deg"] == pytest.approx(3.1708, abs=0.05)
+    assert not row["fault"] and row["max_tilt_deg"] < 1.0
+
+
 def test_table_and_binomial_interval():
     lo, hi = sweeps.binomial_interval(0, 20)
     assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** (1 / 20), rel=1e-9)
