@@ -64,17 +64,21 @@ class Hexapod:
         order = [5, 0, 1, 2, 3, 4]
         return b, p[order]
 
-    def leg_lengths(self, rotation: np.ndarray) -> np.ndarray:
-        """Leg lengths for a table rotation about the tilt pivot (inverse kinematics).
+    def leg_lengths(self, rotation: np.ndarray, translation=None) -> np.ndarray:
+        """Leg lengths for a table pose (inverse kinematics).
 
         Args:
-            rotation: the table's orientation in the world, shape (3, 3).
+            rotation: the table's orientation in the world, shape (3, 3), about the tilt
+                pivot.
+            translation: the pivot's displacement from its level-table position [m], shape
+                (3,) (Fig. 2-8(b)'s translations of the table); None is none.
 
         Returns:
             Leg lengths [m], shape (6,).
         """
         b, p = self.anchors()
-        return np.linalg.norm((rotation @ p.T).T - b, axis=1)
+        t = np.zeros(3) if translation is None else np.asarray(translation, float)
+        return np.linalg.norm((rotation @ p.T).T + t - b, axis=1)
 
     def nominal(self) -> np.ndarray:
         """Leg lengths of the level table, the middle of each leg's stroke.

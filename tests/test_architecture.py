@@ -29,6 +29,7 @@ LAYERS = {
     "analysis": 4,
     "planning": 4,
     "control": 5,
+    "task": 5.5,  # the application of Ch. 2: bay, fasteners, reach (uses kinematics and model)
     "sim": 5,
     "simulate": 6,  # the old address of sim, re-exported
     "deploy": 6,

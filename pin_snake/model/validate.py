@@ -147,7 +147,47 @@ def _parse(urdf_text: str, source: str):
         collision = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.COLLISION)
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with parser text
         raise ModelError(f"cannot parse URDF {source}: {exc}") from exc
+    _restore_inertias(model, urdf_text)
     return model, visual, collision
+
+
+def _restore_inertias(model: pin.Model, urdf_text: str) -> None:
+    """The bodies' inertias as if the URDF had no massless leaf links on fixed joints.
+
+    Pinocchio's parser appends even a massless link (the ``tool`` frame) to its parent body,
+    and that sum rounds the parent's centre of mass in its last bit (``c m / m``); the
+    frames stay, the inertias are taken from the file without those links, bit for bit.
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(urdf_text)
+    parents = {
+        j.find("parent").get("link") for j in root.iter("joint") if j.find("parent") is not None
+    }
+    leaves = set()
+    for link in root.findall("link"):
+        name = link.get("name")
+        bare = not any(link.find(t) is not None for t in ("inertial", "visual", "collision"))
+        if bare and name not in parents:
+            leaves.add(name)
+    fixed = [
+        j
+        for j in root.findall("joint")
+        if j.get("type") == "fixed"
+        and j.find("child") is not None
+        and j.find("child").get("link") in leaves
+    ]
+    if not fixed:
+        return
+    for j in fixed:
+        root.remove(j)
+    for link in root.findall("link"):
+        if link.get("name") in {j.find("child").get("link") for j in fixed}:
+            root.remove(link)
+    plain = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
+    if plain.njoints == model.njoints:
+        for j in range(model.njoints):
+            model.inertias[j] = plain.inertias[j]
 
 
 def _check_inertias(model: pin.Model, visual: pin.GeometryModel, source: str) -> None:

@@ -42,7 +42,7 @@ meshes are needed.
 from .fit import deployed_reach, folded_footprint, porthole_margin
 from .geometry import MassProperties, Primitive, combine, link_mass_properties, link_primitives
 from .spec import PORTHOLE_AXES, ArmSpec, BaseBody, Channel, JointHardware, Payload
-from .urdf import build_urdf, write_model
+from .urdf import build_urdf, tool_placement, write_model
 
 __all__ = [
     "Channel",
@@ -56,6 +56,7 @@ __all__ = [
     "link_mass_properties",
     "build_urdf",
     "write_model",
+    "tool_placement",
     "folded_footprint",
     "porthole_margin",
     "deployed_reach",

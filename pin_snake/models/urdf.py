@@ -8,6 +8,7 @@ from pathlib import Path
 from .geometry import (
     MassProperties,
     Primitive,
+    _channel_direction,
     _distal_pin_x,
     combine,
     link_primitives,
@@ -78,12 +79,13 @@ def _joint_xml(
     xyz,
     axis=None,
     limit=None,
+    rpy=(0, 0, 0),
 ) -> str:
     lines = [
         f'  <joint name="{name}" type="{kind}">',
         f'    <parent link="{parent}"/>',
         f'    <child link="{child}"/>',
-        f'    <origin xyz="{_v(xyz)}" rpy="0 0 0"/>',
+        f'    <origin xyz="{_v(xyz)}" rpy="{_v(rpy)}"/>',
     ]
     if axis is not None:
         lines.append(f'    <axis xyz="{_v(axis)}"/>')
@@ -175,8 +177,38 @@ def build_urdf(spec: ArmSpec) -> str:
                     (0.0, math.pi, hw.brake_rating, spec.passive_velocity),
                 )
             )
+    parts.append(_tool_xml(spec))
     parts.append("</robot>")
     return "\n".join(parts) + "\n"
+
+
+def tool_placement(spec: ArmSpec) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Where the ``tool`` frame sits in the last link's frame: (xyz [m], rpy [rad]).
+
+    The end-effector of 2.2 ("a payload ... at the end-effector") carries the tool in the open
+    channel of the last link (2.3); the thesis gives no tool geometry, so the tool point is
+    ours: the far end of the last channel (its pin-to-pin length plus ``end_margin`` from its
+    proximal pin), on the link's axis (the line of the pins, ``y = 0``, in the arm's
+    mid-plane ``z = 0``).  The tool's z axis points out of the channel along the link: the
+    direction the tool advances to reach a fastener (its approach).
+
+    Args:
+        spec: the arm description.
+
+    Returns:
+        ((x, y, z) [m], (roll, pitch, yaw) [rad]) in ``link<n>``'s frame.
+    """
+    n = spec.n_links
+    d = _channel_direction(n)
+    x = d * (spec.channels[n - 1].length + spec.end_margin)
+    return (x, 0.0, 0.0), (0.0, d * math.pi / 2, 0.0)
+
+
+def _tool_xml(spec: ArmSpec) -> str:
+    """The massless ``tool`` link on a fixed joint at the last link's end (``tool_placement``)."""
+    xyz, rpy = tool_placement(spec)
+    joint = _joint_xml("tool_joint", "fixed", f"link{spec.n_links}", "tool", xyz, rpy=rpy)
+    return joint + '\n  <link name="tool"/>'
 
 
 def write_model(spec: ArmSpec, folder: str | Path) -> tuple[Path, Path]:

@@ -192,4 +192,10 @@
       <geometry><box size="0.282174894009 0.061 0.003"/></geometry>
     </collision>
   </link>
+  <joint name="tool_joint" type="fixed">
+    <parent link="link3"/>
+    <child link="tool"/>
+    <origin xyz="-0.262174894009 0 0" rpy="0 -1.57079632679 0"/>
+  </joint>
+  <link name="tool"/>
 </robot>

@@ -259,4 +259,10 @@
       <geometry><box size="0.08 0.05 0.05"/></geometry>
     </collision>
   </link>
+  <joint name="tool_joint" type="fixed">
+    <parent link="link4"/>
+    <child link="tool"/>
+    <origin xyz="0.28 0 0" rpy="0 1.57079632679 0"/>
+  </joint>
+  <link name="tool"/>
 </robot>
