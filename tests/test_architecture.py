@@ -32,6 +32,7 @@ LAYERS = {
     "sim": 5,
     "simulate": 6,  # the old address of sim, re-exported
     "deploy": 6,
+    "task": 5.5,  # the wing-box bay, fasteners, clearance (coal): above sim, below deploy/viz
     "sweeps": 6,  # runs planners, controllers and the simulator over many tasks (on Dask)
     "viz": 6,
     "visualize": 7,  # the old address of viz, re-exported

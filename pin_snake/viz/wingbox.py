@@ -82,6 +82,19 @@ class WingBox:
                 f"WingBox.front_spar_x = {self.front_spar_x!r} m must leave room for the porthole"
             )
 
+    @classmethod
+    def from_spec(cls, spec) -> WingBox:
+        """The drawing of a :class:`pin_snake.task.BaySpec` (its layout fields; the plate
+        thicknesses, caps and flanges are the spec's, not drawn)."""
+        return cls(
+            rib_spacing=spec.rib_spacing,
+            spar_spacing=spec.spar_spacing,
+            height=spec.height,
+            porthole=tuple(spec.porthole),
+            front_spar_x=spec.front_spar_x,
+            skin_below_arm=spec.skin_below_arm,
+        )
+
     @property
     def chord(self) -> tuple[float, float]:
         """World x [m] of the front and the rear spar."""

@@ -1,0 +1,30 @@
+"""The task of 2.1: the wing-box bay as data, its fasteners, and clearance with coal.
+
+``bay``: :class:`BaySpec` (a spec file, the parts as coal-usable primitives) and
+:func:`default_bay`; ``fasteners``: the rows of the three joint types of 2.1;
+``collision``: :class:`Clearance`, the arm's and the bay's collision geometry in one
+Pinocchio ``GeometryModel``, the minimum clearance at a configuration, along a run and through
+the porthole.
+"""
+
+from .bay import DEFAULT_BAY_PATH, BaySpec, Part, default_bay
+from .collision import Clearance, ClearanceReport, ClearanceTrace, PortholePass, bay_for
+from .fasteners import JOINT_TYPES, Fastener, fasteners, load_fasteners
+
+# reach, design: added by their branches
+
+__all__ = [
+    "BaySpec",
+    "Part",
+    "default_bay",
+    "DEFAULT_BAY_PATH",
+    "Fastener",
+    "fasteners",
+    "load_fasteners",
+    "JOINT_TYPES",
+    "Clearance",
+    "ClearanceReport",
+    "ClearanceTrace",
+    "PortholePass",
+    "bay_for",
+]
