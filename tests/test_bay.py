@@ -69,7 +69,6 @@ def test_file_refusals(tmp_path):
 
 def test_parts_lie_outside_the_interior_or_against_its_walls():
     spec = BaySpec()
-    (x0, x1), (y0, y1), (z0, z1) = spec.chord, spec.span, spec.skins_z
     parts = spec.parts()
     assert len({p.name for p in parts}) == len(parts)
     bodies = {p.body for p in parts}

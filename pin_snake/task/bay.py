@@ -135,7 +135,7 @@ class BaySpec:
                 f"{self.height}) m"
             )
         a, b = self.porthole
-        (x0, x1), (y0, y1) = self.chord, self.span
+        (x0, x1), y1 = self.chord, self.span[1]
         if not (0 < b <= a):
             raise RangeError(f"BaySpec.porthole = {self.porthole!r} m: need 0 < width <= length")
         if not (-a / 2 > x0 + self.spar_cap_width and a / 2 < x1 - self.spar_cap_width):
@@ -202,11 +202,19 @@ class BaySpec:
             body = f"rib_{rib}"
             out.append(Part(f"{body}/web", body, (x0, ya, z0), (x1, yb, z1)))
             xs = (x0 + cw, x1 - cw)
-            out.append(Part(f"{body}/flange_lower", body, (xs[0], fy, z0), (xs[1], fy + fw, z0 + ft)))
-            out.append(Part(f"{body}/flange_upper", body, (xs[0], fy, z1 - ft), (xs[1], fy + fw, z1)))
+            out.append(
+                Part(f"{body}/flange_lower", body, (xs[0], fy, z0), (xs[1], fy + fw, z0 + ft))
+            )
+            out.append(
+                Part(f"{body}/flange_upper", body, (xs[0], fy, z1 - ft), (xs[1], fy + fw, z1))
+            )
             zs = (z0 + ct, z1 - ct)
-            out.append(Part(f"{body}/flange_front", body, (x0, fy, zs[0]), (x0 + ft, fy + fw, zs[1])))
-            out.append(Part(f"{body}/flange_rear", body, (x1 - ft, fy, zs[0]), (x1, fy + fw, zs[1])))
+            out.append(
+                Part(f"{body}/flange_front", body, (x0, fy, zs[0]), (x0 + ft, fy + fw, zs[1]))
+            )
+            out.append(
+                Part(f"{body}/flange_rear", body, (x1 - ft, fy, zs[0]), (x1, fy + fw, zs[1]))
+            )
         return out
 
     def part(self, name: str) -> Part:
@@ -322,6 +330,8 @@ DEFAULT_BAY_PATH = Path(str(resources.files("pin_snake.task").joinpath("data", "
 
 
 def default_bay() -> BaySpec:
-    """The default bay: ``pin_snake/task/data/default_bay.json`` (the defaults of :class:`BaySpec`,
-    consistent with :class:`pin_snake.viz.WingBox`'s)."""
+    """The default bay, ``pin_snake/task/data/default_bay.json``.
+
+    The defaults of :class:`BaySpec`, consistent with :class:`pin_snake.viz.WingBox`'s.
+    """
     return BaySpec.from_file(DEFAULT_BAY_PATH)

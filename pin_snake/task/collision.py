@@ -27,6 +27,7 @@ from .._checks import number
 from ..errors import RangeError
 from ..kinematics import Hexapod
 from ..model import Arm
+from ._sampling import _refine_path, _trace
 from .bay import BaySpec, default_bay
 
 __all__ = ["Clearance", "ClearanceReport", "ClearanceTrace", "PortholePass", "bay_for"]
@@ -45,8 +46,10 @@ def arm_plane_z(arm: Arm) -> float:
 
 
 def bay_for(arm: Arm, spec: BaySpec | None = None) -> BaySpec:
-    """``spec`` (default :func:`default_bay`) placed for ``arm``: its ``arm_plane_z`` set to the
-    arm's plane, as the viewer places its wing-box."""
+    """``spec`` (default :func:`default_bay`) placed for ``arm``.
+
+    Its ``arm_plane_z`` is set to the arm's plane, as the viewer places its wing-box.
+    """
     return replace(spec or default_bay(), arm_plane_z=arm_plane_z(arm))
 
 
@@ -185,9 +188,12 @@ class Clearance:
         self.gdata = pin.GeometryData(gm)
         self.data = model.createData()
         self.lever = _lever_arms(model, gm, self.n_arm, self.legs, arm, self.hexapod)
-        self.pair_lever = self.lever[self.pairs[:, 0]] + np.vstack(
-            [self.lever, np.zeros((gm.ngeoms - self.n_arm, model.nv))]
-        )[self.pairs[:, 1]]
+        self.pair_lever = (
+            self.lever[self.pairs[:, 0]]
+            + np.vstack([self.lever, np.zeros((gm.ngeoms - self.n_arm, model.nv))])[
+                self.pairs[:, 1]
+            ]
+        )
 
     # ------------------------------------------------------------------ distances
     def distances(self, q, base: np.ndarray | None = None) -> np.ndarray:
@@ -280,7 +286,7 @@ class Clearance:
         tol = number("tol", tol, "m", lo=0.0, lo_open=True)
         stride = int(number("stride", stride, lo=1, integer=True))
         t, q, dq = _run_states(self.arm, result)
-        return _trace(self, t, q, dq, margin, tol, stride)
+        return ClearanceTrace(**_trace(self, t, q, dq, margin, tol, stride))
 
     # ------------------------------------------------------------------ porthole
     def porthole_pass(self, q=None, offset=None, tol: float = 1e-4, step: float = 0.01):
@@ -434,8 +440,7 @@ def _ancestors(model: pin.Model, j: int) -> list[int]:
 
 def _self_pairs(model, gm, n_arm, legs) -> list[tuple[int, int]]:
     """Arm object pairs on non-adjacent bodies (neither joint is the other's or its parent)."""
-    table = max((g.parentJoint for g in gm.geometryObjects[:n_arm]), default=0)
-    table = model.getJointId("azimuth") and model.parents[model.getJointId("azimuth")]
+    table = model.parents[model.getJointId("azimuth")]  # the joint that moves the table
     out = []
     for a in range(n_arm):
         for b in range(a + 1, n_arm):
@@ -455,8 +460,11 @@ def _self_pairs(model, gm, n_arm, legs) -> list[tuple[int, int]]:
 
 
 def _lever_arms(model, gm, n_arm, legs, arm, hexapod) -> np.ndarray:
-    """R [m], shape (n_arm, nv): a bound on the distance of any point of object g from joint
-    i's axis, for every configuration (zero where joint i does not move g)."""
+    """Lever arms R [m], shape (n_arm, nv).
+
+    R[g, i] bounds the distance of any point of object g from joint i's axis in every
+    configuration (zero where joint i does not move g).
+    """
     r = np.zeros((n_arm, model.nv))
     tilt = [model.joints[arm.joint_id(n)].idx_v for n in arm.tilt_joints]
     for g in range(n_arm):
@@ -488,111 +496,3 @@ def _run_states(arm: Arm, result):
     if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
         raise RangeError(f"the run's times must be increasing, at least 2 (got {t.shape})")
     return t, np.asarray(result.q, float)[:, cols], np.asarray(result.dq, float)[:, cols]
-
-
-def _max_rate(h, q0, q1, d0, d1) -> np.ndarray:
-    """max over [0, h] of |x'| for the cubic Hermite x of (q0, d0) -> (q1, d1), per joint."""
-    a = 6 * (q0 - q1) / h + 3 * (d0 + d1)
-    b = 6 * (q1 - q0) / h - 4 * d0 - 2 * d1
-    out = np.maximum(np.abs(d0), np.abs(d1))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(np.abs(a) > 1e-300, -b / (2 * a), -1.0)
-    inside = (s > 0) & (s < 1)
-    v = a * s * s + b * s + d0
-    return np.where(inside, np.maximum(out, np.abs(v)), out)
-
-
-GUARANTEE = (
-    "motion between samples = cubic Hermite of the recorded (q, dq); every point of an arm "
-    "object moves at most V = sum_i R_i max|dq_i| (lever arms R_i from the joint offsets and "
-    "the objects' bounding radii); on [ta, tb] a distance is >= (d(ta) + d(tb) - V (tb - ta))/2; "
-    "intervals are bisected until that bound is >= margin or within tol of the sampled minimum"
-)
-
-
-def _trace(cl: Clearance, t, q, dq, margin, tol, stride) -> ClearanceTrace:
-    """:meth:`Clearance.along`'s refinement (its docstring)."""
-    n = len(t)
-    piece = _max_rate(np.diff(t)[:, None], q[:-1], q[1:], dq[:-1], dq[1:])
-    cache = {}
-
-    def at_index(i):
-        if i not in cache:
-            cache[i] = cl.distances(q[i])
-        return cache[i]
-
-    idx = sorted(set(range(0, n, stride)) | {n - 1})
-    evals = {float(t[i]): at_index(i) for i in idx}
-    stack = [(idx[k], idx[k + 1]) for k in range(len(idx) - 1)]
-    lower, certified = math.inf, True
-    sub = []  # intervals inside one recorded step: (ta, qa, va, da, tb, qb, vb, db)
-    while stack:
-        ia, ib = stack.pop()
-        da, db = at_index(ia), at_index(ib)
-        w = piece[ia:ib].max(axis=0)
-        lb = float(np.min((da + db - cl.pair_lever @ w * (t[ib] - t[ia])) / 2))
-        if lb >= margin or min(da.min(), db.min()) - lb <= tol:
-            lower = min(lower, lb)
-        elif ib - ia > 1:
-            im = (ia + ib) // 2
-            evals[float(t[im])] = at_index(im)
-            stack += [(ia, im), (im, ib)]
-        else:
-            sub.append((t[ia], q[ia], dq[ia], da, t[ib], q[ib], dq[ib], db))
-    while sub:
-        ta, qa, va, da, tb, qb, vb, db = sub.pop()
-        h = tb - ta
-        w = _max_rate(h, qa, qb, va, vb)
-        lb = float(np.min((da + db - cl.pair_lever @ w * h) / 2))
-        if lb >= margin or min(da.min(), db.min()) - lb <= tol:
-            lower = min(lower, lb)
-            continue
-        if h < 1e-9:
-            lower, certified = min(lower, lb), False
-            continue
-        qm = 0.5 * (qa + qb) + 0.125 * h * (va - vb)
-        vm = 1.5 * (qb - qa) / h - 0.25 * (va + vb)
-        dm = cl.distances(qm)
-        tm = ta + h / 2
-        evals[float(tm)] = dm
-        sub += [(ta, qa, va, da, tm, qm, vm, dm), (tm, qm, vm, dm, tb, qb, vb, db)]
-    ts = np.array(sorted(evals))
-    mins = np.array([evals[x].min() for x in ts])
-    k = int(np.argmin(mins))
-    kk = int(np.argmin(evals[float(ts[k])]))
-    return ClearanceTrace(
-        t=ts,
-        min_distance_m=mins,
-        worst_m=float(mins[k]),
-        t_worst=float(ts[k]),
-        pair=cl._bodies(kk),
-        lower_bound_m=float(min(lower, mins[k])),
-        certified=certified,
-        in_collision=bool(mins[k] < 0),
-        margin=margin,
-        tol=tol,
-        guarantee=GUARANTEE,
-    )
-
-
-def _refine_path(f, length: float, step: float, tol: float):
-    """Distances along a 1-Lipschitz path s in [0, length]: (s, d per pair, lower bound)."""
-    if length <= 0:
-        d = f(0.0)
-        return np.array([0.0]), d[None, :], float(d.min())
-    m = max(1, int(math.ceil(length / step)))
-    ss = list(np.linspace(0.0, length, m + 1))
-    ds = {s: f(s) for s in ss}
-    stack = list(zip(ss[:-1], ss[1:], strict=True))
-    lower = math.inf
-    while stack:
-        a, b = stack.pop()
-        lb = float(np.min((ds[a] + ds[b] - (b - a)) / 2))
-        if lb >= 0 or min(ds[a].min(), ds[b].min()) - lb <= tol or b - a < 1e-9:
-            lower = min(lower, lb)
-            continue
-        m = (a + b) / 2
-        ds[m] = f(m)
-        stack += [(a, m), (m, b)]
-    keys = sorted(ds)
-    return np.array(keys), np.array([ds[s] for s in keys]), lower

@@ -84,8 +84,10 @@ class WingBox:
 
     @classmethod
     def from_spec(cls, spec) -> WingBox:
-        """The drawing of a :class:`pin_snake.task.BaySpec` (its layout fields; the plate
-        thicknesses, caps and flanges are the spec's, not drawn)."""
+        """The drawing of a :class:`pin_snake.task.BaySpec`.
+
+        Its layout fields; the plate thicknesses, caps and flanges are the spec's, not drawn.
+        """
         return cls(
             rib_spacing=spec.rib_spacing,
             spar_spacing=spec.spar_spacing,
