@@ -31,6 +31,7 @@ LAYERS = {
     "control": 5,
     "sim": 5,
     "simulate": 6,  # the old address of sim, re-exported
+    "task": 5.5,  # the application of Ch. 2: the bay, fasteners, reach and design
     "deploy": 6,
     "sweeps": 6,  # runs planners, controllers and the simulator over many tasks (on Dask)
     "viz": 6,
