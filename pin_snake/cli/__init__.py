@@ -13,6 +13,7 @@
     pin-snake show [MODEL] [--lock J=DEG ...] [--html OUT.html] [--png OUT.png] [--open]
     pin-snake plan {sigmoid,sinusoid,optimal,axis,concurrent} (MODEL --free J ... | --A S-2
                    --alpha DEG) --theta0 DEG ... --thetaf DEG ... --tf S [--eta E1 E2] [--json]
+    pin-snake design [MODEL_OR_SPEC] --payload KG [--margin M] [--propose] [--out DIR] [--json]
     pin-snake sweep {robustness,convergence,roa} [--runs N] [--scheduler local|serial|ADDRESS]
                     [--workers N] [--store DIR] [--seed S] [--out DIR] [--json]   (on Dask)
 
@@ -29,6 +30,7 @@ from .. import __version__
 from ..errors import PinSnakeError
 from . import (
     demo,
+    design,
     export,
     generate,
     inspect,
@@ -64,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         show,
         export,
         sweep,
+        design,
     ):
         mod.add_parser(sp)
     return parser

@@ -368,27 +368,37 @@ def _psis(arm: Arm, ws: Workspace) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # the worst case over the workspace
 # --------------------------------------------------------------------------------------
-def _scan(arm: Arm, gr: _Gravity, ws: Workspace, bound: float) -> dict:
-    """Grid search: {joint: (|torque|, passive angles, psi or None for level)} per joint."""
+def _scan(arm: Arm, gr: _Gravity, ws: Workspace, bound: float, keep: int = 4) -> dict:
+    """Grid search: {joint: the ``keep`` largest (|torque|, passive angles, psi or None)}.
+
+    psi None is the level arm; the candidates are distinct grid points, largest first.
+    """
     grid = np.linspace(0.0, math.pi, ws.passive_steps)
     tilts = [(None, {k: 0.0 for k in arm.tilt_joints})]
     tilts += [(psi, _tilt_of(arm, bound, psi)) for psi in _psis(arm, ws)]
     joints = (*arm.tilt_joints, arm.azimuth, *arm.passive_joints)
-    best = {j: (-1.0, None, None) for j in joints}
+    cols = [gr.idx[j] for j in joints]
+    points, values = [], []
     for th in itertools.product(grid, repeat=len(arm.passive_joints)):
         angles = dict(zip(arm.passive_joints, th, strict=True))
         angles[arm.azimuth] = ws.azimuth
         for psi, tilt in tilts:
-            g = np.abs(gr({**angles, **tilt}))
-            for j in joints:
-                v = g[gr.idx[j]]
-                if v > best[j][0]:
-                    best[j] = (float(v), th, psi)
-    return best
+            values.append(np.abs(gr({**angles, **tilt}))[cols])
+            points.append((th, psi))
+    values = np.array(values)
+    out = {}
+    for k, j in enumerate(joints):
+        top = np.argsort(-values[:, k], kind="stable")[:keep]
+        out[j] = [(float(values[i, k]), *points[i]) for i in top]
+    return out
 
 
-def _refine(arm, gr, ws, bound, joint, start) -> tuple[float, dict]:
-    """Refine one joint's worst case from the grid's by L-BFGS-B; (|torque|, angles)."""
+def _refine(arm, gr, ws, bound, joint, starts) -> tuple[float, dict]:
+    """Refine one joint's worst case from each grid candidate by L-BFGS-B; (|torque|, angles)."""
+    return max((_refine_one(arm, gr, ws, bound, joint, s) for s in starts), key=lambda r: r[0])
+
+
+def _refine_one(arm, gr, ws, bound, joint, start) -> tuple[float, dict]:
     value, th, psi = start
     passive = arm.passive_joints
     moving_psi = psi is not None and len(arm.tilt_joints) == 2
