@@ -12,9 +12,11 @@ residuals).
 
 Timed: ``ps.plan_sigmoid`` on the same pendulum and move (its ``solve_time``, which excludes the
 certificate) against the floor (target of issue 14: within 5x) and against the compiled plan;
-the plan's certificate (``replay_time``: the independent DOP853 replay) against 10 plans
-(target: at most 10 plans' cost); the exact single-link plan (the Fig. 4-1 subsystem, its
-coefficients tabulated for the compiled kernels) against the pendulum's (target: at most 3x);
+the plan's certificate (``replay_time``: the independent replay, compiled Dormand-Prince 5(4)
+with error control) against 10 plans (target: at most 10 plans' cost), and the same
+certificate by scipy's DOP853 (``method="scipy"``, the path before) in the same run; the
+exact single-link plan (the Fig. 4-1 subsystem, its coefficients tabulated for the compiled
+kernels) against the pendulum's (target: at most 3x);
 and a 10,000-move convergence map (``plan_sigmoid_batch``, random moves in [0, 180] deg^2,
 planning only, no certificate) per 1,000 moves against the issue's budget of 1 s and against
 1,000 one-move ``plan_sigmoid`` solves of the same run.
@@ -31,7 +33,9 @@ from issue14_common import fmt_time as fmt
 from numba import njit
 
 import pin_snake as ps
-from pin_snake.planning import plan_sigmoid_batch
+from pin_snake.planning import plan_sigmoid_batch, replay_kernel
+from pin_snake.planning.certify import replay_single
+from pin_snake.plants import plant_of
 
 ETA = (0.33, 0.67)
 STEPS = 20  # PendulumPlant.default_steps
@@ -191,6 +195,16 @@ def _compile(big_a, off) -> tuple[float, bool]:
     return wall, all(sum(f.stats.cache_hits.values()) > 0 for f in kernels)
 
 
+def _compile_replay(pend) -> tuple[float, bool]:
+    """The compiled replay's first call: (wall time [s], whether it came from numba's cache)."""
+    plant = plant_of(pend, 0.0, None, n_free=1, user="the benchmark")
+    plan = ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA, _certify=False)
+    t0 = time.perf_counter()
+    replay_single(plant, plan.trajectory, THETA0, TF, THETAF, method="compiled")
+    wall = time.perf_counter() - t0
+    return wall, sum(replay_kernel.replay.stats.cache_hits.values()) > 0
+
+
 def _samples(pend, big_a, off, quick: bool) -> dict:
     """Interleaved repeats of plan_sigmoid, the floor and the compiled plan [s each]."""
     rep = 5 if quick else 25
@@ -198,12 +212,16 @@ def _samples(pend, big_a, off, quick: bool) -> dict:
     grid, ta, tb = grid_table(TF, *ETA, STEPS)
     pa, pb, _, _ = newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
     ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA)  # warm-up
-    out = {k_: [] for k_ in ("solve", "replay", "wall", "floor", "newton")}
+    plant = plant_of(pend, 0.0, None, n_free=1, user="the benchmark")
+    out = {k_: [] for k_ in ("solve", "replay", "scipy", "wall", "floor", "newton")}
     for _ in range(rep):  # interleaved: a load spike hits both
         t_ours, plan = timed(lambda: ps.plan_sigmoid(pend, THETA0, THETAF, TF, ETA), 1)
         out["wall"].append(t_ours.best)
         out["solve"].append(plan.solve_time)
         out["replay"].append(plan.replay_time)
+        out["scipy"].append(  # the same certificate by the scipy path (the one before issue 14)
+            replay_single(plant, plan.trajectory, THETA0, TF, THETAF, method="scipy").seconds
+        )
         t0 = time.perf_counter()
         repeat_shoot(k, big_a, off, THETA0, pa, pb, grid, ta, tb)
         out["floor"].append((time.perf_counter() - t0) / k)
@@ -262,6 +280,10 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     pend = fig41_subsystem().pendulum()
     big_a, off = float(pend.A), float(pend.alpha - pend.axis_sign * pend.gamma)
     compile_s, cached = _compile(big_a, off)
+    replay_s, replay_cached = _compile_replay(pend)
+    first_replay = (
+        f"its numba first call {replay_s:.2f} s ({'its cache' if replay_cached else 'compiling'})"
+    )
     grid, _, _ = grid_table(TF, *ETA, STEPS)
     pa, pb, shoots, ok = newton_plan(big_a, off, THETA0, THETAF, TF, *ETA, STEPS, TOL)
     smp = _samples(pend, big_a, off, quick)
@@ -293,21 +315,30 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
         ),
         Row(
             "certificate of that plan",
-            "replay (DOP853)",
+            "replay (compiled DP5(4))",
             med["replay"],
             "10 x plan_sigmoid solve",
             10 * med["solve"],
             1.0,
-            f"min {fmt(low['replay'])} / {fmt(10 * low['solve'])}",
+            f"min {fmt(low['replay'])} / {fmt(10 * low['solve'])}; {first_replay}",
         ),
         Row(
             "certificate of that plan",
-            "replay (DOP853)",
+            "replay (compiled DP5(4))",
             med["replay"],
             "10 x numba Newton plan",
             10 * med["newton"],
             None,
             "the same budget once plans are compiled",
+        ),
+        Row(
+            "certificate of that plan",
+            "replay (scipy DOP853, method='scipy')",
+            med["scipy"],
+            "10 x plan_sigmoid solve",
+            10 * med["solve"],
+            None,
+            f"min {fmt(low['scipy'])} / {fmt(10 * low['solve'])}; the certificate before",
         ),
     ]
     sub = fig41_subsystem()
@@ -355,5 +386,6 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
     details.update(newton_shoots=int(shoots), newton_ok=bool(ok), max_param_deviation_rad=dev)
     details["sensitivity_vs_central_differences"] = sensitivity_error(big_a, off, pa, pb)
     details.update(numba_first_call_s=compile_s, numba_cache_loaded=cached)
+    details.update(replay_first_call_s=replay_s, replay_cache_loaded=replay_cached)
     details.update({f"{k}_s": v for k, v in smp.items()}, plan_success=bool(plan.success))
     return rows, details

@@ -276,3 +276,96 @@ def test_the_two_link_replay_at_zero_stop_force_and_with_two_contacts():
     rep = replay_double(Plant(), Level(), (0.0, 1.0), (-0.5, 0.3), 1e-3, (0.0, 1.0))
     assert rep.strike == pytest.approx(0.5)
     assert rep.contacts[0]["kind"] == "reach" and rep.contacts[0]["joint"] == 0
+
+
+def _replays(model, traj, th0, tf, thf):
+    from pin_snake.planning.certify import replay_single
+    from pin_snake.plants import plant_of
+
+    plant = plant_of(model, 0.0, None, n_free=1, user="the test")
+    return [replay_single(plant, traj, th0, tf, thf, method=m) for m in ("compiled", "scipy")]
+
+
+@pytest.mark.parametrize(
+    "exact, a, b, tf, sinusoid",
+    [
+        (True, 0.0, 60.0, 5.0, False),  # starts held on the fold's stop, released by the tilt
+        (True, 0.0, 30.0, 4.0, False),
+        (True, 90.0, 0.0, 6.0, False),  # into the stop (reached at a few mdeg/s)
+        (True, 45.0, 0.0, 5.0, False),
+        (True, 20.0, 120.0, 4.0, False),  # does not converge: strikes the high stop
+        (True, 150.0, 30.0, 3.0, True),
+        (False, 0.0, 90.0, 4.0, False),
+        (False, 150.0, 30.0, 3.0, True),
+        (False, 10.0, 170.0, 2.0, False),
+    ],
+)
+def test_the_compiled_replay_agrees_with_scipy_on_pinocchio(sub30, exact, a, b, tf, sinusoid):
+    """The certificate's compiled Dormand-Prince 5(4) on the tabulated link (or the pendulum)
+    against scipy's DOP853 on Pinocchio's RNEA/CRBA (or the pendulum's own acceleration), plan by
+    plan: the landing errors agree to 2e-9 rad (rad/s; both at rtol 1e-10), the strikes to
+    1e-7 rad/s, the path's range to 2e-3 rad (scipy's is that of its samples: 7e-4 rad low on
+    one), and so do the verdicts."""
+    from pin_snake.planning.certify import LANDING_TOL, verdict
+
+    model = sub30 if exact else PEND
+    th0, thf = D(a), D(b)
+    p = (
+        plan_sinusoid(model, th0, thf, tf / 2, tf)
+        if sinusoid
+        else plan_sigmoid(model, th0, thf, tf)
+    )
+    fast, ref = _replays(model, p.trajectory, th0, tf, thf)
+    assert fast.method.startswith("DP5(4)") and ref.method == "DOP853"
+    assert abs(fast.error[0] - ref.error[0]) < 2e-9, (fast.error, ref.error)
+    assert abs(fast.velocity[0] - ref.velocity[0]) < 2e-9, (fast.velocity, ref.velocity)
+    assert abs(fast.strike - ref.strike) < 1e-7, (fast.strike, ref.strike)
+    # the compiled range includes the extrema between its steps; scipy's is its samples' range
+    assert ref.low[0] - 2e-3 <= fast.low[0] <= ref.low[0] + 1e-9
+    assert ref.high[0] - 1e-9 <= fast.high[0] <= ref.high[0] + 2e-3
+    assert fast.low[0] <= fast.q.min() and fast.high[0] >= fast.q.max()
+    assert verdict(fast, LANDING_TOL)[0] == verdict(ref, LANDING_TOL)[0]
+    if p.landing_error is not None:  # the plan's certificate is the compiled replay
+        np.testing.assert_array_equal(p.landing_error, np.r_[fast.error, fast.velocity])
+
+
+def test_a_plan_that_misses_fails_under_both_replays():
+    """A deliberately wrong tilt (phi_a off by 0.1 %) and a grid too short for the move (8 RK4
+    steps: converged on it, 0.011 deg and 0.056 deg/s off in truth) fail the certificate under
+    the compiled replay as under scipy's; the planner then refines the grid until the compiled
+    replay certifies it."""
+    from pin_snake.planning.certify import LANDING_TOL, verdict
+    from pin_snake.trajectory import SigmoidTilt
+
+    th0, thf, tf = D(30), D(150), 3.0
+    good = plan_sigmoid(PEND, th0, thf, tf)
+    assert good.success
+    pa, pb = good.params["phi_a"], good.params["phi_b"]
+    wrong = SigmoidTilt(pa * 1.001, pb, tf, good.params["eta1"], good.params["eta2"])
+    coarse = plan_sigmoid(PEND, th0, thf, tf, n_steps=8, _certify=False)
+    assert coarse.status == 4  # converged on its 8-step grid
+    for traj in (wrong, coarse.trajectory):
+        fast, ref = _replays(PEND, traj, th0, tf, thf)
+        assert not verdict(fast, LANDING_TOL)[0] and not verdict(ref, LANDING_TOL)[0]
+        assert abs(fast.error[0] - ref.error[0]) < 2e-9
+    refined = plan_sigmoid(PEND, th0, thf, tf, n_steps=8)
+    assert refined.success and "on 32 RK4 steps; certified: replay (DP5(4)" in refined.message
+
+
+def test_replay_methods_are_checked(sub30):
+    """An unknown method is refused; "compiled" refuses what it does not cover (a ramp-hold
+    tilt, a hexapod) while "auto" replays those by scipy."""
+    from pin_snake.planning.certify import replay_single
+    from pin_snake.plants import plant_of
+    from pin_snake.trajectory import RampHoldTilt
+
+    plant = plant_of(sub30, 0.0, None, n_free=1, user="the test")
+    ramp = RampHoldTilt(D(5), 1.0, 1.0)
+    with pytest.raises(ps.RangeError, match="method = 'rk4' must be one of"):
+        replay_single(plant, ramp, D(40), 3.0, D(50), method="rk4")
+    with pytest.raises(ps.RangeError, match="does not cover this plan"):
+        replay_single(plant, ramp, D(40), 3.0, D(50), method="compiled")
+    assert replay_single(plant, ramp, D(40), 3.0, D(50)).method == "DOP853"
+    hexa = ps.load("hexapod4").subsystem(free=["joint2"], locked={"joint3": D(30)})
+    p = plan_sigmoid(hexa, D(40), D(80), 4.0)
+    assert p.landing_error is not None and "replay (DOP853" in p.message, p.message

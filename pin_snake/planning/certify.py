@@ -9,7 +9,11 @@ its stop and pressed into it stays there until its acceleration turns (located b
 held acceleration), and a link that reaches a stop is stopped there (its speed is reported as a
 strike).
 
-The replay uses the planning plant's acceleration (the model), never its integrator.
+The replay uses the planning plant's acceleration (the model), never its integrator.  A one-link
+plan on the pendulum or on a tabulated exact link under a fixed-axis sigmoid or sin^3 tilt is
+replayed by the compiled Dormand-Prince 5(4) of :mod:`~pin_snake.planning.replay_kernel` on the
+same tolerances, with the same stops (``method="auto"``; why it is still independent of the
+planner: that module's docstring); ``method="scipy"`` keeps the DOP853 path for every plan.
 """
 
 from __future__ import annotations
@@ -30,9 +34,11 @@ from ..plants.stops import (
     stop_impulse,
     stop_push,
 )
+from . import replay_kernel
 
 __all__ = [
     "LANDING_TOL",
+    "METHODS",
     "PRESS_EPS",
     "STRIKE_SPEED",
     "Replay",
@@ -50,6 +56,9 @@ STRIKE_SPEED = 0.01
 #: Default landing tolerance of a plan: (angle [rad], velocity [rad/s]) = 0.01 deg, 0.01 deg/s.
 LANDING_TOL = (math.radians(0.01), math.radians(0.01))
 RTOL, ATOL = 1e-10, 1e-12
+#: the one-link replay's methods: the compiled one where it covers the plan, the compiled one
+#: only (an error where it does not), scipy's DOP853
+METHODS = ("auto", "compiled", "scipy")
 
 
 def check_tolerance(tol) -> tuple[float, float]:
@@ -87,6 +96,7 @@ class Replay:
         contacts: the end-stop contacts in time order, each a dict with ``t`` [s], ``joint``
             (index among the free joints), ``stop`` [rad], ``kind`` ("reach": arrived, at
             ``speed`` [rad/s]; "hold": rests pressed on it; "release": pulled off it).
+        method: the integrator, as the verdict names it ("DOP853" or "DP5(4), compiled").
     """
 
     t: np.ndarray
@@ -100,6 +110,7 @@ class Replay:
     nfev: int
     seconds: float
     contacts: list = field(default_factory=list)
+    method: str = "DOP853"
 
 
 def _scalar_tilt(traj, direction):
@@ -171,7 +182,33 @@ def _released_single(rhs, pressed, t: float, th: float, tf: float, path: _Path):
     return t, th, dth, nfev + sol.nfev, False
 
 
-def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0: float = 0.0):
+def _compiled_single(plant, traj, theta0, tf, target, dtheta0, method, t_wall):
+    """The compiled replay (:mod:`~pin_snake.planning.replay_kernel`), or None: scipy's turn."""
+    if not replay_kernel.covers(plant, traj, tf):
+        if method == "compiled":
+            raise RangeError(
+                f"method = 'compiled' does not cover this plan ({type(traj).__name__} on "
+                f"{getattr(plant, 'description', type(plant).__name__)}): use 'auto' or 'scipy'"
+            )
+        return None
+    t, th, dth, ext, strike, nfev, status = replay_kernel.run(
+        plant, traj, float(theta0), float(dtheta0), tf, RTOL, ATOL
+    )
+    if status != replay_kernel.OK:
+        if method == "compiled":
+            raise RangeError(f"the compiled replay stopped at t = {t[-1]:.6g} s (status {status})")
+        return None
+    path = _Path(0.0, (0.0, 0.0))
+    path.ts, path.ys = t, np.column_stack((th, dth))
+    rep = _replay(path, 1, target, strike, nfev, t_wall)
+    rep.low, rep.high = ext[:1].copy(), ext[1:].copy()  # with the extrema between the samples
+    rep.method = "DP5(4), compiled"
+    return rep
+
+
+def replay_single(
+    plant, traj, theta0: float, tf: float, target: float, dtheta0: float = 0.0, method="auto"
+):
     """Replay a one-free-link plan on ``plant`` with its end stops (``plant.stops``, if any).
 
     Args:
@@ -181,15 +218,25 @@ def replay_single(plant, traj, theta0: float, tf: float, target: float, dtheta0:
         tf: the trajectory's duration [s]; the replay runs over [0, tf].
         target: the target reading theta_f [rad].
         dtheta0: the initial joint rate [rad/s].
+        method: one of :data:`METHODS`: "auto" (default) the compiled Dormand-Prince 5(4) where
+            it covers the plan (:mod:`~pin_snake.planning.replay_kernel`), else scipy's DOP853;
+            "compiled" that one or an error; "scipy" DOP853 always.
 
     Returns:
         A :class:`Replay` (its q, dq of shape (N, 1)).
 
     Raises:
-        RangeError: the integrator failed, or the link chattered on its stop (1000 switches
-            between held and free motion before tf).
+        RangeError: an unknown ``method``, "compiled" on a plan it does not cover, the
+            integrator failed, or the link chattered on its stop (1000 switches between held
+            and free motion before tf).
     """
     t_wall = time.perf_counter()
+    if method not in METHODS:
+        raise RangeError(f"method = {method!r} must be one of {METHODS}")
+    if method != "scipy":
+        rep = _compiled_single(plant, traj, theta0, tf, target, dtheta0, method, t_wall)
+        if rep is not None:
+            return rep
     tilt = _scalar_tilt(traj, getattr(plant, "direction", None))
     acc = plant.accel
     lo, hi = _one_link_stops(plant)
@@ -497,7 +544,7 @@ def verdict(rep: Replay, tol, joint_range=(0.0, math.pi), names=None) -> tuple[b
                 f"at t = {c['t']:.4g} s"
             )
         return False, (
-            f"replay (DOP853, rtol {RTOL:g}) strikes an end stop at "
+            f"replay ({rep.method}, rtol {RTOL:g}) strikes an end stop at "
             f"{math.degrees(rep.strike):.3g} deg/s (more than "
             f"{math.degrees(STRIKE_SPEED):.3g} deg/s){where}"
         )
@@ -507,7 +554,7 @@ def verdict(rep: Replay, tol, joint_range=(0.0, math.pi), names=None) -> tuple[b
     below = float(np.min(rep.low)) < lo - 1e-9
     above = float(np.max(rep.high)) > hi + 1e-9
     text = (
-        f"replay (DOP853, rtol {RTOL:g}) lands {math.degrees(err):.3g} deg and "
+        f"replay ({rep.method}, rtol {RTOL:g}) lands {math.degrees(err):.3g} deg and "
         f"{math.degrees(vel):.3g} deg/s off (tolerance {math.degrees(a):.3g} deg, "
         f"{math.degrees(v):.3g} deg/s)"
     ) + _stop_text(rep, names)
