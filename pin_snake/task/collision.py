@@ -196,19 +196,29 @@ class Clearance:
         )
 
     # ------------------------------------------------------------------ distances
-    def distances(self, q, base: np.ndarray | None = None) -> np.ndarray:
+    def distances(self, q, base: np.ndarray | None = None, table_translation=None) -> np.ndarray:
         """Signed distance [m] of every pair (``self.pairs`` order) at configuration ``q``.
 
         Args:
             q: the arm's full configuration [rad], shape (model.nq,).
-            base: a translation [m], shape (3,), applied to the whole arm (the porthole pass).
+            base: a translation [m], shape (3,), applied to the whole arm, legs included (the
+                porthole pass).
+            table_translation: the hexapod table's translation [m], shape (3,), as
+                :func:`~pin_snake.task.reach` reports it: every arm object at ``t + oMg``, the
+                legs between their fixed base anchors and the translated table's.
         """
         q = np.asarray(q, float)
         if q.shape != (self.arm.model.nq,):
             raise RangeError(f"q has shape {q.shape}, expected ({self.arm.model.nq},)")
         pin.updateGeometryPlacements(self.arm.model, self.data, self.geom, self.gdata, q)
+        if table_translation is not None:
+            shift = pin.SE3(np.eye(3), np.asarray(table_translation, float))
+            for i in range(self.n_arm):
+                if i not in self.legs:
+                    self.gdata.oMg[i] = shift * self.gdata.oMg[i]
         if self.legs:
-            self._place_legs()
+            t = np.zeros(3) if table_translation is None else np.asarray(table_translation, float)
+            self._place_legs(t)
         if base is not None:
             shift = pin.SE3(np.eye(3), np.asarray(base, float))
             for i in range(self.n_arm):
@@ -216,11 +226,11 @@ class Clearance:
         pin.computeDistances(self.geom, self.gdata)
         return np.array([r.min_distance for r in self.gdata.distanceResults])
 
-    def _place_legs(self) -> None:
+    def _place_legs(self, t) -> None:
         table = self.arm.model.getFrameId("table")
         pin.updateFramePlacement(self.arm.model, self.data, table)
         rot = self.data.oMf[table].rotation
-        tr = self.data.oMf[table].translation
+        tr = self.data.oMf[table].translation + t
         base, top = self.hexapod.anchors()
         for k, gid in enumerate(self.legs):
             a, b = base[k], rot @ top[k] + tr
@@ -249,9 +259,12 @@ class Clearance:
         a, b = self.pairs[k]
         return self.body[a], self.body[b]
 
-    def at(self, q) -> ClearanceReport:
-        """The clearance at configuration ``q`` [rad], shape (model.nq,)."""
-        return self._report(self.distances(q))
+    def at(self, q, table_translation=None) -> ClearanceReport:
+        """The clearance at configuration ``q`` [rad], shape (model.nq,).
+
+        ``table_translation`` [m], shape (3,): the hexapod table's, as in :meth:`distances`.
+        """
+        return self._report(self.distances(q, table_translation=table_translation))
 
     # ------------------------------------------------------------------ along a run
     def along(self, result, margin: float = 0.005, tol: float = 1e-4, stride: int = 16):

@@ -27,9 +27,9 @@ through a 0.64 N m servo on a 100:1 harmonic drive, 64 N m (6.1).
   :func:`~pin_snake.sim.drives.hexapod_drive`, the legs carrying every body and the payload)
   against the :class:`~pin_snake.sim.drives.LegDrive`.
 * **Porthole** (:func:`~pin_snake.models.porthole_margin`, <= 1 passes) and **reach**
-  (:func:`~pin_snake.models.deployed_reach`); **coverage** of the bay's fasteners comes from
-  a callable ``coverage(spec) -> fraction`` given by the caller, else it is reported as not
-  computed.
+  (:func:`~pin_snake.models.deployed_reach`); **coverage** of the bay's fasteners: a
+  :class:`~pin_snake.task.coverage.CoverageReport`, or a callable of the spec (or arm)
+  returning one or a fraction, else it is reported as not computed.
 
 :func:`~pin_snake.task.design.propose_design` sizes brakes and drive from these checks.
 """
@@ -39,7 +39,6 @@ from __future__ import annotations
 import itertools
 import math
 import tempfile
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -497,7 +496,7 @@ def check_design(
     workspace: Workspace | None = None,
     tour=None,
     leg: LegDrive | None = None,
-    coverage: Callable[[ArmSpec], float] | None = None,
+    coverage=None,
 ) -> DesignReport:
     """Check a model against a payload: brakes, drive, porthole fit, reach (module docstring).
 
@@ -510,8 +509,8 @@ def check_design(
         workspace: where the worst case is searched (:class:`Workspace`).
         tour: a tilt trajectory (``evaluate(t)``, ``duration``), default the sigmoid tour.
         leg: the hexapod's leg drive (default :class:`~pin_snake.sim.drives.LegDrive`).
-        coverage: ``coverage(spec) -> fraction`` of the bay's fasteners reached, or None (not
-            computed; reported as None).
+        coverage: a :class:`~pin_snake.task.coverage.CoverageReport`, or ``coverage(spec or
+            arm)`` returning one or the fraction reached; None: not computed (reported so).
 
     Returns:
         The :class:`DesignReport`.
@@ -553,6 +552,7 @@ def check_design(
         tilt_tau = np.vstack([taus[:, [gr.idx[k] for k in arm.tilt_joints]], *static])
         force, speed = _leg_peaks(Hexapod(), mass * G, tilt_tau, rates)
         legs = LegCheck(force, leg.force_limit, speed, leg.speed_limit, leg)
+    cov = coverage(spec if spec is not None else arm) if callable(coverage) else coverage
     name = "sigmoid (4.9) 0 -> +bound -> -bound -> 0 in 4 s, eta 0.33/0.67"
     if hexapod:
         name += f", along {ws.tour_directions} directions"
@@ -568,7 +568,7 @@ def check_design(
         tour=name if tour is None else type(tour).__name__,
         porthole_fit=None if spec is None else porthole_margin(spec),
         reach_m=None if spec is None else deployed_reach(spec),
-        coverage=None if (coverage is None or spec is None) else float(coverage(spec)),
+        coverage=None if cov is None else float(getattr(cov, "fraction", cov)),
         mass_kg=float(mass),
     )
 

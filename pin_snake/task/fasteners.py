@@ -14,7 +14,10 @@ carries it, at a pitch (default 25 mm), centred on the row and no nearer than
 
 A fastener's ``position`` lies on the exposed face of its flange or cap (the face the tool
 touches, inside the bay) and its ``approach`` is that face's unit outward normal, pointing from
-the surface into the bay; the tool moves along ``-approach`` onto the fastener.
+the surface into the bay; the tool moves along ``-approach`` onto the fastener.  That reverse is
+:attr:`Fastener.tool_direction`, the ``approach`` argument of :func:`pin_snake.task.reach`
+(the direction the tool moves along to reach the fastener): pass ``f.tool_direction``, never
+``f.approach``, to ``reach``.
 """
 
 from __future__ import annotations
@@ -53,6 +56,14 @@ class Fastener:
     position: tuple[float, float, float]
     approach: tuple[float, float, float]
     part: str
+
+    @property
+    def tool_direction(self) -> tuple[float, float, float]:
+        """The direction the tool moves along onto the fastener, ``-approach``.
+
+        The ``approach`` argument of :func:`pin_snake.task.reach`.
+        """
+        return tuple(-float(v) + 0.0 for v in self.approach)
 
     def to_dict(self) -> dict:
         """Plain values (lists for the vectors)."""

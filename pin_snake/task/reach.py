@@ -13,7 +13,9 @@ Conventions:
 * Tool: the ``tool`` frame of the URDF (:func:`pin_snake.models.tool_placement`), at the far
   end of the last channel on its axis, its z axis out of the channel along the link.
 * Approach: a unit vector, the direction the tool moves along to reach the fastener; the
-  tool's z axis must point along it (the tool advances along +z into the fastener).
+  tool's z axis must point along it (the tool advances along +z into the fastener).  A
+  :class:`~pin_snake.task.Fastener`'s ``approach`` is the opposite (its face's normal into the
+  bay): pass its ``tool_direction`` (``-approach``).
 * Table translation ``t``: the displacement of the tilt pivot; a point of the arm is at
   ``t + oMf.act(p)`` with ``oMf`` Pinocchio's placement of the model at ``q``.
 * Porthole (:class:`Porthole`): the ellipse in the lower skin the mast (the ``neck``
