@@ -5,7 +5,8 @@
 ``collision``: :class:`Clearance`, the arm's and the bay's collision geometry in one
 Pinocchio ``GeometryModel``, the minimum clearance at a configuration, along a run and through
 the porthole; ``reach``: configurations that put the ``tool`` frame at a fastener along its
-approach; ``coverage``: every fastener reached or why not, and its independent check; ``design``: brakes and drive for a payload (2.2, Ch. 6).
+approach; ``coverage``: every fastener reached or why not, and its independent check;
+``design``: brakes and drive for a payload (2.2, Ch. 6).
 """
 
 from .bay import DEFAULT_BAY_PATH, BaySpec, Part, default_bay
