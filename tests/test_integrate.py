@@ -240,7 +240,12 @@ def test_event_location_on_the_interpolant_finds_the_known_root():
 #: the combination x + h/6 (k1 + 2 k2 + 2 k3 + k4) of a classical RK4 step, as written
 RK4_PATTERNS = (re.compile(r"/\s*6(\.0)?\s*\*\s*\("), re.compile(r"\bh6\s*=\s*\w+\s*/\s*6"))
 #: files allowed their own RK4, each with its reason
-ALLOWED: set[str] = set()  # none: the pendulum's own simulator is gone (issue 13)
+ALLOWED = {
+    # the numba-compiled twin of integrate.shoot_sine (with its sensitivities), which numba cannot
+    # call into from pure Python; tests/test_kernels_compiled.py holds it equal to the Python
+    # shoot to 1e-12
+    "pin_snake/_kernels.py",
+}
 
 
 def test_no_module_but_integrate_writes_an_rk4_step():
