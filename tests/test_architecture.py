@@ -33,7 +33,7 @@ LAYERS = {
     "task": 5.5,  # the application of Ch. 2: bay, fasteners, clearance (coal), reach, design
     "sim": 5,
     "simulate": 6,  # the old address of sim, re-exported
-    "deploy": 6,
+    "deploy": 5.25,  # the deployment moves on the simulator: below task (the tour runs them)
     "sweeps": 6,  # runs planners, controllers and the simulator over many tasks (on Dask)
     "viz": 6,
     "visualize": 7,  # the old address of viz, re-exported

@@ -14,6 +14,7 @@
     pin-snake plan {sigmoid,sinusoid,optimal,axis,concurrent} (MODEL --free J ... | --A S-2
                    --alpha DEG) --theta0 DEG ... --thetaf DEG ... --tf S [--eta E1 E2] [--json]
     pin-snake design [MODEL_OR_SPEC] --payload KG [--margin M] [--propose] [--out DIR] [--json]
+    pin-snake task [--bay SPEC] [--model M] [--out DIR] [--fasteners N|all] [--dwell S] [--json]
     pin-snake sweep {robustness,convergence,roa} [--runs N] [--scheduler local|serial|ADDRESS]
                     [--workers N] [--store DIR] [--seed S] [--out DIR] [--json]   (on Dask)
 
@@ -41,6 +42,7 @@ from . import (
     show,
     simulate,
     sweep,
+    task,
 )
 
 __all__ = ["main", "build_parser"]
@@ -67,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
         export,
         sweep,
         design,
+        task,
     ):
         mod.add_parser(sp)
     return parser
