@@ -207,9 +207,13 @@ def test_cli_task_json(monkeypatch, tmp_path, capsys, arm):
                       "clearance_m"}  # fmt: skip
     assert set(f["configuration"]) == set(arm.joint_names)
     s = doc["summary"]
-    assert s["visited"] == 1 and s["reconfigurations"] == 0 and s["dwell_s"] == 5.0
+    # the stand-in's configuration does not put the tool at the real fastener: after the
+    # deployment the table cannot reach it, which is reported, not hidden
+    assert s["visited"] == 0 and s["reconfigurations"] == 0 and s["dwell_s"] == 0.0
+    assert any("does not reach" in x for x in s["failures"]) and not s["success"]
+    assert not f["reached"] and f["reason"].startswith("not visited")
     assert s["arm_s"] > 10  # deploy joint2 and fold it: two simulated moves of 8.2 s or more
-    assert s["total_s"] == pytest.approx(s["arm_s"] + s["azimuth_s"] + s["table_s"] + 5.0)
+    assert s["total_s"] == pytest.approx(s["arm_s"] + s["azimuth_s"] + s["table_s"])
     assert s["min_clearance_m"] >= 0.01 and s["coverage_per_type"]
     kinds = [m["stage"] for m in doc["moves"]]
     assert kinds[0] == "deploy" and kinds[-1] == "fold"
