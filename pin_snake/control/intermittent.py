@@ -123,8 +123,9 @@ class IntermittentController:
             times the precomputed plan's peak.
         horizon: ``"extend"`` (every replan chooses Delta t_f) or ``"receding"`` (the first
             does, later ones keep the end time).
-        friction: viscous friction b_v of the replanning model [N m s] (default: the
-            precomputed plan's).
+        friction: viscous friction of the replanning model [N m s]: b_v, a pair (b2, b3),
+            {joint name: b} or ``"actual"`` (the simulator's defaults, on a ``Subsystem``), as
+            :func:`~pin_snake.plan_concurrent` takes it (default: the precomputed plan's).
         min_horizon: no replan with less than this left, or shorter than this [s].
         joints: the measured free joints (default: the subsystem's, or joint2, joint3).
 
@@ -152,14 +153,12 @@ class IntermittentController:
         horizon: str = "extend",
         min_horizon: float = 1.0,
         joints=None,
-        friction: float | None = None,
+        friction=None,
     ):
         if not isinstance(plan, Plan) or not plan.success:
             raise RangeError("the precomputed plan must be a successful concurrent Plan")
         if horizon not in ("extend", "receding"):
             raise RangeError(f"horizon = {horizon!r}: 'extend' or 'receding'")
-        if friction is not None and not (friction >= 0 and math.isfinite(friction)):
-            raise RangeError(f"friction = {friction!r} N m s must be >= 0")
         for name, v in (("threshold", threshold), ("rate_threshold", rate_threshold)):
             if not (v >= 0 and math.isfinite(v)):
                 raise RangeError(f"{name} = {v!r} must be >= 0")
@@ -183,9 +182,10 @@ class IntermittentController:
         self.max_ddphi = (
             float(max_ddphi) if max_ddphi is not None else 3.0 * plan.trajectory.max_abs_ddphi()
         )
-        self.friction = float(plan.params.get("friction", 0.0) if friction is None else friction)
+        friction = plan.params.get("friction", 0.0) if friction is None else friction
         self.model = model
-        self.plant = plant_of(model, self.friction, n_free=2, user="intermittent replanning")
+        self.plant = plant_of(model, friction, n_free=2, user="intermittent replanning")
+        self.friction = self.plant.friction  # b_v, or (b2, b3) in the plant's joint order
         self.horizon = horizon
         self.min_horizon = float(min_horizon)
         self.joints = tuple(joints) if joints is not None else tuple(self.plant.joints)

@@ -353,8 +353,15 @@ def _params(plant, x, move: _Move, traj, tf: float, e1: float, e2: float) -> dic
         "dtheta2_0": float(dq0[0]),
         "dtheta3_0": float(dq0[1]),
         "patched": move.start is not None,
-        "friction": float(plant.friction),
+        "friction": _friction_param(plant),
     }
+
+
+def _friction_param(plant):
+    """The plan's ``friction``: b_v [N m s], or {joint: b} when the joints' differ."""
+    if isinstance(plant.friction, tuple):
+        return {j: float(b) for j, b in zip(plant.joints, plant.friction, strict=True)}
+    return float(plant.friction)
 
 
 #: the concurrent plan's parameters, in the order of x
@@ -411,7 +418,7 @@ def plan_concurrent(
     dq0=None,
     start=None,
     eta=(1 / 3, 2 / 3),
-    friction: float = 0.0,
+    friction=0.0,
     continuation: bool = True,
     landing_tol=LANDING_TOL,
     _certify: bool = True,
@@ -435,7 +442,11 @@ def plan_concurrent(
             rad/s, rad/s^2]: the first segments then start with the quintic patch of 5.2.1
             from it (default: from rest at 0, (4.9)).
         eta: (eta1, eta2), 0 < eta1 < eta2 < 1: where the segments switch, as fractions of tf.
-        friction: viscous friction b_v at both free joints in the planning model [N m s].
+        friction: viscous friction of the planning model's free joints [N m s]: b_v at both,
+            a pair (b2, b3), {joint name: b} (the torque -diag(b2, b3) dq in (3.22) and
+            (3.14)), or ``"actual"`` on a ``Subsystem``: the simulator's defaults
+            (:func:`~pin_snake.model.friction.default_viscous`; hexapod4 0.657, 0.266 N m s).
+            The plan's ``params["friction"]`` is b_v, or {joint: b} when they differ.
         continuation: if the direct solve does not converge (and no ``x0`` is given), solve
             from a start a quarter (then half) of the way to the target, where the linear
             guess is good, and carry that solution back to the true start in 8 steps, each
@@ -451,9 +462,13 @@ def plan_concurrent(
 
     Raises:
         RangeError: a bad argument (q0, qf outside [0, pi] or not of shape (2,), max_tilt,
-            dq0, start, tf, eta, landing_tol), or a model without two free joints.
+            dq0, start, tf, eta, landing_tol, friction), or a model without two free
+            joints.
+        JointNameError: a friction mapping naming a joint that is not a free joint.
         PlanningError: ``strict`` and the plan did not succeed.
     """
+    if isinstance(friction, str):  # "actual": resolved once, not again on every step
+        friction = plant_of(model, friction, n_free=2, user="plan_concurrent").friction
     kw = dict(max_tilt=max_tilt, n_steps=n_steps, tol=tol, landing_tol=landing_tol)
     kw.update(dq0=dq0, start=start, eta=eta, friction=friction)
     if continuation and x0 is None:

@@ -5,7 +5,7 @@
 :func:`plant_of` makes the right one of any model (DESIGN.md section 4).
 """
 
-from .base import Plant, check_friction
+from .base import Plant, check_friction, joint_friction
 from .double import DoublePendulumPlant, ExactTwoLinkPlant
 from .factory import plant_of
 from .single import ExactPlant, PendulumPlant
@@ -15,6 +15,7 @@ __all__ = [
     "Plant",
     "plant_of",
     "check_friction",
+    "joint_friction",
     "PendulumPlant",
     "ExactPlant",
     "DoublePendulumPlant",

@@ -10,13 +10,14 @@ this one interface (DESIGN.md section 4).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import RangeError
+from ..errors import JointNameError, RangeError
 
-__all__ = ["Plant", "check_friction"]
+__all__ = ["Plant", "check_friction", "joint_friction"]
 
 
 def check_friction(friction) -> float:
@@ -38,6 +39,45 @@ def check_friction(friction) -> float:
     return float(friction)
 
 
+def joint_friction(friction, joints) -> float | tuple[float, ...]:
+    """``friction`` checked: one b_v [N m s] for every joint, or one per joint of ``joints``.
+
+    Args:
+        friction: a number (every joint), a sequence of one number per joint in the order of
+            ``joints``, or a mapping {joint name: b_v} naming every joint.
+        joints: the free joints' names.
+
+    Returns:
+        A float for a number (or a sequence or mapping whose values are all equal, which is
+        the same friction), else a tuple of floats in the order of ``joints``.
+
+    Raises:
+        RangeError: a value negative or not finite, or a sequence of another length.
+        JointNameError: a mapping that names a joint not in ``joints``, or leaves one out.
+    """
+    joints = tuple(joints)
+    if isinstance(friction, Mapping):
+        unknown = [j for j in friction if j not in joints]
+        missing = [j for j in joints if j not in friction]
+        if unknown or missing:
+            what = f"names {unknown}" if unknown else f"leaves out {missing}"
+            raise JointNameError(
+                f"friction {what}: it must name the free joints {', '.join(joints)}"
+            )
+        values = [friction[j] for j in joints]
+    elif isinstance(friction, (list, tuple, np.ndarray)):
+        values = list(np.asarray(friction, dtype=object).ravel())
+        if len(values) != len(joints):
+            raise RangeError(
+                f"friction = {friction!r} N m s: {len(values)} values for the "
+                f"{len(joints)} free joints {', '.join(joints)}"
+            )
+    else:
+        return check_friction(friction)
+    out = tuple(check_friction(v) for v in values)
+    return out[0] if len(set(out)) == 1 else out
+
+
 @runtime_checkable
 class Plant(Protocol):
     """A model of the free links driven by the tilt, as planners and controllers see it.
@@ -54,7 +94,8 @@ class Plant(Protocol):
         tilt_vector: the tilt joints' values per unit phi, shape (n_tilt,) ([1] for a fixed
             axis and the pendulum); None for two free links.
         gamma: the tilt axis in link 1's plane [rad] (one free link; None for two).
-        friction: viscous friction b_v at the free joints [N m s].
+        friction: viscous friction b_v at the free joints [N m s]: a float (every joint), or
+            on a two-link plant a tuple of one per free joint (``joints``' order).
         joints: names of the free joints, shape (n_free,) (``("theta",)`` on the pendulum).
         description: one line naming the model, for a plan's ``model`` field.
         exact: True for the exact subsystem (Pinocchio: inertial coupling, exact gravity).
@@ -72,7 +113,7 @@ class Plant(Protocol):
     direction: np.ndarray | None
     tilt_vector: np.ndarray | None
     gamma: float | None
-    friction: float
+    friction: float | tuple[float, ...]
     joints: tuple[str, ...]
     description: str
     exact: bool

@@ -13,11 +13,18 @@ from ..approximate import ModulatedDoublePendulum, small_angle_tilt
 from ..errors import RangeError
 from ..integrate import rk4_pair, rk4_system
 from ..model import Subsystem
-from .base import Plant, check_friction
+from .base import Plant, joint_friction
 from .single import bind_exact, interpolate_row
 from .stops import PRESS_EPS, held_dynamics, release_pulled, stop_impulse, stop_push
 
 __all__ = ["DoublePendulumPlant", "ExactTwoLinkPlant"]
+
+
+def _friction_text(friction) -> str:
+    """The plant description's friction: "" without, " + viscous 0.2 N m s" or per joint."""
+    if isinstance(friction, tuple):
+        return " + viscous (" + ", ".join(f"{b:g}" for b in friction) + ") N m s"
+    return f" + viscous {friction:g} N m s" if friction else ""
 
 
 class _TwoLinks(Plant):
@@ -28,6 +35,14 @@ class _TwoLinks(Plant):
     direction = None
     tilt_vector = None
     gamma = None
+
+    def _bind_friction(self, friction) -> None:
+        """``friction`` (:func:`joint_friction` over :attr:`joints`) as ``b2``, ``b3``.
+
+        ``friction`` and ``b`` keep the checked value (a float, or the pair (b2, b3)).
+        """
+        self.b = self.friction = friction
+        self.b2, self.b3 = friction if isinstance(friction, tuple) else (friction, friction)
 
     def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
         """(M, r) of the free links, M ddq = r.
@@ -60,7 +75,9 @@ class DoublePendulumPlant(_TwoLinks):
 
     Args:
         dp: the modulated double pendulum.
-        friction: viscous b_v at both free joints [N m s].
+        friction: viscous friction [N m s]: b_v at both free joints, a pair (b2, b3), or
+            {"joint2": b2, "joint3": b3} (:func:`~pin_snake.plants.joint_friction`); the
+            torque -diag(b2, b3) dq.
     """
 
     exact = False
@@ -70,23 +87,20 @@ class DoublePendulumPlant(_TwoLinks):
     #: (3.22) has no end stops: a path that leaves [0, 180] deg fails
     stops = None
 
-    def __init__(self, dp: ModulatedDoublePendulum, friction: float = 0.0):
-        friction = check_friction(friction)
+    def __init__(self, dp: ModulatedDoublePendulum, friction=0.0):
+        self._bind_friction(joint_friction(friction, self.joints))
         self.dp = self.approximation = dp
-        self.b = self.friction = friction
-        self.description = "ModulatedDoublePendulum (3.22)" + (
-            f" + viscous {friction:g} N m s" if friction else ""
-        )
+        self.description = "ModulatedDoublePendulum (3.22)" + _friction_text(self.friction)
         self.default_steps = 90
 
     def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
-        """(M, r) of (3.22), M ddq = r = -(C + G) - b dq, the tilt (4.17)-(4.18)."""
+        """(M, r) of (3.22), M ddq = r = -(C + G) - diag(b2, b3) dq, the tilt (4.17)-(4.18)."""
         dp = self.dp
         phi, gamma = small_angle_tilt(px, py)
         h = dp.mass_matrix((q2, q3))
         c = dp.coriolis((q2, q3), (d2, d3))
         g = dp.gravity((q2, q3), phi, gamma)
-        r0, r1 = -(c[0] + g[0]) - self.b * d2, -(c[1] + g[1]) - self.b * d3
+        r0, r1 = -(c[0] + g[0]) - self.b2 * d2, -(c[1] + g[1]) - self.b3 * d3
         return (h[0, 0], h[0, 1], h[1, 1]), (r0, r1)
 
 
@@ -95,22 +109,24 @@ class ExactTwoLinkPlant(_TwoLinks):
 
     Args:
         sub: the hexapod subsystem (two tilt joints) with two free joints.
-        friction: viscous b_v at both free joints [N m s].
+        friction: viscous friction [N m s]: b_v at both free joints, a pair in the order of
+            the free joints, or {joint name: b} (:func:`~pin_snake.plants.joint_friction`).
     """
 
     exact = True
 
-    def __init__(self, sub: Subsystem, friction: float = 0.0):
-        friction = check_friction(friction)
+    def __init__(self, sub: Subsystem, friction=0.0):
         if sub.n_tilt != 2 or len(sub.free_joints) != 2:
             raise RangeError(
                 "a two-link plant needs the hexapod's two tilt joints and two free joints; got "
                 f"tilts {list(sub.tilt_joints)}, free {list(sub.free_joints)}"
             )
+        friction = joint_friction(friction, sub.free_joints)
         bind_exact(self, sub, friction)
+        self._bind_friction(friction)
         self.description = (
             f"{sub.arm.name}: free {', '.join(sub.free_joints)}, exact (Pinocchio)"
-            + (f" + viscous {friction:g} N m s" if friction else "")
+            + _friction_text(friction)
         )
         self.default_steps = 90
         self._approximation = None
@@ -123,7 +139,7 @@ class ExactTwoLinkPlant(_TwoLinks):
         return self._approximation
 
     def mass_bias(self, q2, q3, d2, d3, px, py, dpx, dpy, ddpx, ddpy):
-        """(M, r) of (3.14), M ddq = r = -(H_ft phi'' + F_f + G_f) - b dq (RNEA, CRBA)."""
+        """(M, r) of (3.14), M ddq = r = -(H_ft phi'' + F_f + G_f) - diag(b2, b3) dq."""
         q, v, a = self.q, self.v, self.a
         q[0], q[1], q[2], q[3] = px, py, q2, q3
         v[0], v[1], v[2], v[3] = dpx, dpy, d2, d3
@@ -131,7 +147,7 @@ class ExactTwoLinkPlant(_TwoLinks):
         a[2] = a[3] = 0.0
         r = pin.rnea(self.model, self.data, q, v, a)
         m = pin.crba(self.model, self.data, q)
-        return (m[2, 2], m[2, 3], m[3, 3]), (-(r[2] + self.b * d2), -(r[3] + self.b * d3))
+        return (m[2, 2], m[2, 3], m[3, 3]), (-(r[2] + self.b2 * d2), -(r[3] + self.b3 * d3))
 
 
 def shoot_two(acc, tilt, grid, q0, dq0=(0.0, 0.0)):
