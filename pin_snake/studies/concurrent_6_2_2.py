@@ -3,7 +3,8 @@
 The plans of Fig. 4-8 (in phase, 0 -> 60, 80 -> 25 deg) and Fig. 4-9 (out of phase, 0 -> 80,
 0 -> 90 deg), 8 s, run open loop on the simulated hexapod4 (friction, stiction, hose, plant
 error, encoders), final positions beside the thesis's experiment.  The plans are made on the
-double pendulum (3.22) with b_v = 0.2 N m s (Fig. 4-9's by continuation, see plan_concurrent).
+double pendulum (3.22) with the simulated plant's viscous friction of each joint (hexapod4's
+defaults 0.657, 0.266 N m s; Fig. 4-9's by continuation, see plan_concurrent).
 Writes fig6-9.png and prints one JSON object.
 
     python -m pin_snake.studies.concurrent_6_2_2 [--quick] [--out DIR]
@@ -17,6 +18,7 @@ import math
 import numpy as np
 
 import pin_snake as ps
+from pin_snake.model.friction import default_viscous
 from pin_snake.studies import _common
 
 THESIS = {"fig6-9 in-phase": [56.25, 29.97], "fig6-9 out-of-phase": [77.58, 90.45]}
@@ -42,10 +44,11 @@ def main(argv: list[str] | None = None) -> dict:
     _common.out_dir(args)
     sub = ps.load("hexapod4").subsystem(free=["joint2", "joint3"])
     dp = sub.double_pendulum()
+    friction = default_viscous(sub)  # the simulator's Effects() viscous defaults
     out: dict = {"thesis": THESIS}
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (key, (q0, qf)) in zip(axs, CASES.items(), strict=True):
-        plan = ps.plan_concurrent(dp, np.radians(q0), np.radians(qf), 8.0, friction=0.2)
+        plan = ps.plan_concurrent(dp, np.radians(q0), np.radians(qf), 8.0, friction=friction)
         res = ps.simulate(sub, plan, 8.5, theta0=np.radians(q0), target=np.radians(qf))
         k = int(np.searchsorted(res.t, 8.0 - 1e-9))
         final = [math.degrees(res.joint(j)[k]) for j in ("joint2", "joint3")]

@@ -12,7 +12,8 @@ several updates down to a shrinking receding horizon.
   updates every 1 s that keep the end time (no replan with less than 3 s left).  The single
   update is made with the thesis's Delta tf = 6 s and with Delta tf chosen by the tilt
   acceleration bound (the default: three times the precomputed plan's peak).  The plans are
-  made on (3.22) with b_v = 0.2 N m s.  Errors are read when the last plan ends.
+  made on (3.22) with the simulated plant's viscous friction of each joint (hexapod4's
+  defaults 0.657, 0.266 N m s).  Errors are read when the last plan ends.
 
 Writes fig5-8.png, fig5-9.png and prints one JSON object.
 
@@ -30,6 +31,7 @@ from scipy.integrate import solve_ivp
 
 import pin_snake as ps
 from pin_snake.control import IntermittentController
+from pin_snake.model.friction import default_viscous
 from pin_snake.plants import DoublePendulumPlant
 from pin_snake.sim import Effects
 from pin_snake.studies import _common
@@ -178,7 +180,7 @@ def _variants(quick) -> dict:
 def _on_hexapod4(sub, dp, q0, qf, quick) -> dict:
     """On the simulated hexapod4 with disturbances: open loop and the intermittent updates."""
     fx = replace(Effects(), mass_error=0.2, com_error=0.2, seed=2)
-    pp = ps.plan_concurrent(dp, q0, qf, TF, friction=0.2)
+    pp = ps.plan_concurrent(dp, q0, qf, TF, friction=default_viscous(sub))
     sim: dict = {"planning_model": pp.model, "effects": "Effects(), masses/coms +-20 %, seed 2"}
     r = ps.simulate(sub, pp, TF + 0.5, theta0=q0, effects=fx)
     e, v = _at(r, TF, qf)

@@ -10,8 +10,8 @@
   12 s simulated.  The intermittent scheme (5.2) needs two free links and a two-axis tilt, so
   it runs where the thesis runs it: hexapod4, links 2 and 3, (90, 60) -> (10, 120) deg in 8 s,
   one check at 4.77 s (the study ``intermittent_5_2``'s ``single_update_bound``), read when
-  its last plan ends; its plant's viscous friction is the plan's b_v = 0.2 N m s at both
-  links (the one b_v of (3.22); hexapod4's damping-matched defaults are 0.657, 0.266).
+  its last plan ends; its plans know the plant's per-joint viscous friction (hexapod4's
+  damping-matched defaults 0.657, 0.266 N m s, :func:`~pin_snake.model.friction.default_viscous`).
 * Convergence map (7.2): one plan per (planner, theta0, thetaf) cell, as
   ``pin_snake.studies.convergence_map``, whose planners are :data:`CONVERGENCE_PLANNERS`.
 * Region of attraction by simulation: the tilt law (5.1) on the simulated fixed3 from a grid
@@ -34,6 +34,7 @@ import numpy as np
 from ..control import IntermittentController, LyapunovController
 from ..errors import RangeError
 from ..model import load
+from ..model.friction import default_viscous
 from ..planning import plan_optimal, plan_sigmoid, plan_sinusoid
 from ..sim import Effects, simulate
 
@@ -67,7 +68,8 @@ CONVERGENCE_PLANNERS = {
     "sinusoid_exact": ("exact", "sinusoid"),
     "optimal_exact": ("exact", "optimal"),
 }
-#: viscous b_v of every plan [N m s] (6.1.1); the intermittent run's plant has it too
+#: viscous b_v of the fixed3 plans [N m s] (6.1.1), fixed3's link 2 default; the
+#: intermittent's plans take hexapod4's per-joint defaults instead
 PLAN_BV = 0.2
 SETTLE_WINDOW_S = 1.0
 SETTLE_TRAVEL_DEG = 0.01
@@ -138,7 +140,7 @@ def _hexapod():
         two = load("hexapod4").subsystem(free=["joint2", "joint3"])
         dp = two.double_pendulum()
         q0, qf = np.radians([90, 60]), np.radians([10, 120])
-        pp = plan_concurrent(dp, q0, qf, 8.0, friction=PLAN_BV)
+        pp = plan_concurrent(dp, q0, qf, 8.0, friction=default_viscous(two))
         c["two"] = (two, dp, pp)
     return c["two"]
 
@@ -162,10 +164,6 @@ def _row(res, joints, targets) -> dict:
 def _intermittent(fx) -> dict:
     two, dp, pp = _hexapod()
     qf = np.radians([10, 120])
-    # the plant's viscous friction at the planning model's b_v at both free joints, as the
-    # fixed3 strategies' plans know theirs: hexapod4's damping-matched defaults (0.657, 0.266
-    # N m s), which (3.22)'s one b_v cannot represent, alone cost the scheme 22 deg (README)
-    fx = replace(fx, viscous=PLAN_BV)
     c = IntermittentController(dp, pp, check_times=[4.77])
     res = simulate(two, c, 13.0, theta0=np.radians([90, 60]), effects=fx)
     k = min(int(np.searchsorted(res.t, c.end_time - 1e-9)), len(res.t) - 1)
