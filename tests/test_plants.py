@@ -22,6 +22,7 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 import pin_snake as ps
+from pin_snake.model.friction import default_viscous
 from pin_snake.plants import (
     DoublePendulumPlant,
     ExactPlant,
@@ -331,7 +332,7 @@ class TestExactTwoLinkPlant(PlantChecks):
         for q, dq, phi, dphi, ddphi in self._states(plant, n=5, seed=2):
             a = plant.acceleration(q, dq, phi, dphi, ddphi)
             tau = pin.rnea(sub.model, data, np.r_[phi, q], np.r_[dphi, dq], np.r_[ddphi, a])
-            assert_allclose(tau[2:], -plant.friction * dq, atol=1e-10)
+            assert_allclose(tau[2:], -np.asarray(plant.friction) * dq, atol=1e-10)
 
     def test_plant_of_gives_an_exact_two_link_plant(self, plant):
         assert type(plant) is ExactTwoLinkPlant and plant.n_tilt == 2
@@ -345,3 +346,115 @@ def test_plant_of_rejects_what_is_not_a_model():
         plant_of("fixed3")
     with pytest.raises(ps.RangeError, match="friction"):
         plant_of(TestPendulumPlant.PEND, friction=math.inf)
+
+
+#: per-joint viscous friction (b2, b3) [N m s]: hexapod4's damping-matched defaults, rounded
+PER_JOINT = (0.657, 0.266)
+
+
+class TestDoublePendulumPlantPerJoint(TestDoublePendulumPlant):
+    """Every check again with friction per joint, given as {joint: b}: the reference is
+    H^-1 (-(C + G) - diag(b2, b3) dq) with the numbers of :data:`PER_JOINT`."""
+
+    FRICTION = PER_JOINT
+
+    def make(self, friction):
+        if isinstance(friction, tuple):
+            friction = dict(zip(("joint2", "joint3"), friction, strict=True))
+        return plant_of(self.dp(), friction)
+
+    def reference(self, plant, q, dq, phi, dphi, ddphi):
+        dp = plant.approximation
+        tilt, gamma = math.hypot(*phi), math.atan2(phi[1], phi[0])
+        rhs = -(dp.coriolis(q, dq) + dp.gravity(q, tilt, gamma)) - np.diag(PER_JOINT) @ dq
+        return np.linalg.solve(dp.mass_matrix(q), rhs)
+
+
+class TestExactTwoLinkPlantPerJoint(TestExactTwoLinkPlant):
+    """Every check again with friction per joint, given as a pair (b2, b3)."""
+
+    FRICTION = PER_JOINT
+
+    def reference(self, plant, q, dq, phi, dphi, ddphi):
+        return plant.subsystem.free_acceleration(
+            np.r_[phi, q], np.r_[dphi, dq], ddphi, tau_free=-np.diag(PER_JOINT) @ dq
+        )
+
+    def test_pinocchio_aba_with_the_damping_added_by_hand_agrees(self, plant):
+        """Forward dynamics of the whole subsystem (ABA) under the tilt torque that the
+        plant's accelerations need and the joints' damping torques -b_k dq_k: it gives back
+        the imposed tilt acceleration and the plant's free accelerations."""
+        sub = plant.subsystem
+        data = sub.model.createData()
+        for q, dq, phi, dphi, ddphi in self._states(plant, n=6, seed=3):
+            a = plant.acceleration(q, dq, phi, dphi, ddphi)
+            qq, vv = np.r_[phi, q], np.r_[dphi, dq]
+            tau_tilt = pin.rnea(sub.model, data, qq, vv, np.r_[ddphi, a])[:2]
+            damping = np.array([-PER_JOINT[0] * dq[0], -PER_JOINT[1] * dq[1]])
+            acc = pin.aba(sub.model, data, qq, vv, np.r_[tau_tilt, damping])
+            assert_allclose(acc, np.r_[ddphi, a], rtol=1e-9, atol=1e-9)
+            # and friction per joint is not both joints' mean: it changes the accelerations
+            mean = plant_of(sub, float(np.mean(PER_JOINT))).acceleration(q, dq, phi, dphi, ddphi)
+            assert np.max(np.abs(mean - a)) > 1e-3 * np.max(np.abs(dq))
+
+
+def test_scalar_friction_keeps_the_arithmetic_of_one_b_v():
+    """A number b (or the pair (b, b)) gives bit for bit what (3.22)'s one b_v gave before
+    the friction went per joint: r = -(C + G) - b dq, Cramer's rule on the 2x2 M."""
+    dp = TestDoublePendulumPlant.dp()
+    plants = [
+        plant_of(dp, 0.2),
+        plant_of(dp, (0.2, 0.2)),
+        plant_of(dp, {"joint2": 0.2, "joint3": 0.2}),
+    ]
+    assert all(p.friction == 0.2 and isinstance(p.friction, float) for p in plants)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q2, q3, d2, d3 = rng.uniform(0.2, 2.9), rng.uniform(0.2, 2.9), *rng.uniform(-1, 1, 2)
+        px, py = rng.uniform(-0.05, 0.05, 2)
+        phi, gamma = math.hypot(px, py), math.atan2(py, px)
+        h = dp.mass_matrix((q2, q3))
+        c = dp.coriolis((q2, q3), (d2, d3))
+        g = dp.gravity((q2, q3), phi, gamma)
+        r0, r1 = -(c[0] + g[0]) - 0.2 * d2, -(c[1] + g[1]) - 0.2 * d3
+        a, b, d = h[0, 0], h[0, 1], h[1, 1]
+        det = a * d - b * b
+        want = ((d * r0 - b * r1) / det, (a * r1 - b * r0) / det)
+        for p in plants:
+            assert p.accel(q2, q3, d2, d3, px, py, 0.0, 0.0, 0.0, 0.0) == want
+
+
+def test_friction_per_joint_is_refused_when_it_does_not_fit_the_joints():
+    dp, sub = TestDoublePendulumPlant.dp(), TestExactTwoLinkPlant.sub()
+    with pytest.raises(ps.JointNameError, match=r"names \['joint4'\].*joint2, joint3$"):
+        plant_of(dp, {"joint2": 0.6, "joint4": 0.3})
+    with pytest.raises(ps.JointNameError, match=r"leaves out \['joint3'\]"):
+        plant_of(sub, {"joint2": 0.6})
+    with pytest.raises(ps.RangeError, match="3 values for the 2 free joints"):
+        plant_of(sub, (0.6, 0.3, 0.1))
+    with pytest.raises(ps.RangeError, match="friction = -0.3 N m s must be >= 0"):
+        plant_of(dp, (0.6, -0.3))
+    with pytest.raises(ps.RangeError, match="'actual' needs the arm"):
+        plant_of(dp, "actual")
+    with pytest.raises(ps.RangeError, match="but the plant has its own"):
+        plant_of(plant_of(sub, PER_JOINT), (0.266, 0.657))
+    for bad in ({"joint2": 0.6, "joint4": 0.3}, (0.6,), "actual"):  # one line each
+        with pytest.raises(ps.PinSnakeError) as err:
+            plant_of(dp, bad)
+        assert "\n" not in str(err.value)
+
+
+def test_actual_friction_is_the_simulators_default_of_each_free_joint():
+    """friction="actual" on a subsystem is what the simulator's Effects() gives its joints
+    (Simulator.viscous, read independently from the simulator) - per joint, in order."""
+    from pin_snake.sim import Simulator
+
+    sub = TestExactTwoLinkPlant.sub()
+    sim = Simulator(_arm("hexapod4"))
+    want = {j: float(b) for j, b in zip(sim.passive, sim.viscous, strict=True)}
+    plant = plant_of(sub, "actual")
+    assert plant.friction == (want["joint2"], want["joint3"])
+    assert_allclose(plant.friction, (0.657, 0.266), atol=5e-4)
+    assert plant_of(sub.double_pendulum(), default_viscous(sub)).friction == (plant.friction)
+    one = _arm("hexapod4").subsystem(free=["joint3"], locked={"joint4": D(30)})
+    assert plant_of(one, "actual").friction == want["joint3"]
