@@ -168,13 +168,23 @@ def _fig6_9(key: str) -> Comparison:
     def c622(r):
         return r.get("concurrent_6_2_2", {}).get(key)
 
+    def why(r):
+        e = c622(r) or {}
+        if isinstance(e.get("plan_friction"), dict):
+            how = "planned with the simulated hexapod4's per-joint viscous 0.66, 0.27 N m s"
+        else:
+            how = (
+                "planned with one b_v = 0.2 N m s (no plan of this move with the simulated "
+                "per-joint 0.66, 0.27 N m s: its path leaves the joint range)"
+            )
+        return f"open loop on our simulated friction and plant error, {how}; " + WHY_PROTO
+
     return Comparison(
         "fig6-9",
         f"final [theta2, theta3] [deg], {key.split()[-1]}",
         lambda r: (e := c622(r)) and e["thesis_final_deg"],
         lambda r: (e := c622(r)) and e["final_deg"],
-        "open loop on our simulated friction and plant error, planned with one b_v = 0.2 "
-        "N m s while the simulated hexapod4 has its per-joint 0.66, 0.27 N m s; " + WHY_PROTO,
+        why,
     )
 
 

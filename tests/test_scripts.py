@@ -217,3 +217,20 @@ def test_bad_input_census_runs(tmp_path):
     out = mod.main(["--section", "urdf", "--out", str(tmp_path / "c.md")])
     assert out["rows"] == 54 and out["counts"]["OK"] == 54, out
     assert "| **total** |" in (tmp_path / "c.md").read_text()
+
+
+def test_concurrent_6_2_2_plans_with_the_plants_per_joint_friction(tmp_path):
+    """Fig. 6-9 open loop on the simulated hexapod4 under Effects().  Out of phase, planned
+    with its per-joint viscous friction (0.657, 0.266 N m s), it lands (1.22, -2.64) deg off;
+    planned with one b_v = 0.2 it missed by (-36.3, -16.4) deg.  In phase no plan has the
+    per-joint friction (the path leaves the joint range), so the study plans with 0.2 and
+    says so.  Deterministic; 0.05 deg is under one encoder count (0.09 deg)."""
+    res = _load(REPO / "pin_snake" / "studies" / "concurrent_6_2_2.py").main(
+        ["--quick", "--out", str(tmp_path)]
+    )
+    out = res["fig6-9 out-of-phase"]
+    assert out["plan_success"] and set(out["plan_friction"]) == {"joint2", "joint3"}
+    assert out["error_deg"] == pytest.approx([1.2194, -2.6398], abs=0.05)
+    inp = res["fig6-9 in-phase"]
+    assert inp["plan_success"] and inp["plan_friction"] == 0.2
+    assert "did not converge" in inp["per_joint_plan_message"]
