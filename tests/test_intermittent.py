@@ -123,3 +123,32 @@ def test_intermittent_skips_small_discrepancies_and_checks_input(two_free):
         IntermittentController(two_free.arm.subsystem(free=["joint2"]), p0)
     with pytest.raises(ps.RangeError, match="dq0"):
         ps.plan_concurrent(dp, q0, qf, 8.0, dq0=[0.0])
+
+
+def test_intermittent_replans_with_the_plants_per_joint_friction(two_free):
+    """Fig. 5-9's move planned with hexapod4's per-joint viscous friction (0.657, 0.266
+    N m s, the simulator's defaults): the controller replans with the plan's (b2, b3), and on
+    the plant with only that friction (no Coulomb, hose, sensors) it lands within 0.6 deg
+    (computed: 0.16, 0.49), where the same scheme planned with one b_v = 0.2 misses by more
+    than 10 deg (22.0, 12.1, README)."""
+    from pin_snake.model.friction import default_viscous
+
+    dp = two_free.double_pendulum()
+    q0, qf = np.radians([90.0, 60.0]), np.radians([10.0, 120.0])
+    b = default_viscous(two_free)
+    fx = replace(Effects.ideal(), viscous=None)  # the simulator's per-joint defaults
+    errors = {}
+    for name, friction in (("per joint", b), ("one b_v", 0.2)):
+        p0 = ps.plan_concurrent(dp, q0, qf, 8.0, friction=friction)
+        c = IntermittentController(dp, p0, check_times=[4.77])
+        if name == "per joint":
+            assert p0.params["friction"] == b
+            assert c.friction == (b["joint2"], b["joint3"])
+            assert IntermittentController(two_free, p0, friction="actual").friction == c.friction
+        res = ps.simulate(two_free, c, 13.0, theta0=q0, effects=fx)
+        errors[name] = np.max(np.abs(_error_at(res, c.end_time, qf)))
+        for _, p in c.segments[1:]:  # every replan planned with the same friction
+            assert p.params["friction"] == p0.params["friction"]
+    assert errors["per joint"] < 0.6 and errors["one b_v"] > 10.0
+    with pytest.raises(ps.RangeError, match="'actual' needs the arm"):
+        IntermittentController(dp, p0, friction="actual")

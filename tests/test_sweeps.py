@@ -141,17 +141,19 @@ def test_seeds_are_spawned_and_shared_across_cells():
 
 def test_intermittent_task_plans_with_the_plants_friction():
     """The robustness study's intermittent run at 0 % plant error (hexapod4, (90, 60) -> (10,
-    120) deg, one check at 4.77 s).  With the plant's viscous friction at the plan's b_v = 0.2
-    it misses by 3.17 deg, the hose (about 3.4 deg at joint 3 alone) and the encoders' rate
-    noise at the check (README); with hexapod4's damping-matched defaults (0.657, 0.266 N m s)
-    it missed by 19.3 deg.  The run is deterministic; 0.05 deg is under one encoder count
-    (0.09 deg), so a different reading at the check, or another friction, fails it."""
-    from pin_snake.sweeps.tasks import PLAN_BV, RobustnessTask
+    120) deg, one check at 4.77 s) under plain Effects(), planned with the plant's per-joint
+    viscous friction (0.657, 0.266 N m s).  It lands 3.60 deg off (joint 2 short): Coulomb
+    friction, stiction and the hose, which no plan models (with only the per-joint viscous
+    friction it lands within 0.5 deg).  Planned with one b_v = 0.2 at both links it missed
+    by 20.6 deg.  The run is deterministic; 0.05 deg is under one encoder count (0.09 deg),
+    so a different reading at the check, or another planning friction, fails it."""
+    from pin_snake.sweeps.tasks import RobustnessTask, _hexapod
 
+    _, _, pp = _hexapod()
+    assert pp.params["friction"] == pytest.approx({"joint2": 0.65688, "joint3": 0.26647}, abs=1e-5)
     row = sweeps.run_robustness(RobustnessTask("i0", "intermittent", 0.0, 0))
-    assert PLAN_BV == 0.2
-    assert row["final_error_deg"] == pytest.approx(3.1708, abs=0.05)
-    assert not row["fault"] and row["max_tilt_deg"] < 1.0
+    assert row["final_error_deg"] == pytest.approx(3.6042, abs=0.05)
+    assert row["settled"] and not row["fault"] and row["max_tilt_deg"] < 2.5
 
 
 def test_table_and_binomial_interval():
