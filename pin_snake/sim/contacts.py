@@ -69,6 +69,35 @@ class ContactMixin:
         pidx = sim.passive_idx
         return tau[pidx] + e.hose_stiffness * (qf[pidx] - e.hose_rest)
 
+    def start_free(self, tau_t) -> None:
+        """Give each free passive joint at rest at t = 0 the direction it starts to slide in.
+
+        A released link without stiction starts free (the run's initial state): nothing holds
+        it at rest, so the servo models it free from the first period on, as the plant moves
+        it.  (It used to start stuck and break away at t = 0 against the 1e-9 N m floor of
+        :meth:`capacity`, after the servo had computed the first period's torque on a model
+        with the link locked: 1.3e-10 rad on fixed3's link 2, against MuJoCo.)  The direction
+        of its initial acceleration is its slip direction, so its turning points are located
+        (``reverse`` events) as after a slip.  Under ``servo="pseudo"`` the links keep no
+        direction until they stick or slip (unchanged).
+
+        Args:
+            tau_t: the first period's tilt torque [N m], shape (n_tilt,).
+        """
+        if self.pseudo:
+            return
+        ph = self.phase
+        pidx = self.sim.passive_idx
+        todo = [i for i, k in enumerate(ph.pas) if self.direction[k] == 0 and self.v[pidx[k]] == 0]
+        if not todo:
+            return
+        qm, vm = self.q[ph.idx], self.v[ph.idx]
+        acc = self.make_rhs(ph, tau_t)(qm, vm, 0, 0.0)
+        for i in todo:
+            a = float(acc[ph.nt + i])
+            if a != 0.0:
+                self.direction[ph.pas[i]] = math.copysign(1.0, a)
+
     def capacity(self, k: int) -> tuple[float, float]:
         """The range of holding torque passive joint k's contact can supply while it is stuck.
 

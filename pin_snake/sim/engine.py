@@ -243,9 +243,8 @@ class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, Ener
         self.segments = [(float(a), float(b), d, _driver_kind(d)) for a, b, d in segments]
         npas = len(passive)
         self.brake = np.array([n not in released for n in passive])
-        self.stuck = np.ones(npas, bool)
-        if sim.servo_mode == "pseudo":  # the approximate model's links: free from the start,
-            self.stuck = self.brake | (sim.stiction > 0)  # unless stiction holds them
+        # a released link without stiction starts free (ContactMixin.start_free)
+        self.stuck = self.brake | (sim.stiction > 0)
         self.direction = np.zeros(npas)
         self.at_stop = np.zeros(npas)
         self.events: list[dict] = []
@@ -531,6 +530,8 @@ class _Run(HotPathMixin, SensorMixin, ServoMixin, ContactMixin, EventMixin, Ener
                 tau_t = self.ideal_torque(t)
             else:
                 tau_t = servo(meas, cmd, t)
+            if k_tick == 0:
+                self.start_free(tau_t)
             if k_tick == 0 and self.phase.any_stuck:
                 ph = self.phase
                 qa, va = self.q[ph.idx], self.v[ph.idx]
