@@ -7,9 +7,13 @@ rate from rest at 20 deg.  Timed, interleaved:
 * ``ps.simulate`` with ``Effects.ideal()`` and with the default ``Effects()`` (friction,
   stiction, hose, plant error, encoders, filtered velocities; brakes checked every period);
 * **M1**: ``pin_snake.mjcf.simulate_mujoco``, MuJoCo (RK4, 1 ms) on ``to_mjcf(sub)`` with a
-  Python computed-torque callback per step, the simulator's digital servo (3.7)/(D.1);
+  Python computed-torque callback per step, the simulator's digital servo (3.7)/(D.1) with
+  its integral of the tilt error;
 * **M1 lean**: the same callback as a user would write it for this arm (scalar Python, the
   plan tabulated at the ticks first, the table's time included), a stronger peer than M1;
+
+every MuJoCo model carries the simulator's tilt drive, the rotor's reflected inertia as the
+tilt joint's armature (``to_mjcf(..., armature=)``, 0.14 kg m^2: sim/drives.py);
 * **M2**: the control precomputed (M1's torques fed forward, plus MuJoCo servos on the tilt's
   angle and rate, kp = lambda^2 M11 and kv = 2 lambda M11, to hold the unstable tilt), then a
   Python loop of ``d.ctrl[:] = u[k]; mj_step`` recording qpos;
@@ -57,13 +61,23 @@ def _mass(m, d) -> np.ndarray:
     return out
 
 
+def drive_armature(sub) -> np.ndarray:
+    """The tilt drive's reflected inertia the simulator's plant has [kg m^2], shape (n_tilt,)."""
+    return ps.sim.Simulator(sub.arm).drive.armature
+
+
+def mjcf(sub) -> str:
+    """The reduced MJCF of ``sub`` at the 1 ms step, with the simulator's tilt drive."""
+    return to_mjcf(sub, timestep=DT, geometry=False, armature=drive_armature(sub))
+
+
 def m2_model(sub, plan, tau):
     """The reduced MJCF with servos on the tilt beside its motor, and M2's controls per step.
 
     The controls: M1's torque fed forward, the planned tilt and its rate as the servos'
     references, tau = tau_ff + kp (phi_r - phi) + kv (phi_r' - phi') [N m].
     """
-    xml = to_mjcf(sub, timestep=DT, geometry=False)
+    xml = mjcf(sub)
     probe = mujoco.MjModel.from_xml_string(xml)
     d = _start(probe, sub)
     mujoco.mj_forward(probe, d)
@@ -105,8 +119,10 @@ def m1_lean(m, d, plan, n) -> tuple[float, np.ndarray]:
     """M1 as a lean user's callback (one tilt, one free link): (wall [s], qpos per tick).
 
     The same servo as ``simulate_mujoco`` (the computed torque (3.7) with (D.1) from MuJoCo's M
-    and bias after ``mj_forward``, the period's mean tilt acceleration fed forward), in scalar
-    Python, with the plan tabulated at the ticks first (``basis_array``; that is timed too).
+    and bias after ``mj_forward``, the period's mean tilt acceleration fed forward, plus the
+    servo's integral torque: -k_i dt m_eff e per tick with k_i = lam^3 / 10, while the torque
+    is within the motor's range and |e| < 1e-3 rad, sim/servo.py), in scalar Python, with the
+    plan tabulated at the ticks first (``basis_array``; that is timed too).
     """
     t0 = time.perf_counter()
     tk = np.minimum(np.arange(n + 1) * DT, TF)
@@ -117,17 +133,25 @@ def m1_lean(m, d, plan, n) -> tuple[float, np.ndarray]:
     q = np.empty((n + 1, m.nq))
     mm = np.zeros((2, 2))
     qpos, qvel, bias, ctrl = d.qpos, d.qvel, d.qfrc_bias, d.ctrl
-    lam2, lam_sq = 2.0 * LAM, LAM * LAM
+    lam2, lam_sq, ki_dt = 2.0 * LAM, LAM * LAM, 0.1 * LAM**3 * DT
+    lo, hi = (float(x) for x in m.actuator_ctrlrange[0])
+    if not m.actuator_ctrllimited[0]:
+        lo, hi = -math.inf, math.inf
+    tau_i = 0.0  # the servo's integral torque [N m]
     full_m = _full_m(m, d, mm)
     for k in range(n):
         q[k] = qpos
         p, dp, ddp = ref[k]
-        a = ddp - lam2 * (float(qvel[0]) - dp) - lam_sq * (float(qpos[0]) - p)
+        e = float(qpos[0]) - p
+        a = ddp - lam2 * (float(qvel[0]) - dp) - lam_sq * e
         mujoco.mj_forward(m, d)
         full_m()
         m00, m01, m11 = float(mm[0, 0]), float(mm[0, 1]), float(mm[1, 1])
         aff = -(m01 * a + float(bias[1])) / m11  # the free link's acceleration
-        ctrl[0] = m00 * a + m01 * aff + float(bias[0])
+        tau = m00 * a + m01 * aff + float(bias[0]) + tau_i
+        ctrl[0] = tau
+        if lo <= tau <= hi and abs(e) < 1e-3:
+            tau_i -= ki_dt * (m00 - m01 * m01 / m11) * e
         mujoco.mj_step(m, d)
     q[n] = qpos
     return time.perf_counter() - t0, q
@@ -154,7 +178,9 @@ def _ours(sub, plan, t_final, effects, calls):
 def _m1(sub, plan, t_final, calls):
     """M1: (its loop's wall time [s], the MujocoRun); the call's time into calls."""
     t0 = time.perf_counter()
-    run = simulate_mujoco(sub, plan, t_final, theta0=THETA0, dt=DT, lam=LAM)
+    run = simulate_mujoco(
+        sub, plan, t_final, theta0=THETA0, dt=DT, lam=LAM, armature=drive_armature(sub)
+    )
     calls.append(time.perf_counter() - t0)
     return run.wall_time_s, run
 
@@ -175,7 +201,7 @@ def measure(quick: bool) -> tuple[list[Row], dict]:
         w["default"].append(t)
         t, run = _m1(sub, plan, t_final, calls["m1"])
         w["m1"].append(t)
-        m0 = mujoco.MjModel.from_xml_string(to_mjcf(sub, timestep=DT, geometry=False))
+        m0 = mujoco.MjModel.from_xml_string(mjcf(sub))
         t, q1 = m1_lean(m0, _start(m0, sub), plan, round(t_final / DT))
         w["m1_lean"].append(t)
         m, u = m2_model(sub, plan, run.tau)

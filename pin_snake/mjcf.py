@@ -185,7 +185,7 @@ def _inertial(inertia: pin.Inertia) -> str:
     )
 
 
-def _joint_xml(model: pin.Model, jt: _Joint) -> str:
+def _joint_xml(model: pin.Model, jt: _Joint, armature: dict[str, float]) -> str:
     iq, iv = model.joints[jt.jid].idx_q, model.joints[jt.jid].idx_v
     lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
     attrs = f'name={quoteattr(jt.name)} type="{jt.kind}" axis="{_vec(jt.axis)}"'
@@ -200,7 +200,8 @@ def _joint_xml(model: pin.Model, jt: _Joint) -> str:
         ("damping", model.damping),
         ("frictionloss", model.friction),
     ):
-        attrs += f' {attr}="{_f(arr[iv])}"'
+        value = armature.get(jt.name, arr[iv]) if attr == "armature" else arr[iv]
+        attrs += f' {attr}="{_f(value)}"'
     return f"<joint {attrs}/>"
 
 
@@ -229,14 +230,14 @@ def _geom_xml(go, placement: pin.SE3, used: set[str]) -> str | None:
     )
 
 
-def _write_body(model, body: _Body, frames, geoms, used, lines, depth) -> None:
+def _write_body(model, body: _Body, frames, geoms, used, lines, depth, armature) -> None:
     pad = "  " * depth
     names = frames.get(body.jid, [])
     main = next((n for n, p in names if p.isIdentity()), names[0][0] if names else None)
     name = main or model.names[body.jid]
     lines.append(f"{pad}<body name={quoteattr(name)}{_pose(body.placement)}>")
     lines.append(f"{pad}  {_inertial(model.inertias[body.jid])}")
-    lines.extend(f"{pad}  {_joint_xml(model, jt)}" for jt in body.joints)
+    lines.extend(f"{pad}  {_joint_xml(model, jt, armature)}" for jt in body.joints)
     for fname, p in names:
         if fname != name:
             lines.append(f"{pad}  <site name={quoteattr(fname)}{_pose(p)}/>")
@@ -245,7 +246,7 @@ def _write_body(model, body: _Body, frames, geoms, used, lines, depth) -> None:
         if g is not None:
             lines.append(f"{pad}  {g}")
     for child in body.children:
-        _write_body(model, child, frames, geoms, used, lines, depth + 1)
+        _write_body(model, child, frames, geoms, used, lines, depth + 1, armature)
     lines.append(f"{pad}</body>")
 
 
@@ -273,6 +274,7 @@ def to_mjcf(
     timestep: float = 1e-3,
     integrator: str = "RK4",
     geometry: bool = True,
+    armature=None,
 ) -> str:
     """The MJCF text of an arm or a braked subsystem (see the module docstring).
 
@@ -286,6 +288,10 @@ def to_mjcf(
         integrator: MuJoCo's integrator, one of ``"Euler"``, ``"RK4"``, ``"implicit"``,
             ``"implicitfast"``.
         geometry: write the visual boxes, cylinders and spheres as contact-free geoms.
+        armature: the tilt joints' armature [kg m^2], shape (n_tilt,), in place of the
+            model's (None: the model's; the URDF's is 0).  The simulator's tilt drive has the
+            rotor's reflected inertia (``ps.sim.Simulator(arm).drive.armature``, sim/drives.py):
+            pass it for a MuJoCo model of the plant ``ps.simulate`` runs.
 
     Returns:
         The MJCF document (UTF-8 text).  Its joints have the Pinocchio model's names and order
@@ -301,6 +307,7 @@ def to_mjcf(
     if integrator not in INTEGRATORS:
         raise RangeError(f"integrator = {integrator!r}: one of {', '.join(INTEGRATORS)}")
     name, pmodel, visual, tilt, note = _source(model)
+    tilt_arm = _tilt_armature(pmodel, tilt, armature)
     geoms: dict[int, list] = {}
     if geometry and visual is not None:
         for go in visual.geometryObjects:
@@ -323,7 +330,7 @@ def to_mjcf(
     used: set[str] = set()
     frames = _body_names(pmodel)
     for body in bodies:
-        _write_body(pmodel, body, frames, geoms, used, lines, 2)
+        _write_body(pmodel, body, frames, geoms, used, lines, 2, tilt_arm)
     lines.append("  </worldbody>")
     motors = [n for n in tilt if pmodel.existJointName(n)]
     if motors:
@@ -414,8 +421,11 @@ def simulate_mujoco(
         dt: control period [s].
         lam: servo gain lambda of (D.1) [1/s].
         substeps: MuJoCo integrator steps per control period.
-        armature: the tilt dofs' reflected drive inertia [kg m^2], shape (n_tilt,) (the
-            simulator's: ``Simulator(arm).drive.armature``); default the URDF's, 0.
+        armature: the tilt dofs' reflected drive inertia [kg m^2], shape (n_tilt,), written
+            into the MJCF (:func:`to_mjcf`); default the URDF's, 0.  ``ps.simulate``'s plant
+            and servo have the tilt drive's (``ps.sim.Simulator(sub.arm).drive.armature``,
+            0.14 kg m^2 on fixed3): without it theta2(t) of a 10 s run differs by 9e-5 deg;
+            with it, and ``Effects.ideal()`` there, by 2e-14 rad (``tests/test_mjcf.py``).
 
     Returns:
         The :class:`MujocoRun`, with ``round(t_final / dt) + 1`` ticks.
@@ -429,9 +439,9 @@ def simulate_mujoco(
         import mujoco
     except ImportError as exc:  # pragma: no cover - the extras install it
         raise ModelError("simulate_mujoco needs mujoco: pip install 'pin-snake[bench]'") from exc
-    m = mujoco.MjModel.from_xml_string(to_mjcf(sub, timestep=dt / substeps, geometry=False))
+    xml = to_mjcf(sub, timestep=dt / substeps, geometry=False, armature=armature)
+    m = mujoco.MjModel.from_xml_string(xml)
     nt, nv = len(sub.tilt_joints), m.nv
-    _set_armature(m, nt, armature)
     d = mujoco.MjData(m)
     d.qpos[nt:] = _initial(sub, theta0)
     dur = float(getattr(trajectory, "duration", math.inf))
@@ -510,14 +520,17 @@ def _computed_torque(mm: np.ndarray, bias: np.ndarray, a: np.ndarray) -> np.ndar
     return mm[:nt, :nt] @ a + mm[:nt, nt:] @ aff + bias[:nt]
 
 
-def _set_armature(m, nt: int, armature) -> None:
-    """Set the tilt dofs' armature [kg m^2] of MuJoCo model ``m`` (None: leave it)."""
+def _tilt_armature(pmodel: pin.Model, tilt, armature) -> dict[str, float]:
+    """{tilt joint: armature [kg m^2]} to write in place of the model's ({} for None)."""
     if armature is None:
-        return
+        return {}
+    names = [n for n in tilt if pmodel.existJointName(n)]
     arm_t = np.asarray(armature, float)
-    if arm_t.shape != (nt,) or not (np.isfinite(arm_t).all() and (arm_t >= 0).all()):
-        raise RangeError(f"armature = {armature!r}: {nt} inertia(s) >= 0 [kg m^2]")
-    m.dof_armature[:nt] = arm_t
+    if arm_t.shape != (len(names),) or not (np.isfinite(arm_t).all() and (arm_t >= 0).all()):
+        raise RangeError(
+            f"armature = {armature!r}: {len(names)} inertia(s) >= 0 [kg m^2], one per tilt joint"
+        )
+    return dict(zip(names, arm_t.tolist(), strict=True))
 
 
 def _held_torque(mm, bias, a, tau_i, limits, dt, lam, err) -> np.ndarray:

@@ -22,6 +22,8 @@ from pin_snake.mjcf import mjcf_joint_names, simulate_mujoco, to_mjcf
 
 #: agreement of the planned swing, MuJoCo against pin_snake's simulator [rad] (issue 14)
 SWING_TOL = 1e-9
+#: the same swing with the same RK4 step in both engines: only rounding differs [rad]
+EXACT_TOL = 1e-12
 
 
 @pytest.fixture(scope="module")
@@ -182,6 +184,25 @@ def test_bad_arguments_are_refused():
         to_mjcf(leaf)
     with pytest.raises(RangeError, match="theta0 = "):
         simulate_mujoco(_fixed3_sub(), ps.plan_sigmoid(_fixed3_sub(), 0.3, 0.5, 2.0), 0.1, [1, 2])
+    with pytest.raises(RangeError, match=r"armature = \[0.1, 0.2\]: 1 inertia"):
+        to_mjcf(_fixed3_sub(), armature=[0.1, 0.2])
+    with pytest.raises(RangeError, match="armature = -1"):
+        to_mjcf("fixed3", armature=-1.0)
+
+
+def test_the_tilt_drives_armature_is_written_on_the_tilt_joints_only(mujoco):
+    """to_mjcf(armature=): the tilt joints' armature in the document, the others the model's."""
+    hexa = ps.load("hexapod4")
+    drive = ps.sim.Simulator(hexa).drive.armature  # (tilt_x, tilt_y), 2.23 kg m^2 each
+    m = _mj_model(mujoco, hexa, armature=drive)
+    pm = hexa.model
+    for i in range(m.njnt):
+        name = m.joint(i).name
+        want = pm.armature[pm.joints[pm.getJointId(name)].idx_v]
+        if name in hexa.tilt_joints:
+            want = drive[list(hexa.tilt_joints).index(name)]
+        assert m.dof_armature[i] == want, name
+    assert np.all(m.dof_armature[:2] > 2.0)
 
 
 def _swing(sub, gamma=None, t_final=5.0):
@@ -195,12 +216,15 @@ def _swing(sub, gamma=None, t_final=5.0):
 
 @pytest.mark.parametrize("substeps", [1, 4])
 def test_fixed3_swing_agrees_with_mujoco(mujoco, substeps):
-    """fixed3, link 2 free, joint 3 welded at 30 deg (the reduced MJCF).  Both engines run
-    the same digital servo (computed torque from their own M and bias, held over each 1 ms
-    period).  ``substeps=1``: the same RK4 step, so only the dynamics differ (measured
-    4.7e-15 rad).  ``substeps=4``: MuJoCo's RK4 at 0.25 ms, four times finer than our
-    default step, so the difference is our simulator's discretisation error at its default
-    (measured 9.0e-12 rad): the default settings reach 1e-9 rad."""
+    """fixed3, link 2 free, joint 3 welded at 30 deg (the reduced MJCF): the tilt moves under
+    the digital servo, as in benchmarks/issue14_simulate.py.  Both engines run the same servo
+    (computed torque from their own M and bias, held over each 1 ms period, with the servo's
+    integral of the tilt error) on the same plant (the tilt drive's 0.14 kg m^2 armature).
+    ``substeps=1``: the same RK4 step, so only the dynamics differ (measured 2.0e-14 rad;
+    1.3e-10 rad while the simulator started the frictionless link stuck and modelled it
+    locked for the first period).  ``substeps=4``: MuJoCo's RK4 at 0.25 ms, four times finer
+    than our default step, so the difference is our simulator's discretisation error at its
+    default (measured 9.0e-12 rad): the default settings reach 1e-9 rad."""
     sub = _fixed3_sub()
     plan, res, th0 = _swing(sub)
     # the simulator's tilt drive has the rotor's reflected inertia (sim/drives.py): MuJoCo too
@@ -209,10 +233,24 @@ def test_fixed3_swing_agrees_with_mujoco(mujoco, substeps):
     np.testing.assert_array_equal(run.t, res.t)
     j = res.names.index("joint2")
     assert run.names == ("tilt", "joint2")
+    tol = EXACT_TOL if substeps == 1 else SWING_TOL
     diff = np.abs(run.q[:, 1] - res.q[:, j]).max()
-    assert diff < SWING_TOL, diff
-    assert np.abs(run.q[:, 0] - res.q[:, 0]).max() < SWING_TOL
+    assert diff < tol, diff
+    assert np.abs(run.q[:, 0] - res.q[:, 0]).max() < tol
     assert abs(math.degrees(run.q[-1, 1]) - 50.0) < 0.01  # the plan lands, in MuJoCo too
+    if substeps == 1:  # the first period's torque: the link free in both servos' models
+        assert abs(res.tau[0, 0] - run.tau[0, 0]) < 1e-12 * abs(run.tau[0, 0])
+        assert not [e for e in res.events if e["kind"] == "slip"]
+
+
+def test_without_the_drives_armature_mujoco_drifts_apart(mujoco):
+    """Without the tilt drive's armature in MuJoCo, theta2(t) drifts apart (the benchmark's
+    9e-5 deg over 10 s; measured 7.0e-7 rad over these 5 s): the exact agreement above is not
+    an accident of a swing the armature does not touch."""
+    sub = _fixed3_sub()
+    plan, res, th0 = _swing(sub)
+    run = simulate_mujoco(sub, plan, 5.0, th0)
+    assert np.abs(run.q[:, 1] - res.q[:, res.names.index("joint2")]).max() > 1e3 * EXACT_TOL
 
 
 def test_hexapod4_swing_on_both_tilt_axes_agrees_with_mujoco(mujoco):
