@@ -195,7 +195,10 @@ def test_command_filter_prevents_the_fast_coupling_loop(sub_fixed3):
     with a perfect servo: raw, the loop through H_i1 phi_ddot (kappa = 0.040 s > 2 / lambda
     at the start, next to the fold) throws the link; filtered, it tracks (module docstring of
     pin_snake.control.lyapunov).  With no friction the law's light damping at 70 deg (the
-    pendulum angle 156.78 deg, sin = 0.39) needs 30 s to settle within 0.3 deg."""
+    pendulum angle 156.78 deg, sin = 0.39) needs 30 s to settle within 0.3 deg.  Where the
+    thrown link ends is chaotic: 0.93 deg off (2.66 deg while the frictionless link started
+    stuck for the first 1 ms); the throw itself is the tilt (8.4 against 0.18 deg) that
+    saturates the drive (33 times; never when filtered)."""
     sub = sub_fixed3.arm.subsystem(free=["joint2"])
     out = {}
     for w in (None, 40.0):
@@ -203,9 +206,11 @@ def test_command_filter_prevents_the_fast_coupling_loop(sub_fixed3):
             sub, D(70), k=5, k1=1, k2bar=0.2, tf1=12.0, filter_omega=w, observer_omega=None
         )
         res = ps.simulate(sub, c, 30.0, theta0=D(10), target=D(70), effects=Effects.ideal())
-        out[w] = (math.degrees(abs(res.phases[0]["error"][0])), math.degrees(res.max_tilt))
-    assert out[40.0][0] < 0.3 and out[None][0] > 10 * out[40.0][0]
-    assert out[None][1] > 2 * out[40.0][1]
+        sat = sum(e["kind"] == "saturation_start" for e in res.events)
+        out[w] = (math.degrees(abs(res.phases[0]["error"][0])), math.degrees(res.max_tilt), sat)
+    assert out[40.0][0] < 0.3 and out[None][0] > 3 * out[40.0][0]
+    assert out[None][1] > 10 * out[40.0][1]
+    assert out[None][2] >= 10 and out[40.0][2] == 0
 
 
 def test_observer_removes_the_quantization_noise_from_the_tilt(sub_fixed3):
