@@ -87,7 +87,6 @@ def run(args) -> dict:
         (the arm moves) is for the text.
     """
     from ..demo import demo_arm
-    from ..errors import DataError
     from ..task import BaySpec, bay_for, fasteners
     from ..task.tour import plan_tour
 
@@ -101,13 +100,10 @@ def run(args) -> dict:
     items = fasteners(spec)
     chosen = pick(arm, items, _count(args.fasteners, len(items)))
     check_out_dir(args.out)
-    try:
-        from ..task import coverage as cov
-    except ImportError:
-        raise DataError("pin_snake.task.coverage is not installed: the tour needs it") from None
+    from ..task.coverage import coverage
     say = _say(args)
     say(f"reach: {len(chosen)} fastener(s) of {len(items)} ...")
-    report = cov.coverage(arm, spec, chosen, margin=args.margin)
+    report = coverage(arm, spec, chosen, margin=args.margin)
     say("tour: grouping, ordering, simulating the arm's moves ...")
     tour = plan_tour(arm, report, dwell_s=args.dwell, margin=args.margin, fasteners=chosen,
                      bay=spec, progress=say)  # fmt: skip
@@ -135,14 +131,14 @@ def _row(arm, r: dict) -> dict:
 
 def _write(out: Path, arm, tour, report, rows, summary, spec) -> dict:
     """task.json, coverage.png and playback.html in ``out``."""
-    from ..task import coverage as cov
+    from ..task.coverage import save_coverage_png
     from ..viz import export_html
 
     out.mkdir(parents=True, exist_ok=True)
     doc = {"fasteners": rows, "summary": summary, "moves": [m.row() for m in tour.moves]}
     (out / "task.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
     files = {"json": str(out / "task.json")}
-    cov.save_coverage_png(report, out / "coverage.png")
+    save_coverage_png(report, out / "coverage.png")
     files["coverage_png"] = str(out / "coverage.png")
     if tour.result is not None:
         kw = {}
