@@ -28,6 +28,7 @@ __all__ = [
     "visual_outputs",
     "render_visual",
     "add_visual_args",
+    "add_clearance_args",
 ]
 
 
@@ -127,6 +128,18 @@ def check_out_dir(path: Path, flag: str = "--out") -> None:
     _probe_folder(path, flag, path)
 
 
+def add_clearance_args(p) -> None:
+    """``--clearance`` and ``--fasteners`` of the page (:func:`pin_snake.viz.export_html`)."""
+    p.add_argument(
+        "--clearance",
+        action="store_true",
+        help="draw links in collision with the bay red and show the minimum clearance",
+    )
+    p.add_argument(
+        "--fasteners", action="store_true", help="draw the bay's fasteners (by joint type)"
+    )
+
+
 def visual_outputs(args, arm, result, q, default_html: str) -> dict:
     """Write the page, the snapshot and the live view that the visual options ask for.
 
@@ -184,9 +197,28 @@ def visual_outputs(args, arm, result, q, default_html: str) -> dict:
         html = default_html
         if Path(html).exists():
             raise DataError(f"{html} exists; name the page with --html OUT.html to replace it")
+    clearance = getattr(args, "clearance", False)
+    fasteners = True if getattr(args, "fasteners", False) else None
+    bay = None
+    if clearance or fasteners:  # the bay of the drawn wing-box's sizes
+        from ..task import BaySpec
+
+        bay = BaySpec(
+            rib_spacing=args.rib_spacing, spar_spacing=args.spar_spacing, height=args.box_height
+        )
     if html:
         try:
-            rep = export_html(html, arm, result, q, wingbox=box, fps=args.fps)
+            rep = export_html(
+                html,
+                arm,
+                result,
+                q,
+                wingbox=box,
+                fps=args.fps,
+                clearance=clearance,
+                fasteners=fasteners,
+                bay=bay,
+            )
         except OSError as exc:
             raise DataError(f"cannot write {html}: {exc.strerror or exc}") from exc
         if scratch is None:
@@ -225,6 +257,12 @@ def render_visual(out: dict) -> str:
             f" wrote {out['html']} ({out['bytes'] / 1e6:.1f} MB, plays offline"
             + (f", {out['frames']} frames" if "frames" in out else "")
             + ")"
+        )
+    if "clearance_worst_m" in out:
+        lines.append(
+            f" min clearance {1e3 * out['clearance_worst_m']:.1f} mm "
+            f"({' / '.join(out['clearance_pair'])}, t = {out['clearance_t_worst_s']:.2f} s)"
+            + (f", in collision in {len(out['collision_s'])} frames" if out["collision_s"] else "")
         )
     if "png" in out:
         lines.append(f" snapshot {out['png']} ({out['png_renderer']})")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..errors import RangeError
 from ..model import EMBEDDED_MODELS, load
-from .common import add_visual_args, finish, render_visual, visual_outputs
+from .common import add_clearance_args, add_visual_args, finish, render_visual, visual_outputs
 
 
 def add_parser(sp) -> None:
@@ -18,6 +18,7 @@ def add_parser(sp) -> None:
     p.add_argument("result", help="a result file written by `pin-snake simulate --out F.npz`")
     p.add_argument("--model", help="the arm (default: the one named in the result)")
     add_visual_args(p)
+    add_clearance_args(p)
     p.set_defaults(func=cmd_play)
 
 

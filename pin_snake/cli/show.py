@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 from ..model import DEFAULT_MODEL, load
-from .common import add_visual_args, finish, parse_locks, render_visual, visual_outputs
+from .common import (
+    add_clearance_args,
+    add_visual_args,
+    finish,
+    parse_locks,
+    render_visual,
+    visual_outputs,
+)
 
 
 def add_parser(sp) -> None:
@@ -12,6 +19,7 @@ def add_parser(sp) -> None:
     p.add_argument("model", nargs="?", default=DEFAULT_MODEL, help="embedded model or URDF")
     p.add_argument("--lock", nargs="+", metavar="J=DEG", help="joint angles to show")
     add_visual_args(p)
+    add_clearance_args(p)
     p.set_defaults(func=cmd_show)
 
 

@@ -213,8 +213,26 @@ class AnimationReport(Record):
     stroke_m: float | None = field(default=None, metadata=OMIT_NONE)
 
 
+def frame_samples(result: SimulationResult, fps: float) -> tuple[np.ndarray, list[int]]:
+    """The animation's frame times [s] and the result's sample drawn at each.
+
+    Frame k is at ``k / fps`` s (the last at the run's end) and shows the first recorded
+    sample at or after it.
+    """
+    t_end = float(result.t[-1])
+    n_frames = max(2, int(round(t_end * fps)) + 1)
+    times = np.linspace(0.0, t_end, n_frames)
+    last = len(result.t) - 1
+    return times, [min(int(np.searchsorted(result.t, t)), last) for t in times]
+
+
 def animate(
-    vis, scene: _Scene, result: SimulationResult, fps: float = 25.0, repetitions: int = 1
+    vis,
+    scene: _Scene,
+    result: SimulationResult,
+    fps: float = 25.0,
+    repetitions: int = 1,
+    on_frame=None,
 ) -> AnimationReport:
     """Animate ``result`` at ``fps`` frames per second of simulated time.
 
@@ -224,6 +242,8 @@ def animate(
         result: the simulation to play (every joint of the scene's arm).
         fps: frames per second of simulated time (> 0).
         repetitions: how often the animation plays.
+        on_frame: called as ``on_frame(frame, k)`` with each animation frame ``k`` after the
+            arm is posed in it (more tracks: the clearance's colours).
 
     Returns:
         An :class:`AnimationReport` (frames, duration, hexapod legs out of stroke).
@@ -238,18 +258,18 @@ def animate(
     missing = [n for n in arm.joint_names if n not in names]
     if missing:
         raise RangeError(f"the result lacks joints {missing} of {arm.name}")
-    t_end = float(result.t[-1])
-    n_frames = max(2, int(round(t_end * fps)) + 1)
-    times = np.linspace(0.0, t_end, n_frames)
+    times, samples = frame_samples(result, fps)
+    t_end, n_frames = float(result.t[-1]), len(times)
     anim = Animation(default_framerate=fps)
     trace = []
     legs_out = []
-    for k, t in enumerate(times):
-        i = min(int(np.searchsorted(result.t, t)), len(result.t) - 1)
+    for k, (t, i) in enumerate(zip(times, samples, strict=True)):
         q = configuration_at(arm, result, i)
         released = [j for c, j in enumerate(result.passive_joints) if not result.brake[i, c]]
         with anim.at_frame(vis, k) as frame:
             trace.append(scene.pose(frame, q, released))
+            if on_frame is not None:
+                on_frame(frame, k)
         if scene.hexapod is not None:
             dl = scene.leg_lengths - scene.leg_nominal
             if np.max(np.abs(dl)) > scene.hexapod.stroke:
@@ -277,6 +297,8 @@ def scene_commands(
     *,
     wingbox: WingBox | None = None,
     fps: float = 25.0,
+    draw=None,
+    on_frame=None,
 ) -> tuple[list, dict]:
     """The meshcat commands of the scene (and animation), recorded without a server.
 
@@ -286,6 +308,8 @@ def scene_commands(
         q: the full configuration drawn first [rad] (default the result's first, or folded).
         wingbox: the wing-box (default ``WingBox()``).
         fps: animation frames per second of simulated time.
+        draw: called as ``draw(vis)`` after the scene is built (more objects: fasteners).
+        on_frame: passed to :func:`animate`.
 
     Returns:
         (the commands, the animation's report as a dict, empty for a static scene).
@@ -295,10 +319,17 @@ def scene_commands(
     if result is not None and q is None:
         q = configuration_at(arm, result, 0)
     scene = build_scene(vis, arm, q, wingbox=wingbox)
+    if draw is not None:
+        draw(vis)
     report = {}
     if result is not None:
-        report = animate(vis, scene, result, fps).as_dict()
+        report = animate(vis, scene, result, fps, on_frame=on_frame).as_dict()
     cmds = [c for c in rec.commands if "/collisions/" not in c.get("path", "")]
+    for c in cmds:  # a colour holds from its frame to the next (three.js InterpolateDiscrete)
+        for a in c.get("animations", []) if c["type"] == "set_animation" else []:
+            for track in a["clip"]["tracks"]:
+                if track["type"] == "color":
+                    track["interpolation"] = 2300
     # objects and transforms first, the animation last: meshcat binds an animation's tracks
     # to the objects that exist when it arrives
     cmds.sort(key=lambda c: c["type"] == "set_animation")
