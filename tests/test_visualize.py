@@ -293,3 +293,191 @@ def test_exported_playback_renders_and_moves_in_chromium(tmp_path, hexapod4, swi
         assert 0.2 * w < xs.mean() < 0.8 * w and 0.15 * h < ys.mean() < 0.75 * h  # ... centred
     moved = np.any(np.abs(imgs[0] - imgs[1]) > 30, axis=2).mean()
     assert moved > 0.002  # the link swung between the two instants
+
+
+# ---------------------------------------------------------------------- clearance (issue 15)
+def _joint2_run(arm, peak, T=2.0, n=81, hold=False):
+    """A constructed run of hexapod4: joint 2 swung 0 -> peak -> 0 over T s (or held at peak);
+    at pi link 2 (and link 3 folded on it) is 30 mm into the front spar (test_collision)."""
+    from pin_snake.sim import SimulationResult
+
+    t = np.linspace(0.0, T, n)
+    q, dq = np.zeros((n, len(arm.joint_names))), np.zeros((n, len(arm.joint_names)))
+    k = list(arm.joint_names).index("joint2")
+    if hold:
+        q[:, k] = peak
+    else:
+        q[:, k] = peak * np.sin(np.pi * t / T) ** 2
+        dq[:, k] = peak * np.pi / T * np.sin(2 * np.pi * t / T)
+    brake = np.ones((n, len(arm.passive_joints)), bool)
+    brake[:, 0] = False
+    return SimulationResult(
+        t=t, q=q, dq=dq, tau=np.zeros_like(q), brake=brake, stuck=~brake,
+        names=tuple(arm.joint_names), tilt_joints=tuple(arm.tilt_joints),
+        passive_joints=tuple(arm.passive_joints),
+    )  # fmt: skip
+
+
+def _page(path):
+    html = path.read_text()
+    blobs = json.loads(re.search(r"var commands = (\[.*?\]);", html, re.S).group(1))
+    return html, [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _red_frames(cmds) -> dict[str, list[int]]:
+    """{visual path: the frames whose material colour track is the collision red}."""
+    from pin_snake.viz.clearance import COLLISION, _rgb
+
+    anim = next(c for c in cmds if c["type"] == "set_animation")
+    out = {}
+    for a in anim["animations"]:
+        for tr in a["clip"]["tracks"]:
+            if tr["name"] == ".material.color":
+                assert tr["interpolation"] == 2300  # discrete: red exactly in its frames
+                red = [k["time"] for k in tr["keys"] if np.allclose(k["value"], _rgb(COLLISION))]
+                out[a["path"].removesuffix("/<object>")] = red
+    return out
+
+
+@pytest.fixture(scope="module")
+def hit(tmp_path_factory, hexapod4):
+    res = _joint2_run(hexapod4, math.pi)
+    path = tmp_path_factory.mktemp("clear") / "hit.html"
+    out = export_html(path, hexapod4, res, fps=10, clearance=True, tol=5e-3)
+    return res, path, out
+
+
+def test_collision_frames_are_red(hexapod4, hit):
+    """Each link's visuals are red in exactly the frames where Clearance.at finds that link in
+    collision (each body's own distance, from the public per-pair distances), no others."""
+    from pin_snake.task import Clearance
+    from pin_snake.viz import configuration_at
+
+    res, path, out = hit
+    _, cmds = _page(path)
+    red = _red_frames(cmds)
+    cl = Clearance(hexapod4)
+    samples = [int(np.argmin(np.abs(res.t - 0.1 * k))) for k in range(21)]  # frames at k/10 s
+    want: dict[str, list[int]] = {}
+    for k, i in enumerate(samples):
+        q = configuration_at(hexapod4, res, i)
+        d = cl.distances(q)
+        for body in ("link1", "link2", "link3", "link4"):
+            mine = [j for j, (a, b) in enumerate(cl.pairs) if body in (cl.body[a], cl.body[b])]
+            if d[mine].min() < 0:
+                want.setdefault(body, []).append(k)
+        if k in want.get("link2", []):  # the spar is what it hits, 30 mm deep at the peak
+            assert cl.at(q).bay_pair[1] == "front_spar"
+    assert want["link2"] == [8, 9, 10, 11, 12] and "link1" not in want  # t = 0.8 ... 1.2 s
+    for go in hexapod4.visual_model.geometryObjects:
+        body = hexapod4.model.frames[go.parentFrame].name
+        got = red.get(f"/meshcat/arm/visuals/{go.name}", [])
+        assert got == want.get(body, []), (go.name, got)
+    assert out["collision_s"] == pytest.approx([0.8, 0.9, 1.0, 1.1, 1.2])
+
+
+def test_clearance_panel_has_the_worst(hexapod4, hit):
+    res, path, out = hit
+    html, _ = _page(path)
+    # the 30 mm of test_collision (0.35 - 0.38 m), found along the run
+    assert out["clearance_worst_m"] == pytest.approx(-0.03, abs=5e-4)
+    assert out["clearance_pair"] == ["link2", "front_spar"]
+    assert 0.8 < out["clearance_t_worst_s"] < 1.2
+    worst = float(re.search(r"data-worst-mm='([-0-9.]+)'", html).group(1))
+    assert worst == pytest.approx(1e3 * out["clearance_worst_m"], abs=1e-3)
+    assert "worst -30.3 mm" in html and "link2 / front_spar" in html
+    assert "id='pin-snake-clearance-plot'" in html and "viewer.animator.time" in html
+    assert html.count("stroke='#d62728' stroke-width='2.5'") > 5  # the collision, in red
+
+
+def test_clear_run_has_no_red(tmp_path, hexapod4, swing):
+    _, res = swing  # link 2 from 30 to 90 deg: well inside the bay
+    out = export_html(tmp_path / "clear.html", hexapod4, res, fps=10, clearance=True)
+    html, cmds = _page(tmp_path / "clear.html")
+    assert _red_frames(cmds) == {}  # no colour track at all
+    assert out["collision_s"] == [] and out["clearance_worst_m"] > 0
+    assert "in collision" not in html and "stroke-width='2.5'" not in html
+    # a given trace is used as it is; a margin above the run's clearance draws amber only
+    from pin_snake.task import Clearance
+
+    tr = Clearance(hexapod4).along(res, margin=0.005)
+    out2 = export_html(tmp_path / "c2.html", hexapod4, res, fps=10, clearance=tr, margin=1.0)
+    assert out2["clearance_worst_m"] == tr.worst_m
+    assert _red_frames(_page(tmp_path / "c2.html")[1]) != {}  # amber tracks exist ...
+    assert all(v == [] for v in _red_frames(_page(tmp_path / "c2.html")[1]).values())  # no red
+    with pytest.raises(ps.RangeError, match="clearance = 'yes'"):
+        export_html(tmp_path / "x.html", hexapod4, res, clearance="yes")
+    with pytest.raises(ps.RangeError, match="needs the run"):
+        export_html(tmp_path / "x.html", hexapod4, None, clearance=tr)
+
+
+def test_static_clearance_and_fasteners(tmp_path, hexapod4):
+    from pin_snake.task import bay_for, fasteners
+    from pin_snake.viz.clearance import FASTENER_COLOURS, REACHED, UNREACHED
+
+    q = hexapod4.configuration(joint2=math.pi)
+    out = export_html(tmp_path / "s.html", hexapod4, None, q, clearance=True, fasteners=True)
+    html, cmds = _page(tmp_path / "s.html")
+    assert out["clearance_worst_m"] == pytest.approx(-0.03, abs=1e-6)
+    colours = {c["path"]: c["value"] for c in cmds if c.get("property") == "color"}
+    assert colours["/meshcat/arm/visuals/link2_0"][:3] == pytest.approx(
+        [214 / 255, 39 / 255, 40 / 255]
+    )
+    assert "/meshcat/arm/visuals/link1_0" not in colours
+    # the fasteners: every one drawn at its place, by type
+    want = fasteners(bay_for(hexapod4))
+    assert out["fasteners"] == len(want) == 480
+    objs = {c["path"]: c["object"] for c in cmds if c["type"] == "set_object"}
+    for kind, colour in FASTENER_COLOURS.items():
+        o = objs[f"/meshcat/fasteners/{kind}/points"]
+        assert o["materials"][0]["color"] == colour
+        v = np.frombuffer(o["geometries"][0]["data"]["attributes"]["position"]["array"].data, "<f4")
+        centres = v.reshape(-1, 6, 3).mean(axis=1)
+        mine = np.array([f.position for f in want if f.type == kind])
+        assert np.allclose(centres, mine, atol=1e-6)
+    # a coverage mapping: reached green, unreached red, the rest grey
+    ids = [f.id for f in want]
+    export_html(
+        tmp_path / "r.html", hexapod4, fasteners=want[:10], reached={ids[0]: True, ids[1]: False}
+    )
+    objs = {
+        c["path"]: c["object"] for c in _page(tmp_path / "r.html")[1] if c["type"] == "set_object"
+    }
+    assert objs["/meshcat/fasteners/reached/points"]["materials"][0]["color"] == REACHED
+    assert objs["/meshcat/fasteners/unreachable/points"]["materials"][0]["color"] == UNREACHED
+    assert "/meshcat/fasteners/unchecked/points" in objs
+
+
+def test_cli_play_clearance(tmp_path, swing, capsys):
+    path, _ = swing
+    html = tmp_path / "p.html"
+    args = ["play", str(path), "--html", str(html), "--fps", "5", "--clearance", "--fasteners"]
+    assert main([*args, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["clearance_worst_m"] > 0 and d["collision_s"] == [] and d["fasteners"] == 480
+    assert "pin-snake-clearance" in html.read_text()
+    assert main(args) == 0
+    assert "min clearance" in capsys.readouterr().out
+
+
+@pytest.mark.browser
+def test_collision_renders_red_in_chromium(tmp_path, hexapod4):
+    """A run held in the spar: the page with clearance shows far more of the collision red
+    than the same page without (where only the locked brakes' markers are red)."""
+    if find_browser() is None:
+        if os.environ.get("PIN_SNAKE_REQUIRE_BROWSER"):
+            pytest.fail("Chromium is required here (apt-get install chromium)")
+        pytest.skip("no Chromium on this machine (Debian: apt-get install chromium)")
+    from PIL import Image
+
+    res = _joint2_run(hexapod4, math.pi, T=1.0, n=11, hold=True)
+    count = []
+    for flag in (False, True):
+        page = tmp_path / f"h{flag}.html"
+        export_html(page, hexapod4, res, fps=10, clearance=flag, tol=5e-3)
+        img = np.asarray(Image.open(screenshot(page, tmp_path / f"h{flag}.png", at_s=0.5)))
+        r, g, b = (img[..., c].astype(int) for c in range(3))
+        red = (r > 110) & (g < 100) & (b < 110) & (r - g > 60)  # red, seen through the spar
+        red[:220, :380] = False  # not the panel
+        count.append(int(red.sum()))
+    assert count[1] > 3 * count[0] + 500, count  # measured: 544 and 3148 pixels
