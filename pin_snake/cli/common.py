@@ -140,6 +140,28 @@ def add_clearance_args(p) -> None:
     )
 
 
+def _export(args, html, arm, result, q, box):
+    """The page of :func:`visual_outputs` (with ``--clearance``, ``--fasteners``)."""
+    from ..viz import export_html
+
+    clearance = getattr(args, "clearance", False)
+    fasteners = True if getattr(args, "fasteners", False) else None
+    bay = None
+    if clearance or fasteners:  # the bay of the drawn wing-box's sizes
+        from ..task import BaySpec
+
+        bay = BaySpec(
+            rib_spacing=args.rib_spacing, spar_spacing=args.spar_spacing, height=args.box_height
+        )
+    try:
+        return export_html(
+            html, arm, result, q, wingbox=box, fps=args.fps,
+            clearance=clearance, fasteners=fasteners, bay=bay,
+        )  # fmt: skip
+    except OSError as exc:
+        raise DataError(f"cannot write {html}: {exc.strerror or exc}") from exc
+
+
 def visual_outputs(args, arm, result, q, default_html: str) -> dict:
     """Write the page, the snapshot and the live view that the visual options ask for.
 
@@ -163,7 +185,6 @@ def visual_outputs(args, arm, result, q, default_html: str) -> dict:
 
     from ..viz import (
         configuration_at,
-        export_html,
         find_browser,
         live,
         screenshot,
@@ -197,30 +218,8 @@ def visual_outputs(args, arm, result, q, default_html: str) -> dict:
         html = default_html
         if Path(html).exists():
             raise DataError(f"{html} exists; name the page with --html OUT.html to replace it")
-    clearance = getattr(args, "clearance", False)
-    fasteners = True if getattr(args, "fasteners", False) else None
-    bay = None
-    if clearance or fasteners:  # the bay of the drawn wing-box's sizes
-        from ..task import BaySpec
-
-        bay = BaySpec(
-            rib_spacing=args.rib_spacing, spar_spacing=args.spar_spacing, height=args.box_height
-        )
     if html:
-        try:
-            rep = export_html(
-                html,
-                arm,
-                result,
-                q,
-                wingbox=box,
-                fps=args.fps,
-                clearance=clearance,
-                fasteners=fasteners,
-                bay=bay,
-            )
-        except OSError as exc:
-            raise DataError(f"cannot write {html}: {exc.strerror or exc}") from exc
+        rep = _export(args, html, arm, result, q, box)
         if scratch is None:
             out.update(rep.as_dict())
     if args.png:
