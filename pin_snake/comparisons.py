@@ -251,14 +251,14 @@ TABLE: tuple[Comparison, ...] = (
         "optimal control solve time [ms]",
         1000.0,
         lambda r: (oc := _p4(r, "fig4-1", "ddphi")) and oc["solve_ms"],
-        "Pinocchio's analytic derivatives and solve_bvp on 21 nodes",
+        "solve_bvp on 21 nodes with analytic Jacobians (a fixed-axis model fitted to Pinocchio)",
     ),
     Comparison(
         "4.1",
         "parameterized plan solve time [ms]",
         450.0,
         lambda r: r.get("_sigmoid_ms"),
-        "RK4 shooting with Broyden from the linear model's Jacobian",
+        "compiled RK4 shooting with sensitivities and Newton (numba; the median of five plans)",
     ),
     Comparison(
         "fig5-4",

@@ -101,6 +101,7 @@ def run(args) -> dict:
     chosen = pick(arm, items, _count(args.fasteners, len(items)))
     check_out_dir(args.out)
     from ..task.coverage import coverage
+
     say = _say(args)
     say(f"reach: {len(chosen)} fastener(s) of {len(items)} ...")
     report = coverage(arm, spec, chosen, margin=args.margin)
