@@ -14,7 +14,8 @@ import numpy as np
 
 from ..errors import JointNameError, RangeError
 from ..model import Arm
-from ..model.friction import (
+from ..model import friction as _model_friction
+from ..model.friction import (  # noqa: F401  (re-exported: model.friction.__all__)
     DAMPING_NUMBER,
     REFERENCE_LOCK,
     damping_matched_viscous,
@@ -23,14 +24,7 @@ from ..model.friction import (
 )
 from .config import Effects
 
-__all__ = [
-    "DAMPING_NUMBER",
-    "REFERENCE_LOCK",
-    "damping_matched_viscous",
-    "default_viscous",
-    "pendulum_constants",
-    "resolve_friction",
-]
+__all__ = [*_model_friction.__all__, "resolve_friction"]
 
 
 def _per_joint(arm: Arm, name: str, value, default) -> np.ndarray:
