@@ -25,7 +25,9 @@ from ..errors import ModelError, RangeError
 from ..kinematics import Hexapod
 from ..models import ArmSpec, Payload, deployed_reach, porthole_margin
 from ..sim.drives import GEAR_RATIO, LegDrive
-from .design_check import (
+from . import design_check as _design_check
+from .design_check import (  # noqa: F401  (the checks, re-exported: design_check.__all__)
+    YIELD_6061_T6,
     BrakeCheck,
     DesignReport,
     DriveCheck,
@@ -39,25 +41,15 @@ from .design_check import (
     resolve,
 )
 
+#: the checks' names, re-exported, and the proposal's
 __all__ = [
-    "Workspace",
-    "BrakeCheck",
-    "DriveCheck",
-    "LegCheck",
-    "DesignReport",
+    *_design_check.__all__,
     "BrakeScaling",
     "Proposal",
-    "payload_model",
-    "holding_torques",
-    "check_design",
     "propose_design",
     "payload_at_tip",
     "bending_stress",
-    "resolve",
 ]
-
-#: tensile yield of 6061-T6 aluminium [Pa] (handbook value), the channels' material
-YIELD_6061_T6 = 276e6
 
 
 # --------------------------------------------------------------------------------------
