@@ -10,58 +10,10 @@ the serial path without a store needs neither.
     res, table = robustness(50, seed=0, scheduler="local", n_workers=2, store="out/rob")
 """
 
-from .core import SweepResult, check_scheduler, read_store, run_sweep, task_seeds
-from .studies import (
-    ERROR_LEVELS,
-    TOLERANCES_DEG,
-    binomial_interval,
-    convergence,
-    convergence_tasks,
-    roa,
-    roa_tasks,
-    robustness,
-    robustness_markdown,
-    robustness_table,
-    robustness_tasks,
-)
-from .tasks import (
-    CONVERGENCE_PLANNERS,
-    STRATEGIES,
-    ConvergenceTask,
-    RoaTask,
-    RobustnessTask,
-    convergence_plan,
-    run_convergence,
-    run_roa,
-    run_robustness,
-    succeeded,
-)
+from . import core, studies, tasks
+from .core import *  # noqa: F403  (each module's names, one list: its __all__)
+from .studies import *  # noqa: F403
+from .tasks import *  # noqa: F403
 
-__all__ = [
-    "SweepResult",
-    "run_sweep",
-    "task_seeds",
-    "check_scheduler",
-    "read_store",
-    "ERROR_LEVELS",
-    "TOLERANCES_DEG",
-    "STRATEGIES",
-    "CONVERGENCE_PLANNERS",
-    "RobustnessTask",
-    "ConvergenceTask",
-    "RoaTask",
-    "run_robustness",
-    "run_convergence",
-    "run_roa",
-    "convergence_plan",
-    "succeeded",
-    "robustness_tasks",
-    "convergence_tasks",
-    "roa_tasks",
-    "robustness",
-    "convergence",
-    "roa",
-    "binomial_interval",
-    "robustness_table",
-    "robustness_markdown",
-]
+#: one list: each module's own
+__all__ = [*core.__all__, *tasks.__all__, *studies.__all__]
