@@ -239,28 +239,24 @@ class DesignReport:
         }
 
 
+def _fields(check, names: str) -> dict:
+    """A check's fields as JSON: ``names`` lists attributes, ``attr:unit`` keyed ``attr_unit``."""
+    out = {}
+    for name in names.split():
+        attr, _, unit = name.partition(":")
+        out[f"{attr}_{unit}" if unit else attr] = getattr(check, attr)
+    return out
+
+
 def _brake_dict(b: BrakeCheck) -> dict:
-    return {
-        "joint": b.joint,
-        "rating_Nm": b.rating,
-        "holding_Nm": b.holding,
-        "dynamic_Nm": b.dynamic,
-        "margin": b.margin,
-        "where_deg": b.where_deg,
-    }
+    return _fields(b, "joint rating:Nm holding:Nm dynamic:Nm margin where_deg")
 
 
 def _drive_dict(d: DriveCheck) -> dict:
-    return {
-        "joint": d.joint,
-        "holding_Nm": d.holding,
-        "tour_torque_Nm": d.tour_torque,
-        "tour_rate_rad_s": d.tour_rate,
-        "effort_Nm": d.effort,
-        "velocity_rad_s": d.velocity,
-        "margin": d.margin,
-        "where_deg": d.where_deg,
-    }
+    return _fields(
+        d,
+        "joint holding:Nm tour_torque:Nm tour_rate:rad_s effort:Nm velocity:rad_s margin where_deg",
+    )
 
 
 # --------------------------------------------------------------------------------------
