@@ -195,6 +195,7 @@ def _batch(
     th0s,
     thfs,
     family,
+    one,
     *,
     friction,
     gamma,
@@ -205,8 +206,12 @@ def _batch(
     fallback,
     landing_tol,
     seed,
-    plan_one,
 ):
+    """One planner's batch: ``family(plant)`` gives its (traj_of, knots, params).
+
+    ``one`` = (planner, shape): the one-move planner and its arguments after theta0, thetaf,
+    the fallback's.
+    """
     plant, _, _ = _one_link(model, friction, gamma, 0.0, 0.0, max_tilt)
     th0, thf = _moves(th0s, thfs)
     n = _check_steps(n_steps, plant.default_steps)
@@ -221,7 +226,21 @@ def _batch(
     out = _run(prob_of(0.0, 0.0), th0, thf, n, tol, max_tilt)
     _certify(out, prob_of, certify, landing_tol, seed)
     if fallback:
-        _fallback(out, lambda a, b: plan_one(plant, a, b))
+        planner, shape = one
+
+        def plan_one(a, b):
+            return planner(
+                plant,
+                a,
+                b,
+                *shape,
+                max_tilt=max_tilt,
+                n_steps=n_steps,
+                tol=tol,
+                landing_tol=landing_tol,
+            )
+
+        _fallback(out, plan_one)
     return out
 
 
@@ -278,24 +297,12 @@ def plan_sigmoid_batch(
 
         return traj_of, [0.0, e1 * tf, e2 * tf, tf], {"eta1": e1, "eta2": e2, "tf": tf}
 
-    def plan_one(plant, a, b):
-        return plan_sigmoid(
-            plant,
-            a,
-            b,
-            tf,
-            (e1, e2),
-            max_tilt=max_tilt,
-            n_steps=n_steps,
-            tol=tol,
-            landing_tol=landing_tol,
-        )
-
     return _batch(
         model,
         theta0s,
         thetafs,
         family,
+        (plan_sigmoid, (tf, (e1, e2))),
         friction=friction,
         gamma=gamma,
         max_tilt=max_tilt,
@@ -305,7 +312,6 @@ def plan_sigmoid_batch(
         fallback=fallback,
         landing_tol=landing_tol,
         seed=seed,
-        plan_one=plan_one,
     )
 
 
@@ -340,24 +346,12 @@ def plan_sinusoid_batch(
 
         return traj_of, [0.0, tf1, tf2], {"tf1": tf1, "tf2": tf2}
 
-    def plan_one(plant, a, b):
-        return plan_sinusoid(
-            plant,
-            a,
-            b,
-            tf1,
-            tf2,
-            max_tilt=max_tilt,
-            n_steps=n_steps,
-            tol=tol,
-            landing_tol=landing_tol,
-        )
-
     return _batch(
         model,
         theta0s,
         thetafs,
         family,
+        (plan_sinusoid, (tf1, tf2)),
         friction=friction,
         gamma=gamma,
         max_tilt=max_tilt,
@@ -367,5 +361,4 @@ def plan_sinusoid_batch(
         fallback=fallback,
         landing_tol=landing_tol,
         seed=seed,
-        plan_one=plan_one,
     )
