@@ -80,7 +80,33 @@ class Part:
 
 
 @dataclass(frozen=True)
-class BaySpec:
+class BayLayout:
+    """A bay's layout fields, their defaults (2.1), its chord and its span, lengths in metres.
+
+    The first fields of :class:`BaySpec` and all of its drawing's,
+    :class:`pin_snake.viz.WingBox`; each documents and checks them.
+    """
+
+    rib_spacing: float = 1.2
+    spar_spacing: float = 1.5
+    height: float = 0.5
+    porthole: tuple[float, float] = (0.46, 0.25)
+    front_spar_x: float = -0.35
+    skin_below_arm: float = 0.13
+
+    @property
+    def chord(self) -> tuple[float, float]:
+        """World x [m] of the front and the rear spar's inner faces."""
+        return self.front_spar_x, self.front_spar_x + self.spar_spacing
+
+    @property
+    def span(self) -> tuple[float, float]:
+        """World y [m] of the outboard and the inboard rib's inner faces."""
+        return -self.rib_spacing / 2, self.rib_spacing / 2
+
+
+@dataclass(frozen=True)
+class BaySpec(BayLayout):
     """A wing-box bay (2.1, Fig. 2-1), lengths in metres, in the models' world frame.
 
     Attributes:
@@ -100,12 +126,7 @@ class BaySpec:
         porthole_segments: number of convex wedges of the lower skin (see the module).
     """
 
-    rib_spacing: float = 1.2
-    spar_spacing: float = 1.5
-    height: float = 0.5
-    porthole: tuple[float, float] = (0.46, 0.25)
-    front_spar_x: float = -0.35
-    skin_below_arm: float = 0.13
+    # rib_spacing, spar_spacing, height, porthole, front_spar_x, skin_below_arm: BayLayout's
     arm_plane_z: float = 0.35
     skin_thickness: float = 0.004
     spar_web_thickness: float = 0.006
@@ -149,16 +170,7 @@ class BaySpec:
             )
 
     # ---------------------------------------------------------------- layout
-    @property
-    def chord(self) -> tuple[float, float]:
-        """World x [m] of the front and the rear spar's inner faces."""
-        return self.front_spar_x, self.front_spar_x + self.spar_spacing
-
-    @property
-    def span(self) -> tuple[float, float]:
-        """World y [m] of the outboard and the inboard rib's inner faces."""
-        return -self.rib_spacing / 2, self.rib_spacing / 2
-
+    # chord, span: BayLayout's
     @property
     def skins_z(self) -> tuple[float, float]:
         """World z [m] of the lower and the upper skin's inner faces."""

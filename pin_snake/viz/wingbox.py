@@ -19,6 +19,7 @@ import meshcat.transformations as mtf
 import numpy as np
 
 from ..errors import RangeError
+from ..task.bay import RANGES_2_1, BayLayout
 
 RED, GREEN, GREY = 0xD62728, 0x2CA02C, 0x9AA5B1
 
@@ -30,7 +31,7 @@ def _mat(color: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
 
 
 @dataclass(frozen=True)
-class WingBox:
+class WingBox(BayLayout):
     """A wing-box bay around the arm (2.1), in the world frame of the arm models, lengths in metres.
 
     The models' frame is the thesis's figure frame: folded, the arm lies along +x (the tilt
@@ -58,19 +59,10 @@ class WingBox:
             bay, or a front spar that leaves no room for the porthole.
     """
 
-    rib_spacing: float = 1.2
-    spar_spacing: float = 1.5
-    height: float = 0.5
-    porthole: tuple[float, float] = (0.46, 0.25)
-    front_spar_x: float = -0.35
-    skin_below_arm: float = 0.13
+    # the fields and their defaults, chord and span: BayLayout's (those of BaySpec)
 
     def __post_init__(self) -> None:
-        for name, lo, hi in (
-            ("rib_spacing", 0.9, 1.2),
-            ("spar_spacing", 0.9, 3.0),
-            ("height", 0.2, 0.9),
-        ):
+        for name, (lo, hi) in RANGES_2_1.items():
             v = getattr(self, name)
             if not (lo <= v <= hi):
                 raise RangeError(f"WingBox.{name} = {v!r} m is outside [{lo}, {hi}] m (2.1)")
@@ -96,16 +88,6 @@ class WingBox:
             front_spar_x=spec.front_spar_x,
             skin_below_arm=spec.skin_below_arm,
         )
-
-    @property
-    def chord(self) -> tuple[float, float]:
-        """World x [m] of the front and the rear spar."""
-        return self.front_spar_x, self.front_spar_x + self.spar_spacing
-
-    @property
-    def span(self) -> tuple[float, float]:
-        """World y [m] of the outboard and the inboard rib."""
-        return -self.rib_spacing / 2, self.rib_spacing / 2
 
     def in_porthole(self, points) -> np.ndarray:
         """Whether each point's (x, y) lies strictly inside the porthole's ellipse.
