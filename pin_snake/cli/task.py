@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import json
 import math
 import sys
@@ -110,7 +109,7 @@ def run(args) -> dict:
                      bay=spec, progress=say)  # fmt: skip
     rows = [_row(arm, r) for r in tour.rows]
     summary = {**tour.summary(), "wall_s": time.perf_counter() - t0}
-    files = _write(args.out, arm, tour, report, rows, summary, spec)
+    files = _write(args.out, arm, tour, report, rows, summary, spec, chosen)
     return {"model": args.model, "fasteners": rows, "summary": summary, "files": files,
             "_moves": [m.row() for m in tour.moves]}  # fmt: skip
 
@@ -130,7 +129,7 @@ def _row(arm, r: dict) -> dict:
             "clearance_m": r["clearance_m"]}  # fmt: skip
 
 
-def _write(out: Path, arm, tour, report, rows, summary, spec) -> dict:
+def _write(out: Path, arm, tour, report, rows, summary, spec, chosen) -> dict:
     """task.json, coverage.png and playback.html in ``out``."""
     from ..task.coverage import save_coverage_png
     from ..viz import export_html
@@ -142,14 +141,12 @@ def _write(out: Path, arm, tour, report, rows, summary, spec) -> dict:
     save_coverage_png(report, out / "coverage.png")
     files["coverage_png"] = str(out / "coverage.png")
     if tour.result is not None:
-        kw = {}
-        accepted = inspect.signature(export_html).parameters
-        if "fasteners" in accepted:  # the viewer draws them if it can
-            kw["fasteners"] = rows
-        if "clearance" in accepted:
-            kw["clearance"] = tour.min_clearance_m
+        # the playback marks collisions in red and shows the clearance over time (viz.clearance),
+        # with the chosen fasteners coloured by reached
         html = export_html(out / "playback.html", arm, tour.result, fps=2.0,
-                           title="pin_snake task: the tour of the bay", **kw)  # fmt: skip
+                           title="pin_snake task: the tour of the bay", clearance=True,
+                           fasteners=list(chosen), bay=spec,
+                           reached={r["id"]: r["reached"] for r in rows})  # fmt: skip
         files["playback"] = html.html
     return files
 
