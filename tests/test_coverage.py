@@ -108,3 +108,33 @@ def test_the_picture_is_written_and_design_takes_the_report(setup, tmp_path):
     assert check_design("hexapod4", 0.0, coverage=lambda spec: 0.25).coverage == 0.25
     assert check_design("hexapod4", 0.0).coverage is None
     assert model_path("hexapod4").exists()
+
+
+def test_one_fastener_of_each_type_is_reached_and_verified():
+    # issue 15's done-condition on hexapod4 in the default bay; the seeds (count, rng) found
+    # good for each (README "Reaching the fasteners"): the collision hinge moves the links out
+    # of the webs
+    arm = ps.load("hexapod4")
+    bay = bay_for(arm)
+    by = {f.id: f for f in fasteners(bay)}
+    picks = [
+        ("rib_outboard/flange_front/005", 6, 0),  # rib flange to spar web
+        ("rib_outboard/flange_lower/024", 10, 0),  # rib flange to (lower) skin
+        ("front_spar/cap_lower/008", 8, 2),  # spar cap to (lower) skin
+    ]
+    results = []
+    for fid, n, rng in picks:
+        rep = coverage(arm, bay, [by[fid]], seeds=n, rng=rng)
+        (r,) = rep.results
+        assert r.reached, (fid, r.reason, r.clearance_m)
+        v = verify(arm, bay, rep)
+        assert v.passed and v.checked == 1, v.failures
+        assert v.min_distance_m >= rep.margin - 1e-6 and v.max_position_error_m < 1e-3
+        results.append(r)
+    assert {r.type for r in results} == {
+        "rib_flange_to_spar_web",
+        "rib_flange_to_skin",
+        "spar_cap_to_skin",
+    }
+    for r in results[1:]:  # the skin rows on a right-angle head, below the links' plane
+        assert r.head.startswith("down")

@@ -191,6 +191,7 @@ def collision_checker(arm: Arm, bay: BaySpec | None = None, margin: float = 0.0)
         return d >= margin, d
 
     check.clearance = cl
+    check.distances = lambda q, t: cl.distances(q, table_translation=t)  # reach's hinge
     return check
 
 

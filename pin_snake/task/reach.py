@@ -55,6 +55,9 @@ _W_AXIS = 0.3  # weight of the axis residual [m/rad]: 1 mrad counts as 0.3 mm
 _K_HINGE = 30.0  # weight of the porthole and leg penalties
 _INNER = 5e-4  # the penalties aim for this much margin [m]; acceptance is at 0
 _RELAXED_TILT = 0.5 * math.pi - 1e-3  # tilt bound [rad] with the joint limits relaxed
+_K_CLEAR = 10.0  # weight of the collision hinge
+_BAND = 0.004  # the collision hinge aims for this much beyond the clearance asked [m]
+_POLISH = 8  # colliding solutions re-solved with the collision hinge, at most
 
 
 @dataclass(frozen=True)
@@ -260,7 +263,31 @@ def _hinges(prob: _Problem, x, use: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return r, jac
 
 
-def _solve(prob: _Problem, x0, lo, hi, use, goal: float, iters: int = 300) -> np.ndarray:
+def _clear_hinge(prob: _Problem, x) -> tuple[np.ndarray, np.ndarray]:
+    """Collision hinge K max(0, goal - d) of the pairs nearer than the goal, its Jacobian.
+
+    ``d`` are the pair distances of ``collision_free.distances(q, t)``; the Jacobian by
+    forward differences over every free variable (a handful: the joints and the table's
+    translation).
+    """
+    q, t = x[: prob.nq], x[prob.nq :]
+    d = np.asarray(prob.distances(q, t), float)
+    active = np.flatnonzero(d < prob.clear_goal)
+    r = _K_CLEAR * (prob.clear_goal - d[active])
+    jac = np.zeros((active.size, x.size))
+    if active.size:
+        h = 1e-6
+        for i in range(prob.nq + 3 * prob.translate):
+            xp = x.copy()
+            xp[i] += h
+            dp = np.asarray(prob.distances(xp[: prob.nq], xp[prob.nq :]), float)
+            jac[:, i] = -_K_CLEAR * (dp[active] - d[active]) / h
+    return r, jac
+
+
+def _solve(
+    prob: _Problem, x0, lo, hi, use, goal: float, iters: int = 300, clear: bool = False
+) -> np.ndarray:
     """Projected Levenberg-Marquardt from ``x0`` within [lo, hi] with the hinges in ``use``.
 
     A variable on a bound whose descent points outward is held there for the step (the
@@ -271,9 +298,8 @@ def _solve(prob: _Problem, x0, lo, hi, use, goal: float, iters: int = 300) -> np
     x = np.clip(x0, lo, hi)
 
     def residual(x):
-        r1, j1 = prob.task(x)
-        r2, j2 = _hinges(prob, x, use)
-        return np.concatenate([r1, r2]), np.vstack([j1, j2])
+        parts = [prob.task(x), _hinges(prob, x, use)] + ([_clear_hinge(prob, x)] if clear else [])
+        return np.concatenate([r for r, _ in parts]), np.vstack([j for _, j in parts])
 
     r, J = residual(x)
     cost, lam, history = r @ r, 1e-3, []
@@ -460,7 +486,12 @@ def reach_all(
     full, legs_only, port_only = np.ones(n, bool), np.arange(n) > 0, np.arange(n) == 0
     found, best = _attempt(prob, starts, False, full, tol, approach_tol, c)
     if found:
-        return _checked(prob, found, collision_free, c)
+        out = _checked(prob, found, collision_free, c)
+        if out[0].reason == "collision" and hasattr(collision_free, "distances"):
+            prob.distances, prob.clear_goal = collision_free.distances, c + _BAND
+            polished = _polish(prob, found, full, tol, approach_tol, c)
+            out = _checked(prob, polished, collision_free, c) if polished else out
+        return out
     for relaxed, use, reason in (
         (False, legs_only, "porthole"),
         (True, port_only, "joint range"),
@@ -470,6 +501,22 @@ def reach_all(
         if hits:
             return [_result(prob, hits[0], reason, None)]
     return [_result(prob, best, "out of reach", None)]
+
+
+def _polish(prob, found, use, tol, approach_tol, c) -> list[np.ndarray]:
+    """The colliding solutions re-solved with the collision hinge: those that still reach."""
+    lo, hi = prob.bounds(False)
+    need = np.zeros(use.size)
+    need[0] = c
+    out = []
+    for x0 in found[:_POLISH]:
+        x = _solve(prob, x0, lo, hi, use, (1e-2 * tol) ** 2, iters=150, clear=True)
+        pos, ang = _errors(prob, x)
+        if pos <= tol and ang <= approach_tol and np.all(prob.margins(x)[use] >= need[use]):
+            out.append(x)
+            if float(np.min(prob.distances(x[: prob.nq], x[prob.nq :]))) >= c:
+                break  # one clear solution is enough
+    return out
 
 
 def _checked(prob, found, collision_free, c) -> list[ReachResult]:
