@@ -464,7 +464,9 @@ def reach_all(
         translate: let the hexapod table translate (Fig. 2-8(b)); False keeps the pivot at the
             origin (always so on a fixed-axis arm).
         collision_free: optional ``f(q, table_translation) -> (ok, clearance_m)``; without it
-            ``clearance_m`` is None and no solution is claimed collision-free.
+            ``clearance_m`` is None and no solution is claimed collision-free.  If it has a
+            ``distances(q, t)`` attribute (pair distances [m]), colliding solutions are
+            re-solved with a hinge on every pair nearer than ``clearance`` + 4 mm.
         rng: seed of the random starts.
 
     Returns:
